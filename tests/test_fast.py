@@ -62,3 +62,31 @@ def test_compiled_and_numpy_batches_agree():
             # integrator accuracy (both are within a few 1e-6 of the single-run engine)
             assert x["travel_m"] == pytest.approx(y["travel_m"], rel=1e-5, abs=1e-9)
             assert x["stopped"] == y["stopped"]
+
+
+def test_forces_continue_smoothly_through_a_stop():
+    """Past a stop (speed along the motion u = s v < 0, only inside a trial step) the compiled
+    forces are the odd continuation of eq. 6, so the acceleration is smooth through v = 0; the
+    engine's kernel, a function of |v|, has a kink there (the check can tell the two apart)."""
+    from runout.cases import get_case
+
+    p = stack_si([get_case("paper-fig8").params()])
+    P = fast.pack(p, np.zeros(1))
+    mdl = get_model("general")
+
+    def defect(accel, d):
+        # linear extrapolation from v = 0, d to v = -d: O(d^2) if smooth, O(d) at a kink
+        a = [accel(v) for v in (-d, 0.0, d)]
+        return abs(a[0] - (2 * a[1] - a[2]))
+
+    def compiled(v):
+        return fast.rhs("general", np.array([300.0]), np.array([v]), np.array([1.0]), P)[1, 0]
+
+    def engine(v):
+        T = mdl.terms(np.array([300.0]), np.array([v]), p, _path(p))
+        return float(((T.F_drive - (T.F_fr + T.F_coll)) / T.inertia)[0])
+
+    smooth = defect(compiled, 1e-3) / defect(compiled, 1e-4)
+    kinked = defect(engine, 1e-3) / defect(engine, 1e-4)
+    assert smooth > 50.0  # second order
+    assert kinked < 20.0  # first order

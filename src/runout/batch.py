@@ -143,7 +143,7 @@ def simulate_batch(members: Sequence[Params], model: str = "general", rtol: floa
     path_all = _path(p_all)
 
     if compiled and fast.supported(p_all):
-        rf, ri = fast.integrate(mdl.name, fast.pack_run(p_all, Mbar_all), rtol, step_budget)
+        rf, ri = fast.integrate(mdl.name, fast.pack(p_all, Mbar_all), rtol, step_budget)
         t, y, vmax, ssmax = rf[:, 0], rf[:, 1:5].T.copy(), rf[:, 5], rf[:, 6]
         stopped, never, reversals, handoff = ri[:, 0] == 1, ri[:, 1] == 1, ri[:, 2], ri[:, 3] == 1
         message = np.array([fast.MESSAGES[int(c)] for c in ri[:, 4]], dtype=object)

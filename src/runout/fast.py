@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._dopri import A as _BATCH_A, B as _BATCH_B, E as _BATCH_E
-from .geometry import planes_cos_mean, planes_slope
+from .geometry import planes_cos_mean_sc, planes_slope_sc
 from .params import SI
 from .physics import (
     dispersive_coefficient,
@@ -50,13 +50,17 @@ def supported(p: SI) -> bool:
 
 
 def pack(p: SI, Mbar) -> np.ndarray:
-    """Member constants as one ``(len(FIELDS) + 1, N)`` array (the last row is ``Mbar``)."""
-    rows = [np.broadcast_to(np.asarray(getattr(p, f), dtype=float), np.shape(p.theta)) for f in FIELDS]
-    rows.append(np.broadcast_to(np.asarray(Mbar, dtype=float), np.shape(p.theta)))
-    return np.ascontiguousarray(np.vstack(rows))
+    """Member constants as one ``(ROWS, N)`` array: the fields of :data:`FIELDS`, ``Mbar``, ``t_max``, ``v0``, then derived constants."""
+    n_shape = np.shape(p.theta)
+    rows = [np.asarray(getattr(p, f), dtype=float) for f in FIELDS]
+    theta, alpha = np.asarray(p.theta, float), np.asarray(p.alpha, float)
+    q1l2 = dispersive_coefficient(p.a_i, p.rho_s, p.d_p, p.phi, p.rho_b, p.g, 1.0) * p.lam**2
+    rows += [np.asarray(Mbar, float), np.asarray(p.t_max, float), np.asarray(p.v0, float), np.sin(theta), np.cos(theta), np.sin(alpha), np.cos(alpha), np.asarray(q1l2, float)]
+    return np.ascontiguousarray(np.vstack([np.broadcast_to(r, n_shape) for r in rows]))
 
 
-T_MAX, V0, N_EXTRA = len(FIELDS) + 1, len(FIELDS) + 2, 3  # rows after Mbar in the packed array
+T_MAX, V0, SIN_T, COS_T, SIN_A, COS_A, Q1L2 = range(len(FIELDS) + 1, len(FIELDS) + 8)
+H_RESUME = 1.0
 GRID = 400  # speeds of the never-stop check, as runout.solver.NEVER_STOP_GRID
 MESSAGES = {
     0: "",
@@ -70,18 +74,22 @@ if AVAILABLE:  # pragma: no branch
 
     @numba.njit(cache=True)
     def _force_terms(general, x, u, P, i):
-        """``(F_drive, F_fr, F_coll, inertia)`` of member ``i`` at travel ``x``, speed ``u >= 0``."""
+        """``(F_drive, F_fr, F_coll, inertia)`` of member ``i`` at travel ``x``, speed ``u`` along the motion."""
         theta, alpha, L, l = P[0, i], P[1, i], P[2, i], P[3, i]
         rho_b, g, H, gamma_w, d_w, Omega, tan_phi_b, m0 = P[10, i], P[11, i], P[13, i], P[17, i], P[18, i], P[19, i], P[20, i], P[21, i]
-        cb = planes_cos_mean(x, theta, alpha, L, l)
-        F_drive = -m0 * g * planes_slope(x, theta, alpha, L, l)
+        cb = planes_cos_mean_sc(x, P[COS_T, i], P[COS_A, i], L, l)
+        F_drive = -m0 * g * planes_slope_sc(x, P[SIN_T, i], P[SIN_A, i], L, l)
         p_w = pore_pressure(gamma_w, H, d_w, cb)
         if not general:
             return F_drive, friction_coulomb(m0, g, cb, p_w, Omega, tan_phi_b), P[23, i] * u * u, m0
-        eta, v_crit, a_i, rho_s, d_p, phi, lam = P[4, i], P[5, i], P[6, i], P[7, i], P[8, i], P[9, i], P[12, i]
+        eta, v_crit, d_p = P[4, i], P[5, i], P[8, i]
         rho_sz, y_ref, C, K = P[14, i], P[15, i], P[16, i], P[22, i]
-        r = splitting_r(u, eta, v_crit)
-        q1l2 = dispersive_coefficient(a_i, rho_s, d_p, phi, rho_b, g, cb) * lam**2
+        # r is odd in the speed (eq. 6 with a signed argument): for u < 0, reached only inside
+        # a trial step that overshoots a stop, this continues the forces smoothly through
+        # v = 0, so the step's error estimate and the interpolated stop do not see the kink
+        # of |v|.  Physical states have u >= 0 and are unaffected.
+        r = np.copysign(splitting_r(u, eta, v_crit), u)
+        q1l2 = P[Q1L2, i] / cb  # eq. 10: Q1 is inversely proportional to cos(zeta)
         b, _db, _capped = dispersive_thickness(u, q1l2, y_ref, H - (rho_sz / rho_b) * d_p)
         s_b, _s_s = thicknesses(r, b, H, rho_b, rho_sz)
         F_coll = 0.0
@@ -93,31 +101,31 @@ if AVAILABLE:  # pragma: no branch
 
     @numba.njit(cache=True)
     def _ss(x, u, P, i):
-        theta, alpha, L, l, eta, v_crit = P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i]
-        a_i, rho_s, d_p, phi, rho_b, g, lam, H, rho_sz, y_ref = P[6, i], P[7, i], P[8, i], P[9, i], P[10, i], P[11, i], P[12, i], P[13, i], P[14, i], P[15, i]
-        cb = planes_cos_mean(x, theta, alpha, L, l)
+        L, l, eta, v_crit = P[2, i], P[3, i], P[4, i], P[5, i]
+        d_p, rho_b, H, rho_sz, y_ref = P[8, i], P[10, i], P[13, i], P[14, i], P[15, i]
+        cb = planes_cos_mean_sc(x, P[COS_T, i], P[COS_A, i], L, l)
         r = splitting_r(u, eta, v_crit)
-        q1l2 = dispersive_coefficient(a_i, rho_s, d_p, phi, rho_b, g, cb) * lam**2
+        q1l2 = P[Q1L2, i] / cb
         b, _db, _capped = dispersive_thickness(u, q1l2, y_ref, H - (rho_sz / rho_b) * d_p)
         return thicknesses(r, b, H, rho_b, rho_sz)[1]
 
     @numba.njit(cache=True)
-    def _deriv(general, y, s, P, i, k):
-        u = abs(y[1])
-        F_drive, F_fr, F_coll, inertia = _force_terms(general, y[0], u, P, i)
-        k[0] = y[1]
-        k[1] = (F_drive - s * (F_fr + F_coll)) / inertia
-        k[2] = F_coll * u
-        k[3] = F_fr * u
+    def _deriv(general, x, v, s, P, i):
+        """``(dv/dt, F_coll u, F_fr u)`` at ``(x, v)`` moving in direction ``s``; ``dx/dt = v``."""
+        u = s * v  # speed along the motion; >= 0 except past a stop inside a trial step
+        F_drive, F_fr, F_coll, inertia = _force_terms(general, x, u, P, i)
+        return (F_drive - s * (F_fr + F_coll)) / inertia, F_coll * u, F_fr * u
+
+    @numba.njit(cache=True)
+    def _deriv_into(general, y, s, P, i, K, row):
+        K[row, 0] = y[1]
+        K[row, 1], K[row, 2], K[row, 3] = _deriv(general, y[0], y[1], s, P, i)
 
     @numba.njit(cache=True)
     def _forces_loop(general, x, v, s, P, out):
-        k = np.empty(4)
-        y = np.empty(4)
         for i in range(x.shape[0]):
-            y[0], y[1] = x[i], v[i]
-            _deriv(general, y, s[i], P, i, k)
-            out[:, i] = k
+            out[0, i] = v[i]
+            out[1, i], out[2, i], out[3, i] = _deriv(general, x[i], v[i], s[i], P, i)
 
     @numba.njit(cache=True)
     def _shear_zone(x, u, cols, P, out):
@@ -183,7 +191,7 @@ if AVAILABLE:  # pragma: no branch
         y = np.zeros(4)
         y[1] = v0
         t, s = 0.0, 1.0
-        stopped, never, handoff, code, reversals = 0, 0, 0, 0, 0
+        stopped, never, handoff, code, reversals, rejected = 0, 0, 0, 0, 0, 0
         vmax, ssmax = abs(v0), 0.0
         if v0 == 0.0:
             F_drive, F_fr, F_coll, _in = _force_terms(general, 0.0, 0.0, P, i)
@@ -192,32 +200,33 @@ if AVAILABLE:  # pragma: no branch
             else:
                 s = 1.0 if F_drive > 0 else -1.0
         K = np.empty((7, 4))
-        ys = np.empty(4)
         y_new = np.empty(4)
         h, aiming, checked3, steps = 1e-2, False, False, 0
+        b1, tol_b, b_aims, h_resume = L - 0.5 * l, 1e-9 * max(L, l), 0, 0.0
         ss_start = _ss(0.0, abs(v0), P, i) if general else 0.0
         py0, pk0, py1, pk1 = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
         ph, have_prev, rising = 0.0, False, True
         if code == 0:
-            _deriv(general, y, s, P, i, K[0])
+            _deriv_into(general, y, s, P, i, K, 0)
         while code == 0:
             if steps >= step_budget:
                 handoff = 1
                 break
             hh = min(h, t_max - t)
-            for st in range(1, 6):
-                for c in range(4):
-                    acc = 0.0
-                    for j in range(st):
-                        acc += _A[st, j] * K[j, c]
-                    ys[c] = y[c] + hh * acc
-                _deriv(general, ys, s, P, i, K[st])
+            for st in range(1, 6):  # stages 2-6; the energies do not feed back, so only x and v
+                ax, av = 0.0, 0.0
+                for j in range(st):
+                    ax += _A[st, j] * K[j, 0]
+                    av += _A[st, j] * K[j, 1]
+                xs, vs = y[0] + hh * ax, y[1] + hh * av
+                K[st, 0] = vs
+                K[st, 1], K[st, 2], K[st, 3] = _deriv(general, xs, vs, s, P, i)
             for c in range(4):
                 acc = 0.0
                 for j in range(6):
                     acc += _B[j] * K[j, c]
                 y_new[c] = y[c] + hh * acc
-            _deriv(general, y_new, s, P, i, K[6])
+            _deriv_into(general, y_new, s, P, i, K, 6)
             err = 0.0
             for c in range(4):
                 e = 0.0
@@ -230,7 +239,25 @@ if AVAILABLE:  # pragma: no branch
                 err = 1e10
             steps += 1
             factor = min(5.0, max(0.2, 0.9 * max(err, 1e-10) ** -0.2))
+            # the path averages have kinks at the phase boundaries: a step that crosses one
+            # is shortened to end on it (whatever its error), so that no step straddles a kink
+            hit = False
+            if b_aims < 4 and err < 1e3:
+                for bk in (b1, b2):
+                    d0, d1 = y[0] - bk, y_new[0] - bk
+                    if d0 * d1 < 0.0 and abs(d0) > tol_b and abs(d1) > tol_b:
+                        sg = 1.0 if d1 > 0.0 else -1.0
+                        th = _first_root(-sg * d0, -sg * K[0, 0], -sg * d1, -sg * K[6, 0], hh)
+                        if b_aims == 0:
+                            h_resume = hh * min(factor, 1.0)
+                        h = hh * max(th, 1e-6) * (1.0 + 1e-9)
+                        hit = True
+                        break
+            if hit:
+                b_aims += 1
+                continue
             if err > 1.0:
+                rejected += 1
                 h = hh * max(factor, 0.2)
                 continue
             sv = s * y_new[1]
@@ -259,10 +286,8 @@ if AVAILABLE:  # pragma: no branch
                         ssmax = max(ssmax, _step_ss_max(py0, pk0, py1, pk1, ph, P, i))
                 rising = ss_end >= ss_start
                 ss_start = ss_end
-                py0[:] = y
-                pk0[:] = K[0]
-                py1[:] = y_new
-                pk1[:] = K[6]
+                for c in range(4):
+                    py0[c], pk0[c], py1[c], pk1[c] = y[c], K[0, c], y_new[c], K[6, c]
                 ph = hh
                 have_prev = True
             x_old = y[0]
@@ -283,9 +308,12 @@ if AVAILABLE:  # pragma: no branch
                     t = t + th * hh
                     code = 3
                     break
-            y[:] = y_new
+            for c in range(4):
+                y[c] = y_new[c]
+                K[0, c] = K[6, c]
             t = t + hh
-            K[0, :] = K[6, :]
+            on_b = b_aims > 0
+            b_aims = 0
             if landed:
                 y[1] = 0.0
                 aiming = False
@@ -298,15 +326,19 @@ if AVAILABLE:  # pragma: no branch
                     reversals += 1
                 s = s_new
                 h = 1e-3
-                _deriv(general, y, s, P, i, K[0])
+                _deriv_into(general, y, s, P, i, K, 0)
                 continue
             if t >= t_max * (1 - 1e-12):
                 code = 4
                 break
             h = hh * factor
+            if on_b:
+                h = max(h, H_RESUME * h_resume)
+                h_resume = 0.0
         res_f[i, 0], res_f[i, 1], res_f[i, 2], res_f[i, 3], res_f[i, 4] = t, y[0], y[1], y[2], y[3]
         res_f[i, 5], res_f[i, 6] = vmax, ssmax
         res_i[i, 0], res_i[i, 1], res_i[i, 2], res_i[i, 3], res_i[i, 4] = stopped, never, reversals, handoff, code
+        res_i[i, 5], res_i[i, 6] = steps, rejected
 
     @numba.njit(cache=True, parallel=True)
     def _members(general, P, rtol, step_budget, res_f, res_i):
@@ -315,23 +347,16 @@ if AVAILABLE:  # pragma: no branch
 
 
 def integrate(model: str, P: np.ndarray, rtol: float, step_budget: int):
-    """Every member of the packed array ``P`` (see :func:`pack_run`) integrated by compiled code.
+    """Every member of the packed array ``P`` (see :func:`pack`) integrated by compiled code.
 
     Returns ``(res_f, res_i)``: per member ``t, x, v, E_coll, E_fr, vmax, s_s,max`` and
     ``stopped, never_stops, reversals, handed_off, message code``.
     """
     n = P.shape[1]
     res_f = np.zeros((n, 7))
-    res_i = np.zeros((n, 5), dtype=np.int64)
+    res_i = np.zeros((n, 7), dtype=np.int64)
     _members(model == "general", P, float(rtol), int(step_budget), res_f, res_i)
     return res_f, res_i
-
-
-def pack_run(p: SI, Mbar) -> np.ndarray:
-    """:func:`pack` plus the rows ``t_max`` and ``v0`` used by :func:`integrate`."""
-    base = pack(p, Mbar)
-    extra = np.vstack([np.broadcast_to(np.asarray(p.t_max, float), base.shape[1:]), np.broadcast_to(np.asarray(p.v0, float), base.shape[1:])])
-    return np.ascontiguousarray(np.vstack([base, extra]))
 
 
 def shear_zone_thickness(x, u, cols, P) -> np.ndarray:

@@ -60,17 +60,29 @@ def planes_shares(x, L, l):
 
 
 @jitable
+def planes_slope_sc(x, sin_theta, sin_alpha, L, l):
+    """``d zbar / dx`` [-] from the sines of the two slopes (eq. 27), see :func:`planes_slope`."""
+    l1, l2 = planes_shares(x, L, l)
+    return (l2 * sin_alpha - l1 * sin_theta) / l
+
+
+@jitable
+def planes_cos_mean_sc(x, cos_theta, cos_alpha, L, l):
+    """Weighted cosine under the block [-] from the cosines of the two slopes (eq. 27)."""
+    l1, l2 = planes_shares(x, L, l)
+    return (l1 * cos_theta + l2 * cos_alpha) / l
+
+
+@jitable
 def planes_slope(x, theta, alpha, L, l):
     """``d zbar / dx`` [-]: minus the weighted sine of the slope under the block (eq. 27)."""
-    l1, l2 = planes_shares(x, L, l)
-    return (l2 * np.sin(alpha) - l1 * np.sin(theta)) / l
+    return planes_slope_sc(x, np.sin(theta), np.sin(alpha), L, l)
 
 
 @jitable
 def planes_cos_mean(x, theta, alpha, L, l):
     """Weighted cosine of the slope under the block [-] (eq. 27)."""
-    l1, l2 = planes_shares(x, L, l)
-    return (l1 * np.cos(theta) + l2 * np.cos(alpha)) / l
+    return planes_cos_mean_sc(x, np.cos(theta), np.cos(alpha), L, l)
 
 
 @dataclass(frozen=True)
