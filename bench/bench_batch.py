@@ -4,11 +4,14 @@
 
 Members: the paper-fig8 case with e ~ U(0.1, 0.9), d_p ~ U(0.02, 0.15) m, phi_b ~ U(12, 24) deg.
 Baseline: `runout.simulate` per member (SciPy solve_ivp with a Python right-hand side,
-LSODA, rtol 1e-10), the single-run engine. Reported: members per second of each (the
-batch solver's compiled path uses both cores through Numba's threads), their ratio, the
-same with two worker processes, the NumPy fallback path, and the peak resident memory of
-an ensemble of K members run in chunks (a separate process, so that nothing else is
-counted).
+LSODA, rtol 1e-10), the single-run engine. Reported: members per second of each, their
+ratio, for the batch solver at its default tolerance (`runout.batch.DEFAULT_RTOL`, whose
+accuracy bench/accuracy_batch.py measures): `run_columns` on the sampled columns (what
+`runout ensemble` calls: validation, integration, summaries; the compiled path uses both
+cores through Numba's threads), `simulate_batch` on a list of `Params` (adds building the
+columns and one dict per member), the same with two worker processes, the NumPy fallback
+path; and the peak resident memory of an ensemble of K members run in chunks (a separate
+process, so that nothing else is counted).  Each batch figure is the best of --repeat runs.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 import runout
-from runout.batch import simulate_batch
+from runout.batch import DEFAULT_RTOL, run_columns, simulate_batch
 from runout.cases import get_case
 
 
@@ -32,6 +35,21 @@ def members(n, seed=0):
     base = get_case("paper-fig8").params()
     rng = np.random.default_rng(seed)
     return [base.replace(e=rng.uniform(0.1, 0.9), d_p=rng.uniform(0.02, 0.15), phi_b=rng.uniform(12, 24)) for _ in range(n)]
+
+
+def columns(n, seed=0):
+    base = get_case("paper-fig8").params()
+    rng = np.random.default_rng(seed)
+    return {**base.values, "e": rng.uniform(0.1, 0.9, n), "d_p": rng.uniform(0.02, 0.15, n), "phi_b": rng.uniform(12, 24, n)}
+
+
+def best_rate(fn, n, repeat):
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return n / best
 
 
 def _batch_job(args):
@@ -58,11 +76,13 @@ def peak_memory(k: int, model: str) -> float:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--members", type=int, default=4000)
+    ap.add_argument("--members", type=int, default=8000)
     ap.add_argument("--baseline-members", type=int, default=30)
+    ap.add_argument("--repeat", type=int, default=3, help="best of this many timed runs of each batch path")
     ap.add_argument("--memory-members", type=int, default=0, help="also measure the peak memory of an ensemble of this size")
     args = ap.parse_args()
     report = {}
+    print(f"batch rtol {DEFAULT_RTOL:g}; {args.members} members; best of {args.repeat}", flush=True)
     for model in ("general", "coulomb", "voellmy"):
         base_m = members(args.baseline_members, seed=1)
         t0 = time.perf_counter()
@@ -70,21 +90,21 @@ def main():
             runout.simulate(m, model)
         base_rate = len(base_m) / (time.perf_counter() - t0)
         ms = members(args.members, seed=2)
-        simulate_batch(ms[:10], model)  # warm-up: load (or compile) the Numba kernels
-        t0 = time.perf_counter()
-        simulate_batch(ms, model)
-        rate = len(ms) / (time.perf_counter() - t0)
+        cols = columns(args.members, seed=2)
+        run_columns(columns(10), model)  # warm-up: load (or compile) the Numba kernels
+        rate_cols = best_rate(lambda: run_columns(cols, model), args.members, args.repeat)
+        rate = best_rate(lambda: simulate_batch(ms, model), args.members, args.repeat)
         half = args.members // 2
         with ProcessPoolExecutor(2) as pool:
             list(pool.map(_batch_job, [(8, 9, model)] * 2))  # start the workers
             t0 = time.perf_counter()
             n_done = sum(pool.map(_batch_job, [(half, 3, model), (args.members - half, 4, model)]))
             rate2 = n_done / (time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        simulate_batch(ms, model, compiled=False)
-        rate_np = len(ms) / (time.perf_counter() - t0)
-        report[model] = {"baseline_members_per_s": base_rate, "batch_members_per_s": rate, "ratio": rate / base_rate, "batch_2_processes_members_per_s": rate2, "ratio_2_processes": rate2 / base_rate, "numpy_path_members_per_s": rate_np}
-        print(f"{model:8s} baseline {base_rate:8.1f}/s   batch {rate:9.0f}/s (x{rate / base_rate:6.0f})   2 processes {rate2:9.0f}/s (x{rate2 / base_rate:6.0f})   NumPy path {rate_np:8.0f}/s", flush=True)
+        rate_np = best_rate(lambda: simulate_batch(ms, model, compiled=False), args.members, 1)
+        report[model] = {"baseline_members_per_s": base_rate, "columns_members_per_s": rate_cols, "ratio": rate_cols / base_rate, "list_members_per_s": rate, "ratio_list": rate / base_rate,
+                         "list_2_processes_members_per_s": rate2, "numpy_path_members_per_s": rate_np}
+        print(f"{model:8s} baseline {base_rate:7.1f}/s   columns {rate_cols:8.0f}/s (x{rate_cols / base_rate:5.0f})   list {rate:8.0f}/s (x{rate / base_rate:5.0f})   "
+              f"2 processes {rate2:8.0f}/s   NumPy path {rate_np:7.0f}/s", flush=True)
     if args.memory_members:
         mib, secs = peak_memory(args.memory_members, "coulomb")
         report["peak_memory"] = {"members": args.memory_members, "model": "coulomb", "peak_rss_MiB": mib, "seconds": secs}

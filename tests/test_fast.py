@@ -55,11 +55,11 @@ def test_compiled_forces_equal_the_numpy_kernels(model):
 def test_compiled_and_numpy_batches_agree():
     members = _members(40, 9)
     for model in ("general", "coulomb"):
-        a = simulate_batch(members, model, compiled=True)
-        b = simulate_batch(members, model, compiled=False)
+        a = simulate_batch(members, model, compiled=True, rtol=1e-8)
+        b = simulate_batch(members, model, compiled=False, rtol=1e-8)
         for x, y in zip(a, b):
-            # the kernels agree to round-off; the adaptive step sequence amplifies that to the
-            # integrator accuracy (both are within a few 1e-6 of the single-run engine)
+            # the kernels agree to round-off; the step sequences differ (the compiled path
+            # steps onto the phase boundaries), so the results agree to the integrator accuracy
             assert x["travel_m"] == pytest.approx(y["travel_m"], rel=1e-5, abs=1e-9)
             assert x["stopped"] == y["stopped"]
 

@@ -17,6 +17,7 @@ singular at rest and needs the single-run engine's ``v_eps`` treatment).
 from __future__ import annotations
 
 from dataclasses import fields
+from operator import itemgetter
 from typing import Sequence
 
 import numpy as np
@@ -25,22 +26,33 @@ from . import fast, physics
 from ._dopri import A as _A, B as _B, E as _E
 from .geometry import TwoPlanes
 from .models import get_model
-from .params import SI, SPECS, Params, ParameterError, to_si
+from .params import SI, SPECS, Params, ParameterError, member_params, to_si, validate_columns
 from .solver import never_stops_on_slope2
 
 _SI_FIELDS = [f.name for f in fields(SI)]
 
 
-def stack_si(params: Sequence[Params]) -> SI:
-    """One :class:`SI` whose fields are arrays over members (each member validated as usual)."""
-    cols = {}
-    for name in SPECS:
-        col = [m.values[name] for m in params]
-        cols[name] = np.array([np.nan if c is None else c for c in col], dtype=float) if SPECS[name].optional else np.array(col, dtype=float)
+def member_columns(params: Sequence[Params]) -> dict[str, np.ndarray]:
+    """The user-unit values of validated parameter sets as float columns (none -> NaN)."""
+    plain = [k for k in SPECS if not SPECS[k].optional]
+    cols = dict(zip(plain, np.array([itemgetter(*plain)(m.values) for m in params], dtype=float).T))
+    for k in SPECS:
+        if SPECS[k].optional:
+            cols[k] = np.array([np.nan if m.values[k] is None else m.values[k] for m in params], dtype=float)
+    return cols
+
+
+def columns_si(cols: dict[str, np.ndarray]) -> SI:
+    """One :class:`SI` with arrays over members from validated columns (:func:`runout.params.validate_columns`)."""
     p = to_si(cols)
     if p.dilated:
         raise ParameterError("the batch solver does not support a dilated shear zone (rho_s_zone < rho_b); use runout.simulate")
     return p
+
+
+def stack_si(params: Sequence[Params]) -> SI:
+    """One :class:`SI` whose fields are arrays over members."""
+    return columns_si(validate_columns(member_columns(params)))
 
 
 def _take(p: SI, idx, shape=None) -> SI:
@@ -108,24 +120,54 @@ def _step_max_shear_zone(p, sel, y0, y1, k0, k1, h, n=9):
     return np.maximum(np.max(ss, axis=0), np.where(interior, peak, -np.inf))
 
 
-def simulate_batch(members: Sequence[Params], model: str = "general", rtol: float = 1e-8, step_budget: int = 1000, max_steps: int = 2_000_000, compiled: bool = True) -> list[dict]:
+# Default relative tolerances, chosen by measurement (bench/accuracy_batch.py): the compiled
+# integrator steps onto the phase boundaries and limits the step where the equation turns
+# stiff, and at 1e-6 its worst measured deviation from the engine is ~2e-5 in travel; the
+# NumPy integrator does neither and needs 1e-8 for the same accuracy.
+DEFAULT_RTOL = 1e-6
+DEFAULT_RTOL_NUMPY = 1e-8
+
+
+def simulate_batch(members: Sequence[Params], model: str = "general", rtol: float | None = None, step_budget: int = 1000, max_steps: int = 2_000_000, compiled: bool = True) -> list[dict]:
     """Run ``model`` on every parameter set of ``members``; return one summary dict per member.
 
     Keys: those of ``runout run --json`` (``travel_m, front_beyond_toe_m, horizontal_m,
     drop_m, reach_angle_deg, vmax_ms, duration_s, stopped, never_stops,
-    energy_residual, reversals, s_s_max_m, Mbar_kg_per_m``) and ``message``.
+    energy_residual, reversals, s_s_max_m, Mbar_kg_per_m``), ``message`` and
+    ``handed_off``.  See :func:`run_columns`, which this wraps, for the arguments.
+    """
+    if len(members) == 0:
+        return []
+    cols = run_columns(member_columns(members), model, rtol, step_budget, max_steps, compiled)
+    keys = list(cols)
+    return [dict(zip(keys, row)) for row in zip(*(cols[k].tolist() for k in keys))]
+
+
+def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int = 1000, max_steps: int = 2_000_000, compiled: bool = True) -> dict[str, np.ndarray]:
+    """Run ``model`` on many parameter sets given as columns; return the summaries as columns.
+
+    ``values`` maps parameter names to arrays over members (or scalars shared by all),
+    in user units as in :data:`runout.params.SPECS`; missing parameters take their defaults.
+    Every member is validated (:func:`runout.params.validate_columns`) before anything runs.
+    Returns one array per summary key (those of :func:`simulate_batch`).
 
     A member that needs more than ``step_budget`` explicit steps (a stiff G-M member,
     where the collisional drag makes the equation stiff) leaves the batch and is finished
-    by the single-run engine (LSODA, which switches to BDF); ``handed_off`` in its summary
-    says so.  ``compiled``: evaluate the forces with the Numba kernels of :mod:`runout.fast`
-    where they apply (same equations, measured faster); ``False`` forces the NumPy kernels.
+    by the single-run engine (LSODA, which switches to BDF); ``handed_off`` says so.
+    ``compiled``: the Numba kernels of :mod:`runout.fast` where they apply (same
+    equations, measured faster); ``False`` forces the NumPy kernels.  ``rtol``: relative
+    tolerance of the integrator, by default :data:`DEFAULT_RTOL` (compiled) or
+    :data:`DEFAULT_RTOL_NUMPY`.
     """
+    if rtol is not None and not (0.0 < rtol < 1e-2):
+        raise ValueError(f"rtol = {rtol!r} is outside the allowed range (0, 1e-2)")
+    cols = values if isinstance(values, _Validated) else _Validated(validate_columns(values))
     mdl = get_model(model)
-    n = len(members)
-    if n == 0:
-        return []
-    p_all = stack_si(members)
+    p_all = columns_si(cols)
+    use_fast = compiled and fast.supported(p_all)
+    if rtol is None:
+        rtol = DEFAULT_RTOL if use_fast else DEFAULT_RTOL_NUMPY
+    n = p_all.theta.shape[0]
     if model == "coulomb":
         Mbar_all = np.zeros(n)
     elif model == "voellmy":
@@ -133,8 +175,8 @@ def simulate_batch(members: Sequence[Params], model: str = "general", rtol: floa
         need47 = np.isnan(p_all.Mbar) & np.isnan(p_all.xi)
         if need47.any():
             idx = np.flatnonzero(need47)
-            gm = simulate_batch([members[i] for i in idx], "general", rtol, step_budget, max_steps, compiled)
-            ssmax = np.array([g["s_s_max_m"] for g in gm])
+            gm = run_columns(_Validated({k: v[idx] for k, v in cols.items()}), "general", rtol, step_budget, max_steps, compiled)
+            ssmax = gm["s_s_max_m"]
             if np.any(ssmax <= 0):
                 raise ValueError("Mbar by eq. 47 needs a G-M run in which a shear zone forms; give Mbar or xi for the members whose G-M mass does not move")
             Mbar_all[idx] = physics.mbar_eq47(p_all.C_coll[idx], ssmax)
@@ -142,25 +184,32 @@ def simulate_batch(members: Sequence[Params], model: str = "general", rtol: floa
         Mbar_all = np.zeros(n)
     path_all = _path(p_all)
 
-    if compiled and fast.supported(p_all):
+    if use_fast:
         rf, ri = fast.integrate(mdl.name, fast.pack(p_all, Mbar_all), rtol, step_budget)
         t, y, vmax, ssmax = rf[:, 0], rf[:, 1:5].T.copy(), rf[:, 5], rf[:, 6]
         stopped, never, reversals, handoff = ri[:, 0] == 1, ri[:, 1] == 1, ri[:, 2], ri[:, 3] == 1
-        message = np.array([fast.MESSAGES[int(c)] for c in ri[:, 4]], dtype=object)
+        message = np.array([fast.MESSAGES[c] for c in range(len(fast.MESSAGES))], dtype=object)[ri[:, 4]]
     else:
         t, y, stopped, never, reversals, vmax, ssmax, message, handoff = _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_steps)
 
     out = _summaries(mdl, p_all, path_all, Mbar_all, t, y, stopped, never, reversals, vmax, ssmax, message)
+    out["handed_off"] = handoff.copy()
     if handoff.any():
         from .solver import simulate
 
         for i in np.flatnonzero(handoff):
-            extra = {"Mbar": float(Mbar_all[i])} if model != "general" else {}
-            member = members[i].replace(Mbar=extra["Mbar"], xi=None) if model == "voellmy" else members[i]
+            member = member_params(cols, i)
+            if model == "voellmy":
+                member = member.replace(Mbar=float(Mbar_all[i]), xi=None)
             res = simulate(member, model)
-            out[i] = {k: res.summary[k] for k in out[i] if k in res.summary}
-            out[i]["handed_off"] = True
+            for k in out:
+                if k in res.summary:
+                    out[k][i] = res.summary[k]
     return out
+
+
+class _Validated(dict):
+    """Columns that have passed :func:`runout.params.validate_columns`."""
 
 
 def _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_steps):
@@ -347,28 +396,23 @@ def _summaries(mdl, p, path, Mbar, t, y, stopped, never, reversals, vmax, ssmax,
     reach = np.degrees(np.arctan2(z_crown - z_front, h_front - h_crown))
     horizontal = path.horizontal(x) - path.horizontal(np.zeros_like(x))
     drop = path.elevation(np.zeros_like(x)) - path.elevation(x)
-    label = mdl.label
-    out = []
-    for i in range(x.size):
-        out.append(
-            {
-                "model": label,
-                "travel_m": float(x[i]),
-                "front_beyond_toe_m": float(front[i] - p.L[i]),
-                "horizontal_m": float(horizontal[i]),
-                "drop_m": float(drop[i]),
-                "reach_angle_deg": float(reach[i]),
-                "vmax_ms": float(vmax[i]),
-                "duration_s": float(t[i]),
-                "stopped": bool(stopped[i]),
-                "never_stops": bool(never[i]),
-                "energy_residual": float(abs(E[i] - E0[i]) / abs(Ep0[i])) if Ep0[i] != 0 else float(abs(E[i] - E0[i])),
-                "reversals": int(reversals[i]),
-                "s_s_max_m": float(ssmax[i]) if mdl.name == "general" else 0.0,
-                "Mbar_kg_per_m": float(Mbar[i]) if mdl.name != "general" else None,
-                "message": message[i],
-                "handed_off": False,
-            }
-        )
-    return out
-
+    with np.errstate(divide="ignore", invalid="ignore"):
+        residual = np.where(Ep0 != 0, np.abs(E - E0) / np.abs(Ep0), np.abs(E - E0))
+    n = x.size
+    return {
+        "model": np.full(n, mdl.label, dtype=object),
+        "travel_m": x.astype(float),
+        "front_beyond_toe_m": front - p.L,
+        "horizontal_m": horizontal,
+        "drop_m": drop,
+        "reach_angle_deg": reach,
+        "vmax_ms": vmax.astype(float),
+        "duration_s": t.astype(float),
+        "stopped": np.asarray(stopped, bool),
+        "never_stops": np.asarray(never, bool),
+        "energy_residual": residual,
+        "reversals": np.asarray(reversals, np.int64),
+        "s_s_max_m": ssmax.astype(float) if mdl.name == "general" else np.zeros(n),
+        "Mbar_kg_per_m": np.asarray(Mbar, float).astype(object) if mdl.name != "general" else np.full(n, None, dtype=object),
+        "message": np.asarray(message, dtype=object),
+    }

@@ -41,10 +41,10 @@ import numpy as np
 from scipy import stats
 from scipy.stats import qmc
 
-from .batch import simulate_batch
+from .batch import run_columns
 from .cases import DEFAULT_CASE, get_case
 from .models import MODELS
-from .params import SPECS, Params, ParameterError
+from .params import SPECS, MemberParameterError, Params, ParameterError, validate_columns
 
 DISTS = {
     "fixed": ("value",),
@@ -243,32 +243,35 @@ def _chunked_uniform(spec: Spec, start: int, stop: int, d: int, stream: int) -> 
     return out
 
 
-def members_for(spec: Spec, unit: np.ndarray) -> tuple[list[Params], dict[str, np.ndarray]]:
-    """Parameter sets from unit-cube points; every member is validated (errors name the member)."""
+def members_for(spec: Spec, unit: np.ndarray, offset: int = 0) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Parameter columns from unit-cube points: ``(every parameter, the sampled ones)``.
+
+    Every member is validated (:func:`runout.params.validate_columns`); an error names the
+    member (``offset`` + its row) and its sampled values.
+    """
     base = get_case(spec.case).params()
     fixed = {d.name: d.args["value"] for d in spec.dists if d.kind == "fixed"}
     base = base.replace(**fixed) if fixed else base
-    cols = {d.name: d.ppf(unit[:, j]) for j, d in enumerate(spec.sampled)}
-    members = []
-    for i in range(unit.shape[0]):
-        try:
-            members.append(base.replace(**{k: float(v[i]) for k, v in cols.items()}))
-        except ParameterError as exc:
-            raise ParameterError(f"ensemble member {i} ({', '.join(f'{k}={v[i]:.6g}' for k, v in cols.items())}): {exc}") from None
-    return members, cols
+    sampled = {d.name: d.ppf(unit[:, j]) for j, d in enumerate(spec.sampled)}
+    try:
+        cols = validate_columns({**base.values, **sampled})
+    except MemberParameterError as exc:
+        i = exc.member
+        raise ParameterError(f"ensemble member {offset + i} ({', '.join(f'{k}={v[i]:.6g}' for k, v in sampled.items())}): {exc.detail}") from None
+    return cols, sampled
 
 
 def run_chunk(spec: Spec, c: int) -> dict[str, np.ndarray]:
     """Chunk ``c`` of the ensemble: its inputs and every model's summary, as columns."""
     start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
-    members, cols = members_for(spec, unit_sample(spec, start, stop))
+    cols, sampled = members_for(spec, unit_sample(spec, start, stop), offset=start)
     table: dict[str, np.ndarray] = {"member": np.arange(start, stop)}
-    table.update(cols)
+    table.update(sampled)
     for model in spec.models:
-        res = simulate_batch(members, model)
+        res = run_columns(cols, model)
         label = MODELS[model].label.replace("-", "").lower()  # gm, cm, vm
         for key in SUMMARY_COLUMNS:
-            table[f"{label}_{key}"] = np.array([r.get(key, False) for r in res])
+            table[f"{label}_{key}"] = np.asarray(res[key])
     return table
 
 
@@ -453,18 +456,18 @@ def sensitivity(spec: Spec, root: FsPath) -> dict:
     else:
         U = morris_s.sample(problem, n, num_levels=4, seed=spec.seed)
     U = np.clip(U, 0.0, 1.0 - 1e-12)
-    members, _ = members_for(spec, U)
-    out = {"method": method, "n_runs": len(members)}
+    cols, _ = members_for(spec, U)
+    out = {"method": method, "n_runs": int(U.shape[0])}
     for model in spec.models:
-        res = simulate_batch(members, model)
+        res = run_columns(cols, model)
         label = MODELS[model].label
-        unfinished = sum(not r["stopped"] for r in res)
+        unfinished = int(np.sum(~res["stopped"]))
         if unfinished:
-            out[label] = {"error": f"{unfinished} of {len(res)} members did not come to rest; indices need every member to stop"}
+            out[label] = {"error": f"{unfinished} of {U.shape[0]} members did not come to rest; indices need every member to stop"}
             continue
         out[label] = {}
         for key in OUTPUTS:
-            Y = np.array([r[key] for r in res])
+            Y = np.asarray(res[key], dtype=float)
             if method == "sobol":
                 Si = sobol_a.analyze(problem, Y, calc_second_order=False, seed=spec.seed)
                 out[label][key] = {nm: {"S1": float(Si["S1"][j]), "S1_conf": float(Si["S1_conf"][j]), "ST": float(Si["ST"][j]), "ST_conf": float(Si["ST_conf"][j])} for j, nm in enumerate(problem["names"])}

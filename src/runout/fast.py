@@ -61,6 +61,7 @@ def pack(p: SI, Mbar) -> np.ndarray:
 
 T_MAX, V0, SIN_T, COS_T, SIN_A, COS_A, Q1L2 = range(len(FIELDS) + 1, len(FIELDS) + 8)
 H_RESUME = 1.0
+STIFF_HRHO = 1.5  # largest h |df/dv| the step size is allowed to reach
 GRID = 400  # speeds of the never-stop check, as runout.solver.NEVER_STOP_GRID
 MESSAGES = {
     0: "",
@@ -227,6 +228,10 @@ if AVAILABLE:  # pragma: no branch
                     acc += _B[j] * K[j, c]
                 y_new[c] = y[c] + hh * acc
             _deriv_into(general, y_new, s, P, i, K, 6)
+            # stiffness (Hairer & Wanner's estimate from the last two stages, both at t + h):
+            # near the stability limit of the explicit pair its error estimate is unreliable
+            dv6 = abs(y_new[1] - vs)
+            h_stiff = STIFF_HRHO * dv6 / abs(K[6, 1] - K[5, 1]) if K[6, 1] != K[5, 1] and dv6 > 0.0 else np.inf
             err = 0.0
             for c in range(4):
                 e = 0.0
@@ -256,6 +261,9 @@ if AVAILABLE:  # pragma: no branch
             if hit:
                 b_aims += 1
                 continue
+            if hh > 2.0 * h_stiff:
+                err = max(err, 1.1)
+                factor = min(factor, h_stiff / hh)
             if err > 1.0:
                 rejected += 1
                 h = hh * max(factor, 0.2)
@@ -331,7 +339,7 @@ if AVAILABLE:  # pragma: no branch
             if t >= t_max * (1 - 1e-12):
                 code = 4
                 break
-            h = hh * factor
+            h = min(hh * factor, max(h_stiff, hh * 0.2))
             if on_b:
                 h = max(h, H_RESUME * h_resume)
                 h_resume = 0.0

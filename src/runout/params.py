@@ -21,6 +21,14 @@ class ParameterError(ValueError):
     """An input parameter is unknown, of the wrong type or out of its allowed range."""
 
 
+class MemberParameterError(ParameterError):
+    """Member ``member`` of a set of parameter columns breaks a rule (``detail`` says which)."""
+
+    def __init__(self, member: int, detail: str):
+        super().__init__(f"member {member}: {detail}")
+        self.member, self.detail = member, detail
+
+
 @dataclass(frozen=True)
 class Spec:
     """Metadata of one parameter.  ``lo``/``hi`` are bounds (``None``: unbounded)."""
@@ -288,6 +296,69 @@ def _cross_check(v: dict[str, float | None]) -> None:
         raise ParameterError("parameters 'Mbar' and 'xi' both given: give one of them (Mbar = rho_b g Omega / xi, eq. 46)")
 
 
+def validate_columns(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """Many parameter sets at once: user-unit values as columns (arrays over members, or
+    scalars shared by all), defaults for what is missing; returns one float array per
+    parameter (``NaN`` = none for the optional ones).
+
+    The rules are those of :class:`Params` (each parameter's range from :data:`SPECS`, then
+    the cross-checks of ``_cross_check``), applied to whole arrays.  The first member that
+    breaks one is reported with :class:`Params`' own message, prefixed by its index.
+    """
+    for name in values:
+        if name not in SPECS:
+            raise ParameterError(f"unknown parameter {name!r}; known parameters: {', '.join(NAMES)}")
+    lengths = {name: np.shape(v)[0] for name, v in values.items() if np.ndim(v) == 1}
+    if any(np.ndim(v) > 1 for v in values.values()):
+        raise ParameterError("parameter columns must be scalars or one-dimensional arrays")
+    if len(set(lengths.values())) > 1:
+        raise ParameterError(f"parameter columns differ in length: {lengths}")
+    n = next(iter(lengths.values())) if lengths else 1
+    cols: dict[str, np.ndarray] = {}
+    for name, spec in SPECS.items():
+        raw = values.get(name, spec.default)
+        if raw is None or (np.ndim(raw) == 1 and np.asarray(raw).dtype == object and any(r is None for r in raw)):
+            if not spec.optional:
+                raise ParameterError(f"parameter {name!r} needs a number in {spec.unit}, allowed range {spec.range_text()}; got none")
+            raw = np.nan if raw is None else [np.nan if r is None else r for r in raw]
+        try:
+            col = np.asarray(raw, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"parameter {name!r} must be a number in {spec.unit} (allowed range {spec.range_text()})") from None
+        cols[name] = np.array(np.broadcast_to(col, (n,)))
+    bad = np.zeros(n, dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for name, spec in SPECS.items():
+            a = cols[name]
+            given = ~np.isnan(a) if spec.optional else np.ones(n, dtype=bool)
+            bad |= given & ~np.isfinite(a)
+            if spec.lo is not None:
+                bad |= given & ((a <= spec.lo) if spec.lo_open else (a < spec.lo))
+            if spec.hi is not None:
+                bad |= given & ((a >= spec.hi) if spec.hi_open else (a > spec.hi))
+        c = cols
+        k = physics.restitution_k(c["e"], c["beta"])
+        dmin = np.where(c["gamma_w"] > 0.0, c["H"] * (1.0 - c["rho_b"] * c["g"] / c["gamma_w"]), -np.inf)
+        bad |= (c["alpha"] <= -c["theta"]) | (c["L"] < 0.5 * c["l"]) | (c["d_p"] >= c["H"]) | (c["nu_s"] >= c["nu_max"]) | (k >= 1.0)
+        bad |= ~((dmin <= c["d_w"]) & (c["d_w"] <= c["H"]))
+        bad |= c["rho_s_zone"] > c["rho_b"]  # NaN (none) compares False
+        bad |= ~np.isnan(c["Mbar"]) & ~np.isnan(c["xi"])
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        member = {name: (None if np.isnan(a[i]) and SPECS[name].optional else float(a[i])) for name, a in cols.items()}
+        try:
+            Params(member)
+        except ParameterError as exc:
+            raise MemberParameterError(i, str(exc)) from None
+        raise RuntimeError(f"internal error: member {i} fails the column checks but passes Params: {member}")
+    return cols
+
+
+def member_params(cols: Mapping[str, np.ndarray], i: int) -> "Params":
+    """Member ``i`` of validated columns as a :class:`Params` (``NaN`` -> none)."""
+    return Params({name: (None if SPECS[name].optional and np.isnan(a[i]) else float(a[i])) for name, a in cols.items()})
+
+
 def params_table(params: Params | None = None) -> list[dict[str, str]]:
     """Rows of the parameter table (name, unit, value, range, meaning)."""
     params = params or Params()
@@ -307,4 +378,4 @@ def params_table(params: Params | None = None) -> list[dict[str, str]]:
     return rows
 
 
-__all__ = ["Params", "ParameterError", "SPECS", "NAMES", "SI", "params_table"]
+__all__ = ["Params", "ParameterError", "SPECS", "NAMES", "SI", "params_table", "validate_columns", "member_params", "MemberParameterError"]
