@@ -33,6 +33,7 @@ def spec_with(**kw):
     [
         ({"nsamples": 3}, "unknown ensemble key 'nsamples'"),
         ({"sampling": "grid"}, "sampling = 'grid'"),
+        ({"rtol": 0.5}, "'rtol' must be a number in (0, 1e-2)"),
         ({"n": 0}, "'n' must be an integer >= 1"),
         ({"models": ["kinematic"]}, "unknown model 'kinematic'"),
         ({"params": {"phi_bb": {"dist": "fixed", "value": 1.0}}}, "unknown parameter 'phi_bb'"),
@@ -48,6 +49,14 @@ def test_bad_specs_are_rejected(change, fragment):
     with pytest.raises(ParameterError) as err:
         spec_with(**change)
     assert fragment in str(err.value)
+
+
+def test_the_tolerance_is_part_of_the_ensembles_name():
+    from runout.batch import DEFAULT_RTOL
+
+    default, tight = spec_with(), spec_with(rtol=1e-9)
+    assert default.rtol == DEFAULT_RTOL and tight.rtol == 1e-9
+    assert default.name != tight.name and spec_with(rtol=DEFAULT_RTOL).name == default.name
 
 
 @pytest.mark.parametrize("sampling", ["mc", "lhs", "sobol"])
@@ -126,6 +135,15 @@ def test_morris_screening_ranks_friction_first_for_coulomb(tmp_path):
     assert out["phi_b"]["mu_star"] > 0 and out["e"]["mu_star"] == pytest.approx(0.0, abs=1e-9)
 
 
+def _chunk_and_thread_count(spec):
+    import numba
+
+    from runout.ensemble import _run_chunk_on_worker
+
+    _run_chunk_on_worker(spec, 0)
+    return numba.get_num_threads()
+
+
 def test_dask_cluster_with_a_killed_worker_loses_no_member(tmp_path):
     from dask.distributed import Client, LocalCluster
 
@@ -155,6 +173,8 @@ def test_dask_cluster_with_a_killed_worker_loses_no_member(tmp_path):
         th.join()
         assert written_at_kill and written_at_kill[0] < spec.n_chunks  # killed mid-run
         assert pids[0] not in client.run(os.getpid).values()  # the killed worker is gone (its nanny started a new one)
+        # on a worker, the compiled loop uses the worker's own threads (1 here), not every core
+        assert client.submit(_chunk_and_thread_count, spec, pure=False).result() == 1
     finally:
         client.close()
         cluster.close()

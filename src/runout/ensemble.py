@@ -9,6 +9,7 @@ a distribution for any parameter::
     sampling = "lhs"          # "mc", "lhs" or "sobol"
     seed = 1
     chunk = 2000              # members per chunk (the unit of work, of output and of resume)
+    rtol = 1e-6               # optional: tolerance of the batch solver (default: its own)
 
     [params.phi_b]
     dist = "normal"           # fixed, uniform, normal, lognormal, triangular
@@ -41,7 +42,8 @@ import numpy as np
 from scipy import stats
 from scipy.stats import qmc
 
-from .batch import run_columns
+from . import fast
+from .batch import DEFAULT_RTOL, DEFAULT_RTOL_NUMPY, run_columns
 from .cases import DEFAULT_CASE, get_case
 from .models import MODELS
 from .params import SPECS, MemberParameterError, Params, ParameterError, validate_columns
@@ -102,6 +104,7 @@ class Spec:
     dists: list[Dist]
     sensitivity: dict | None = None
     raw: dict = field(default_factory=dict)
+    rtol: float = 1e-6  # relative tolerance of the batch solver
 
     @property
     def sampled(self) -> list[Dist]:
@@ -130,7 +133,7 @@ def _range(name: str, base: Params) -> tuple[float, float]:
 
 def parse_spec(data: dict[str, Any]) -> Spec:
     """Validate a spec mapping (from TOML); unknown keys and bad values are errors."""
-    allowed = {"case", "model", "models", "n", "sampling", "seed", "chunk", "params", "sensitivity"}
+    allowed = {"case", "model", "models", "n", "sampling", "seed", "chunk", "params", "sensitivity", "rtol"}
     for key in data:
         if key not in allowed:
             raise ParameterError(f"unknown ensemble key {key!r}; allowed: {', '.join(sorted(allowed))}")
@@ -151,6 +154,11 @@ def parse_spec(data: dict[str, Any]) -> Spec:
         if isinstance(v, bool) or not isinstance(v, int) or v < lo:
             raise ParameterError(f"ensemble {key!r} must be an integer >= {lo}; got {v!r}")
         ints[key] = v
+    # the tolerance actually used is part of the spec (and of its hash), so that a changed
+    # default never mixes chunks computed at two tolerances
+    rtol = data.get("rtol", DEFAULT_RTOL if fast.AVAILABLE else DEFAULT_RTOL_NUMPY)
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (0.0 < rtol < 1e-2):
+        raise ParameterError(f"ensemble 'rtol' must be a number in (0, 1e-2); got {rtol!r}")
     dists = []
     for name, d in (data.get("params") or {}).items():
         if name not in SPECS:
@@ -186,8 +194,8 @@ def parse_spec(data: dict[str, Any]) -> Spec:
         if not isinstance(sens.get("n", 256), int) or sens.get("n", 256) < 2:
             raise ParameterError("[sensitivity] n must be an integer >= 2")
     raw = {"case": case, "models": models, "n": ints["n"], "sampling": sampling, "seed": ints["seed"], "chunk": ints["chunk"],
-           "params": {d.name: {"dist": d.kind, **d.args} for d in dists}, "sensitivity": sens}
-    spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw)
+           "params": {d.name: {"dist": d.kind, **d.args} for d in dists}, "sensitivity": sens, "rtol": float(rtol)}
+    spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol))
     if sens is None and len(spec.sampled) == 0:
         raise ParameterError("the ensemble samples no parameter: give [params.NAME] with a distribution")
     return spec
@@ -268,7 +276,7 @@ def run_chunk(spec: Spec, c: int) -> dict[str, np.ndarray]:
     table: dict[str, np.ndarray] = {"member": np.arange(start, stop)}
     table.update(sampled)
     for model in spec.models:
-        res = run_columns(cols, model)
+        res = run_columns(cols, model, rtol=spec.rtol)
         label = MODELS[model].label.replace("-", "").lower()  # gm, cm, vm
         for key in SUMMARY_COLUMNS:
             table[f"{label}_{key}"] = np.asarray(res[key])
@@ -329,6 +337,22 @@ def run_ensemble(spec: Spec, out="runout-ensemble", workers: int | None = None, 
     return result
 
 
+def _run_chunk_on_worker(spec: Spec, c: int) -> dict[str, np.ndarray]:
+    """:func:`run_chunk` on a Dask worker, its compiled loop on as many threads as the worker
+    has (Numba would otherwise start one thread per core in every worker process)."""
+    if fast.AVAILABLE:
+        from dask.distributed import get_worker
+
+        import numba
+
+        try:
+            n = get_worker().state.nthreads
+        except (ValueError, AttributeError):  # not on a worker, or an older distributed
+            n = numba.config.NUMBA_NUM_THREADS
+        numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
+    return run_chunk(spec, c)
+
+
 def _run_dask(spec, todo, chunks_dir, bar, workers, scheduler):
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -339,7 +363,7 @@ def _run_dask(spec, todo, chunks_dir, bar, workers, scheduler):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
     try:
-        futures = {client.submit(run_chunk, spec, c, retries=5, pure=False): c for c in todo}
+        futures = {client.submit(_run_chunk_on_worker, spec, c, retries=5, pure=False): c for c in todo}
         for fut in as_completed(futures):
             c = futures[fut]
             table = fut.result()
@@ -459,7 +483,7 @@ def sensitivity(spec: Spec, root: FsPath) -> dict:
     cols, _ = members_for(spec, U)
     out = {"method": method, "n_runs": int(U.shape[0])}
     for model in spec.models:
-        res = run_columns(cols, model)
+        res = run_columns(cols, model, rtol=spec.rtol)
         label = MODELS[model].label
         unfinished = int(np.sum(~res["stopped"]))
         if unfinished:
