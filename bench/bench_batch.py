@@ -9,7 +9,7 @@ ratio, for the batch solver at its default tolerance (`runout.batch.DEFAULT_RTOL
 accuracy bench/accuracy_batch.py measures): `run_columns` on the sampled columns (what
 `runout ensemble` calls: validation, integration, summaries; the compiled path uses both
 cores through Numba's threads), `simulate_batch` on a list of `Params` (adds building the
-columns and one dict per member), the same with two worker processes, the NumPy fallback
+columns and one dict per member), the same with two worker processes of one thread each, the NumPy fallback
 path; and the peak resident memory of an ensemble of K members run in chunks (a separate
 process, so that nothing else is counted).  Each batch figure is the best of --repeat runs.
 """
@@ -53,9 +53,18 @@ def best_rate(fn, n, repeat):
 
 
 def _batch_job(args):
+    """One process's share: its members are built first, then only the batch is timed."""
     n, seed, model = args
-    simulate_batch(members(n, seed), model)
-    return n
+    try:
+        import numba
+
+        numba.set_num_threads(1)  # one thread per process: two processes share the two cores
+    except ImportError:
+        pass
+    ms = members(n, seed)
+    t0 = time.perf_counter()
+    simulate_batch(ms, model)
+    return n, time.perf_counter() - t0
 
 
 def peak_memory(k: int, model: str) -> float:
@@ -97,9 +106,8 @@ def main():
         half = args.members // 2
         with ProcessPoolExecutor(2) as pool:
             list(pool.map(_batch_job, [(8, 9, model)] * 2))  # start the workers
-            t0 = time.perf_counter()
-            n_done = sum(pool.map(_batch_job, [(half, 3, model), (args.members - half, 4, model)]))
-            rate2 = n_done / (time.perf_counter() - t0)
+            done = list(pool.map(_batch_job, [(half, 3, model), (args.members - half, 4, model)]))
+            rate2 = sum(n for n, _ in done) / max(dt for _, dt in done)  # the two ran side by side
         rate_np = best_rate(lambda: simulate_batch(ms, model, compiled=False), args.members, 1)
         report[model] = {"baseline_members_per_s": base_rate, "columns_members_per_s": rate_cols, "ratio": rate_cols / base_rate, "list_members_per_s": rate, "ratio_list": rate / base_rate,
                          "list_2_processes_members_per_s": rate2, "numpy_path_members_per_s": rate_np}
