@@ -75,6 +75,24 @@ def test_latin_hypercube_uses_every_stratum_once():
         assert sorted(np.floor(u[:, j] * spec.n).astype(int)) == list(range(spec.n))
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 64, 1000, 4097])
+def test_the_keyed_permutation_is_a_permutation(n):
+    from runout.ensemble import keyed_permutation
+
+    p = keyed_permutation(np.arange(n), n, [3, 2, 0])
+    assert sorted(p.tolist()) == list(range(n))
+    if n >= 1000:  # and it scrambles: neither the identity nor the permutation of another key
+        assert abs(np.corrcoef(np.arange(n), p)[0, 1]) < 0.1
+        assert abs(np.corrcoef(p, keyed_permutation(np.arange(n), n, [3, 2, 1]))[0, 1]) < 0.1
+
+
+def test_latin_hypercube_chunks_cost_nothing_that_grows_with_n():
+    # a permutation of all n strata per chunk would need 8 TB here
+    spec = spec_with(sampling="lhs", n=10**12, chunk=1000)
+    u = unit_sample(spec, 10**12 - 1000, 10**12)
+    assert u.shape == (1000, 2) and np.all((u >= 0) & (u < 1))
+
+
 def test_distributions_are_truncated_to_the_allowed_range():
     spec = spec_with(params={"phi_b": {"dist": "normal", "mean": 2.0, "sd": 10.0}, "e": {"dist": "lognormal", "median": 0.8, "sigma_log": 1.0}})
     _, cols = members_for(spec, unit_sample(spec, 0, spec.n))

@@ -56,6 +56,10 @@ DISTS = {
     "triangular": ("low", "mode", "high"),
 }
 SAMPLINGS = ("mc", "lhs", "sobol")
+# Generation of the sampling and of the batch solver behind a table; part of every spec's
+# hash, so that a resumed ensemble never mixes chunks computed by two generations.
+# 2: keyed (Feistel) Latin-hypercube permutation, batch solver at rtol 1e-6.
+ENSEMBLE_FORMAT = 2
 SUMMARY_COLUMNS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s", "stopped", "never_stops", "energy_residual", "reversals", "s_s_max_m", "handed_off")
 OUTPUTS = ("travel_m", "vmax_ms", "duration_s")
 
@@ -194,7 +198,8 @@ def parse_spec(data: dict[str, Any]) -> Spec:
         if not isinstance(sens.get("n", 256), int) or sens.get("n", 256) < 2:
             raise ParameterError("[sensitivity] n must be an integer >= 2")
     raw = {"case": case, "models": models, "n": ints["n"], "sampling": sampling, "seed": ints["seed"], "chunk": ints["chunk"],
-           "params": {d.name: {"dist": d.kind, **d.args} for d in dists}, "sensitivity": sens, "rtol": float(rtol)}
+           "params": {d.name: {"dist": d.kind, **d.args} for d in dists}, "sensitivity": sens, "rtol": float(rtol),
+           "format": ENSEMBLE_FORMAT}
     spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol))
     if sens is None and len(spec.sampled) == 0:
         raise ParameterError("the ensemble samples no parameter: give [params.NAME] with a distribution")
@@ -231,13 +236,51 @@ def unit_sample(spec: Spec, start: int, stop: int) -> np.ndarray:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return eng.random(m)
-    # Latin hypercube: one stratum of n per member and dimension, strata permuted per dimension
+    # Latin hypercube: one stratum of n per member and dimension, strata permuted per
+    # dimension by a keyed permutation evaluated member by member (memory and time per
+    # chunk do not grow with n)
     jitter = _chunked_uniform(spec, start, stop, d, stream=1)
     out = np.empty((m, d))
+    idx = np.arange(start, stop, dtype=np.int64)
     for j in range(d):
-        perm = np.random.default_rng([spec.seed, 2, j]).permutation(spec.n)[start:stop]
-        out[:, j] = (perm + jitter[:, j]) / spec.n
+        out[:, j] = (keyed_permutation(idx, spec.n, [spec.seed, 2, j]) + jitter[:, j]) / spec.n
     return out
+
+
+_FEISTEL_ROUNDS = 6
+
+
+def _mix64(z: np.ndarray) -> np.ndarray:
+    """The SplitMix64 finaliser (Steele, Lea & Flood 2014): a bijective mixing of uint64 arrays."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+def keyed_permutation(idx: np.ndarray, n: int, key) -> np.ndarray:
+    """``pi(idx)`` for a pseudo-random permutation ``pi`` of ``range(n)`` chosen by ``key``.
+
+    A balanced Feistel network on the smallest even number of bits that holds ``n - 1``
+    (any round function gives a bijection), restricted to ``range(n)`` by cycle walking
+    (Black & Rogaway 2002): values that land at or above ``n`` are permuted again.  The
+    domain is below ``4 n``, so fewer than four passes are needed on average.
+    """
+    bits = max(2, int(n - 1).bit_length())
+    bits += bits % 2
+    half = np.uint64(bits // 2)
+    mask = np.uint64((1 << (bits // 2)) - 1)
+    keys = np.random.default_rng(key).integers(0, 2**63, size=_FEISTEL_ROUNDS, dtype=np.uint64)
+    out = np.asarray(idx, dtype=np.uint64).copy()
+    todo = np.ones(out.shape, dtype=bool)
+    while todo.any():
+        y = out[todo]
+        left, right = y >> half, y & mask
+        for k in keys:
+            left, right = right, left ^ (_mix64(right ^ k) & mask)
+        y = (left << half) | right
+        out[todo] = y
+        todo[todo] = y >= np.uint64(n)
+    return out.astype(np.int64)
 
 
 def _chunked_uniform(spec: Spec, start: int, stop: int, d: int, stream: int) -> np.ndarray:
