@@ -1,6 +1,6 @@
 """Throughput of the batch solver against the single-run engine, in the same process.
 
-    python bench/bench_batch.py [--members N] [--baseline-members M] [--memory-members K]
+    python bench/bench_batch.py [--members N] [--baseline-members M] [--memory-members K [--memory-model M]]
 
 Members: the paper-fig8 case with e ~ U(0.1, 0.9), d_p ~ U(0.02, 0.15) m, phi_b ~ U(12, 24) deg.
 Baseline: `runout.simulate` per member (SciPy solve_ivp with a Python right-hand side,
@@ -68,7 +68,7 @@ def _batch_job(args):
 
 
 def peak_memory(k: int, model: str) -> float:
-    """Peak RSS [MiB] of `runout ensemble` on k members (coulomb is the fastest model)."""
+    """Peak RSS [MiB] and wall time [s] of `runout ensemble` on k members of one model."""
     spec = f"""case = "paper-fig8"\nmodels = ["{model}"]\nn = {k}\nsampling = "mc"\nchunk = 5000\n[params.phi_b]\ndist = "uniform"\nlow = 12.0\nhigh = 24.0\n[params.e]\ndist = "uniform"\nlow = 0.1\nhigh = 0.9\n"""
     with tempfile.TemporaryDirectory() as d:
         path = f"{d}/spec.toml"
@@ -88,6 +88,7 @@ def main():
     ap.add_argument("--members", type=int, default=8000)
     ap.add_argument("--baseline-members", type=int, default=30)
     ap.add_argument("--repeat", type=int, default=3, help="best of this many timed runs of each batch path")
+    ap.add_argument("--memory-model", default="coulomb", choices=["general", "coulomb", "voellmy"])
     ap.add_argument("--memory-members", type=int, default=0, help="also measure the peak memory of an ensemble of this size")
     args = ap.parse_args()
     report = {}
@@ -114,9 +115,9 @@ def main():
         print(f"{model:8s} baseline {base_rate:7.1f}/s   columns {rate_cols:8.0f}/s (x{rate_cols / base_rate:5.0f})   list {rate:8.0f}/s (x{rate / base_rate:5.0f})   "
               f"2 processes {rate2:8.0f}/s   NumPy path {rate_np:7.0f}/s", flush=True)
     if args.memory_members:
-        mib, secs = peak_memory(args.memory_members, "coulomb")
-        report["peak_memory"] = {"members": args.memory_members, "model": "coulomb", "peak_rss_MiB": mib, "seconds": secs}
-        print(f"ensemble of {args.memory_members} C-M members: peak RSS {mib:.0f} MiB, {secs:.0f} s")
+        mib, secs = peak_memory(args.memory_members, args.memory_model)
+        report["peak_memory"] = {"members": args.memory_members, "model": args.memory_model, "peak_rss_MiB": mib, "seconds": secs}
+        print(f"ensemble of {args.memory_members} {args.memory_model} members: peak RSS {mib:.0f} MiB, {secs:.0f} s")
     print(json.dumps(report, indent=2))
 
 
