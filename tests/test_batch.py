@@ -6,6 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from runout import simulate
+from runout import fast
 from runout.batch import simulate_batch
 from runout.cases import get_case
 from runout.params import Params, ParameterError
@@ -85,9 +86,16 @@ def test_dilated_members_are_refused():
 def test_batch_hands_stiff_members_to_the_implicit_engine():
     stiff = Params.from_mapping({"theta": 35.539, "alpha": 20.195, "l": 846.692, "H": 66.525, "Omega": 322467.533, "phi_b": 10.418, "e": 0.982,
                                  "beta": 1.829, "d_p": 0.291, "eta": 0.408, "v_crit": 8.969, "nu_s": 0.665, "L": 2747.303, "d_w": 13.096})
-    b = simulate_batch([stiff, Params()], "general")
+    b = simulate_batch([stiff, Params()], "general", step_budget=1000)
     assert b[0]["handed_off"] and not b[1]["handed_off"]
-    assert b[0]["travel_m"] == pytest.approx(simulate(stiff, "general").summary["travel_m"], rel=1e-9)
+    engine = simulate(stiff, "general").summary
+    assert b[0]["travel_m"] == pytest.approx(engine["travel_m"], rel=1e-9)
+    # with the default budget the compiled path finishes it itself, held to the stable steps
+    if fast.AVAILABLE:
+        own = simulate_batch([stiff], "general")[0]
+        assert not own["handed_off"]
+        assert own["travel_m"] == pytest.approx(engine["travel_m"], rel=1e-4)
+        assert own["duration_s"] == pytest.approx(engine["duration_s"], rel=1e-3)
 
 
 @settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much])

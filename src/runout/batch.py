@@ -126,9 +126,15 @@ def _step_max_shear_zone(p, sel, y0, y1, k0, k1, h, n=9):
 # NumPy integrator does neither and needs 1e-8 for the same accuracy.
 DEFAULT_RTOL = 1e-6
 DEFAULT_RTOL_NUMPY = 1e-8
+# Steps after which a member is handed to the single-run engine.  A compiled step costs
+# about 0.5 us, so even 1e5 steps (a stiff member held to h |da/dv| <= 1.5) cost less than
+# one engine run; the NumPy integrator loops over all members at once, and a few long
+# members would keep that loop turning for all of them.
+DEFAULT_STEP_BUDGET = 100_000
+DEFAULT_STEP_BUDGET_NUMPY = 1000
 
 
-def simulate_batch(members: Sequence[Params], model: str = "general", rtol: float | None = None, step_budget: int = 1000, max_steps: int = 2_000_000, compiled: bool = True) -> list[dict]:
+def simulate_batch(members: Sequence[Params], model: str = "general", rtol: float | None = None, step_budget: int | None = None, max_steps: int = 2_000_000, compiled: bool = True) -> list[dict]:
     """Run ``model`` on every parameter set of ``members``; return one summary dict per member.
 
     Keys: those of ``runout run --json`` (``travel_m, front_beyond_toe_m, horizontal_m,
@@ -143,7 +149,7 @@ def simulate_batch(members: Sequence[Params], model: str = "general", rtol: floa
     return [dict(zip(keys, row)) for row in zip(*(cols[k].tolist() for k in keys))]
 
 
-def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int = 1000, max_steps: int = 2_000_000, compiled: bool = True) -> dict[str, np.ndarray]:
+def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int | None = None, max_steps: int = 2_000_000, compiled: bool = True) -> dict[str, np.ndarray]:
     """Run ``model`` on many parameter sets given as columns; return the summaries as columns.
 
     ``values`` maps parameter names to arrays over members (or scalars shared by all),
@@ -151,9 +157,11 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     Every member is validated (:func:`runout.params.validate_columns`) before anything runs.
     Returns one array per summary key (those of :func:`simulate_batch`).
 
-    A member that needs more than ``step_budget`` explicit steps (a stiff G-M member,
-    where the collisional drag makes the equation stiff) leaves the batch and is finished
-    by the single-run engine (LSODA, which switches to BDF); ``handed_off`` says so.
+    A member that needs more than ``step_budget`` explicit steps (by default
+    :data:`DEFAULT_STEP_BUDGET` compiled, :data:`DEFAULT_STEP_BUDGET_NUMPY` NumPy; a stiff
+    member, where the collisional or turbulent drag relaxes the speed much faster than the
+    motion changes) leaves the batch and is finished by the single-run engine (LSODA,
+    which switches to BDF); ``handed_off`` says so.
     ``compiled``: the Numba kernels of :mod:`runout.fast` where they apply (same
     equations, measured faster); ``False`` forces the NumPy kernels.  ``rtol``: relative
     tolerance of the integrator, by default :data:`DEFAULT_RTOL` (compiled) or
@@ -167,6 +175,8 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     use_fast = compiled and fast.supported(p_all)
     if rtol is None:
         rtol = DEFAULT_RTOL if use_fast else DEFAULT_RTOL_NUMPY
+    if step_budget is None:
+        step_budget = DEFAULT_STEP_BUDGET if use_fast else DEFAULT_STEP_BUDGET_NUMPY
     n = p_all.theta.shape[0]
     if model == "coulomb":
         Mbar_all = np.zeros(n)

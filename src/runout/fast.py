@@ -60,8 +60,9 @@ def pack(p: SI, Mbar) -> np.ndarray:
 
 
 T_MAX, V0, SIN_T, COS_T, SIN_A, COS_A, Q1L2 = range(len(FIELDS) + 1, len(FIELDS) + 8)
-H_RESUME = 1.0
-STIFF_HRHO = 1.5  # largest h |df/dv| the step size is allowed to reach
+# stiffness limit: the next step is held to h |da/dv| <= STIFF_HRHO, and a step beyond twice
+# that (past the real stability limit of Dormand-Prince 5(4), about 3.3) is rejected
+STIFF_HRHO = 1.5
 GRID = 400  # speeds of the never-stop check, as runout.solver.NEVER_STOP_GRID
 MESSAGES = {
     0: "",
@@ -76,7 +77,7 @@ if AVAILABLE:  # pragma: no branch
     @numba.njit(cache=True)
     def _force_terms(general, x, u, P, i):
         """``(F_drive, F_fr, F_coll, inertia)`` of member ``i`` at travel ``x``, speed ``u`` along the motion."""
-        theta, alpha, L, l = P[0, i], P[1, i], P[2, i], P[3, i]
+        L, l = P[2, i], P[3, i]
         rho_b, g, H, gamma_w, d_w, Omega, tan_phi_b, m0 = P[10, i], P[11, i], P[13, i], P[17, i], P[18, i], P[19, i], P[20, i], P[21, i]
         cb = planes_cos_mean_sc(x, P[COS_T, i], P[COS_A, i], L, l)
         F_drive = -m0 * g * planes_slope_sc(x, P[SIN_T, i], P[SIN_A, i], L, l)
@@ -228,8 +229,9 @@ if AVAILABLE:  # pragma: no branch
                     acc += _B[j] * K[j, c]
                 y_new[c] = y[c] + hh * acc
             _deriv_into(general, y_new, s, P, i, K, 6)
-            # stiffness (Hairer & Wanner's estimate from the last two stages, both at t + h):
-            # near the stability limit of the explicit pair its error estimate is unreliable
+            # stiffness: |da/dv| from the last two stages, both at t + h (the estimate with which the
+            # DOPRI5 code of Hairer and Wanner detects stiffness); near the stability limit of the
+            # explicit pair its error estimate is unreliable
             dv6 = abs(y_new[1] - vs)
             h_stiff = STIFF_HRHO * dv6 / abs(K[6, 1] - K[5, 1]) if K[6, 1] != K[5, 1] and dv6 > 0.0 else np.inf
             err = 0.0
@@ -341,7 +343,7 @@ if AVAILABLE:  # pragma: no branch
                 break
             h = min(hh * factor, max(h_stiff, hh * 0.2))
             if on_b:
-                h = max(h, H_RESUME * h_resume)
+                h = max(h, h_resume)  # the size the step had before it was shortened
                 h_resume = 0.0
         res_f[i, 0], res_f[i, 1], res_f[i, 2], res_f[i, 3], res_f[i, 4] = t, y[0], y[1], y[2], y[3]
         res_f[i, 5], res_f[i, 6] = vmax, ssmax
@@ -358,7 +360,7 @@ def integrate(model: str, P: np.ndarray, rtol: float, step_budget: int):
     """Every member of the packed array ``P`` (see :func:`pack`) integrated by compiled code.
 
     Returns ``(res_f, res_i)``: per member ``t, x, v, E_coll, E_fr, vmax, s_s,max`` and
-    ``stopped, never_stops, reversals, handed_off, message code``.
+    ``stopped, never_stops, reversals, handed_off, message code, steps, rejected steps``.
     """
     n = P.shape[1]
     res_f = np.zeros((n, 7))
