@@ -1,6 +1,6 @@
 """Accuracy of the batch solver against the single-run engine, as a function of rtol.
 
-    python bench/accuracy_batch.py [--members N] [--rtol 1e-6,1e-7,1e-8] [--seed S]
+    python bench/accuracy_batch.py [--members N] [--rtol 1e-6,1e-7,1e-8] [--seed S] [--models M,..] [--numpy]
 
 Members are drawn with NumPy (seeded) from three families: the paper-fig8 case with
 e, d_p, phi_b scattered (as in bench_batch.py); "moderate" random sets (slopes 8-70 deg,
@@ -75,6 +75,7 @@ def main():
     ap.add_argument("--rtol", default="1e-6,1e-7,1e-8")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--models", default=",".join(MODELS))
+    ap.add_argument("--numpy", action="store_true", help="measure the NumPy integrator instead of the compiled one")
     args = ap.parse_args()
     rtols = [float(r) for r in args.rtol.split(",")]
     rng = np.random.default_rng(args.seed)
@@ -87,7 +88,7 @@ def main():
             ref = [simulate(Params(m), model, rtol=1e-10).summary for m in members]
             t_ref = time.perf_counter() - t0
             for rtol in rtols:
-                b = run_columns(cols, model, rtol=rtol)
+                b = run_columns(cols, model, rtol=rtol, compiled=not args.numpy)
                 ex = et = 0.0
                 mismatch = 0
                 for i, s in enumerate(ref):

@@ -7,8 +7,12 @@ the engine's own function).  Two paths: by default the compiled per-member integ
 :mod:`runout.fast` (Numba, members spread over the cores, forces assembled from the
 functions of :mod:`runout.physics` and :mod:`runout.geometry`); with ``compiled=False``
 or without Numba, :func:`_integrate_numpy`, which advances all members together with the
-NumPy kernels of :mod:`runout.models`.  The two are tested against each other and both
-against the single-run engine.  Summaries carry the keys of ``runout run --json``.
+NumPy kernels of :mod:`runout.models`.  Both follow the same step rules: a step that
+would cross a phase boundary (a kink of the path averages) is shortened to end on it,
+trial steps past a stop see the forces continued smoothly (``continued=True``), and the
+next step is held to ``h |da/dv| <= 1.5`` where the equation turns stiff.  The two are
+tested against each other and both against the single-run engine.  Summaries carry the
+keys of ``runout run --json``; :func:`run_columns` returns them as columns.
 
 Limits: a dilated shear zone (``rho_s_zone < rho_b``) is refused (its inertia is
 singular at rest and needs the single-run engine's ``v_eps`` treatment).
@@ -73,9 +77,10 @@ def _path(p: SI) -> TwoPlanes:
 
 
 def _rhs(mdl, p, path, Mbar, x, v, s):
-    """``(v, a, F_coll |v|, F_fr |v|)`` over members from the NumPy kernels."""
-    T = mdl.terms(x, v, p, path, {"Mbar": Mbar})
-    u = np.abs(v)
+    """``(v, a, F_coll u, F_fr u)`` over members from the NumPy kernels, ``u = s v`` the speed
+    along the motion (continued smoothly past a stop, see ``general_terms(continued=True)``)."""
+    u = s * v
+    T = mdl.terms(x, u, p, path, {"Mbar": Mbar}, continued=True)
     a = (T.F_drive - s * (T.F_fr + T.F_coll)) / T.inertia
     return np.stack([v, a, T.F_coll * u, T.F_fr * u])
 
@@ -120,12 +125,11 @@ def _step_max_shear_zone(p, sel, y0, y1, k0, k1, h, n=9):
     return np.maximum(np.max(ss, axis=0), np.where(interior, peak, -np.inf))
 
 
-# Default relative tolerances, chosen by measurement (bench/accuracy_batch.py): the compiled
-# integrator steps onto the phase boundaries and limits the step where the equation turns
-# stiff, and at 1e-6 its worst measured deviation from the engine is ~2e-5 in travel; the
-# NumPy integrator does neither and needs 1e-8 for the same accuracy.
+# Default relative tolerance, chosen by measurement (bench/accuracy_batch.py): both
+# integrators step onto the phase boundaries, continue the forces past a stop and limit the
+# step where the equation turns stiff; at 1e-6 the worst measured deviation from the engine
+# is 3.8e-5 in travel and 3.1e-4 in duration (required: 1e-4 and 1e-3).
 DEFAULT_RTOL = 1e-6
-DEFAULT_RTOL_NUMPY = 1e-8
 # Steps after which a member is handed to the single-run engine.  A compiled step costs
 # about 0.5 us, so even 1e5 steps (a stiff member held to h |da/dv| <= 1.5) cost less than
 # one engine run; the NumPy integrator loops over all members at once, and a few long
@@ -164,8 +168,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     which switches to BDF); ``handed_off`` says so.
     ``compiled``: the Numba kernels of :mod:`runout.fast` where they apply (same
     equations, measured faster); ``False`` forces the NumPy kernels.  ``rtol``: relative
-    tolerance of the integrator, by default :data:`DEFAULT_RTOL` (compiled) or
-    :data:`DEFAULT_RTOL_NUMPY`.
+    tolerance of the integrator, by default :data:`DEFAULT_RTOL`.
     """
     if rtol is not None and not (0.0 < rtol < 1e-2):
         raise ValueError(f"rtol = {rtol!r} is outside the allowed range (0, 1e-2)")
@@ -174,7 +177,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     p_all = columns_si(cols)
     use_fast = compiled and fast.supported(p_all)
     if rtol is None:
-        rtol = DEFAULT_RTOL if use_fast else DEFAULT_RTOL_NUMPY
+        rtol = DEFAULT_RTOL
     if step_budget is None:
         step_budget = DEFAULT_STEP_BUDGET if use_fast else DEFAULT_STEP_BUDGET_NUMPY
     n = p_all.theta.shape[0]
@@ -254,6 +257,9 @@ def _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_step
     atol = np.stack([1e-3 * rtol * np.maximum(p_all.L, p_all.l), np.full(n, 1e-3 * rtol * 10.0), 1e-2 * rtol * E_scale, 1e-2 * rtol * E_scale])
     h = np.full(n, 1e-2)
     aiming = np.zeros(n, bool)
+    tol_b_all = 1e-9 * np.maximum(p_all.L, p_all.l)
+    b_aims = np.zeros(n, int)
+    h_resume = np.zeros(n)
     steps = np.zeros(n, int)
     handoff = np.zeros(n, bool)
 
@@ -280,8 +286,31 @@ def _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_step
         with np.errstate(over="ignore", invalid="ignore"):
             err = np.sqrt(np.mean((err_vec / scale) ** 2, axis=0))
         err = np.where(np.isfinite(err), err, 1e10)
-        ok = err <= 1.0
         factor = np.clip(0.9 * np.where(err > 0, err, 1e-10) ** -0.2, 0.2, 5.0)
+        # the rules of runout.fast: a step that crosses a phase boundary is shortened to end
+        # on it; the next step is held to h |da/dv| <= STIFF_HRHO, one beyond twice that rejected
+        ba = b_aims[idx]
+        can_aim = (ba < 4) & (err < 1e3)
+        hit = np.zeros(idx.size, bool)
+        th_b = np.ones(idx.size)
+        for bk in (b1_all[idx], b2_all[idx]):
+            d0, d1 = yi[0] - bk, y_new[0] - bk
+            tol_b = tol_b_all[idx]
+            cross = can_aim & ~hit & (d0 * d1 < 0.0) & (np.abs(d0) > tol_b) & (np.abs(d1) > tol_b)
+            if cross.any():
+                sg = np.where(d1 > 0.0, 1.0, -1.0)
+                th_b = np.where(cross, _root_fraction(-sg * d0, -sg * ks[0][0], -sg * d1, -sg * k7[0], hi), th_b)
+                hit |= cross
+        if hit.any():
+            h_resume[idx] = np.where(hit & (ba == 0), hi * np.minimum(factor, 1.0), h_resume[idx])
+            b_aims[idx] = ba + hit
+        dv6, da6 = np.abs(y_new[1] - yst[1]), np.abs(k7[1] - ks[5][1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h_stiff = np.where((da6 > 0.0) & (dv6 > 0.0), fast.STIFF_HRHO * dv6 / da6, np.inf)
+        too_stiff = ~hit & (hi > 2.0 * h_stiff)
+        err = np.where(too_stiff, np.maximum(err, 1.1), err)
+        factor = np.where(too_stiff, np.minimum(factor, h_stiff / hi), factor)
+        ok = ~hit & (err <= 1.0)
 
         sv_new = si * y_new[1]
         crossed = ok & (sv_new < 0.0)
@@ -299,6 +328,12 @@ def _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_step
             h_next = np.where(retry, new_h, np.where(ok, hi * factor, hi * np.maximum(factor, 0.2)))
         else:
             h_next = np.where(ok, hi * factor, hi * np.maximum(factor, 0.2))
+        h_next = np.where(accept, np.minimum(h_next, np.maximum(h_stiff, 0.2 * hi)), h_next)
+        h_next = np.where(hit, hi * np.maximum(th_b, 1e-6) * (1.0 + 1e-9), h_next)
+        on_b = accept & (b_aims[idx] > 0)
+        if on_b.any():  # back to the size the step had before it was shortened
+            h_next = np.where(on_b, np.maximum(h_next, h_resume[idx]), h_next)
+        b_aims[idx] = np.where(accept, 0, b_aims[idx])
 
         # vmax inside accepted steps (Hermite interpolant of v where the acceleration changes sign)
         a0, a1 = ks[0][1], k7[1]

@@ -43,7 +43,7 @@ from scipy import stats
 from scipy.stats import qmc
 
 from . import fast
-from .batch import DEFAULT_RTOL, DEFAULT_RTOL_NUMPY, run_columns
+from .batch import DEFAULT_RTOL, run_columns
 from .cases import DEFAULT_CASE, get_case
 from .models import MODELS
 from .params import SPECS, MemberParameterError, Params, ParameterError, validate_columns
@@ -160,7 +160,7 @@ def parse_spec(data: dict[str, Any]) -> Spec:
         ints[key] = v
     # the tolerance actually used is part of the spec (and of its hash), so that a changed
     # default never mixes chunks computed at two tolerances
-    rtol = data.get("rtol", DEFAULT_RTOL if fast.AVAILABLE else DEFAULT_RTOL_NUMPY)
+    rtol = data.get("rtol", DEFAULT_RTOL)
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (0.0 < rtol < 1e-2):
         raise ParameterError(f"ensemble 'rtol' must be a number in (0, 1e-2); got {rtol!r}")
     dists = []

@@ -48,12 +48,15 @@ class Terms:
 def shear_zone(x, u, p: SI, path: Path):
     """The G-M's load split and thicknesses at travel ``x`` [m] and speed ``u = |v|`` [m/s] (eqs. 6-10).
 
+    ``u < 0`` (only past a stop inside a trial step of the batch solver, see
+    ``general_terms(continued=True)``) gives the odd continuation of eq. 6, ``r(-u) = -r(u)``.
+
     Returns ``(cbar, r, b, db/du, capped, s_b, s_s)``: weighted cosine [-], splitting [-],
     dispersive thickness [m] and its derivative [s], whether ``b`` is at its bound, block
     and shear-zone thicknesses [m].
     """
     cb = path.cos_mean(x)
-    r = physics.splitting_r(u, p.eta, p.v_crit) if p.split else np.zeros_like(u)
+    r = np.copysign(physics.splitting_r(u, p.eta, p.v_crit), u) if p.split else np.zeros_like(u)
     q1l2 = physics.dispersive_coefficient(p.a_i, p.rho_s, p.d_p, p.phi, p.rho_b, p.g, cb) * p.lam**2
     b_max = p.H - (p.rho_s_zone / p.rho_b) * p.d_p
     b, db_dv, capped = physics.dispersive_thickness(u, q1l2, p.y_ref, b_max)
@@ -61,7 +64,7 @@ def shear_zone(x, u, p: SI, path: Path):
     return cb, r, b, db_dv, capped, s_b, s_s
 
 
-def general_terms(x, v, p: SI, path: Path, extra: dict | None = None) -> Terms:
+def general_terms(x, v, p: SI, path: Path, extra: dict | None = None, continued: bool = False) -> Terms:
     """General Model (G-M) at ``(x, v)``: eqs. 6-10, 15-27, 34-44.
 
     Forces [N]: gravity ``-m0 g dzbar/dx`` (eq. 27 weighting), friction of the block
@@ -72,8 +75,13 @@ def general_terms(x, v, p: SI, path: Path, extra: dict | None = None) -> Terms:
     15-18), ``cbar (dP/ds_b)(ds_b/dv) / v``, which is singular at ``v = 0``.
     Energies [J]: ``Ep = m0 g zbar + cbar (P - P0)`` (elevation from the toe; ``P`` the
     column moment, ``P0`` its value at rest), ``E_gt = K v^2 / 2``.
+
+    ``continued=True`` takes ``v`` as the speed along the motion, ``s v``, and continues the
+    forces smoothly to ``s v < 0`` (the odd continuation of eq. 6): the batch solver's trial
+    steps past a stop use it, so that the kink of ``|v|`` does not spoil their error estimate.
+    Physical states (``s v >= 0``) give the same terms either way.
     """
-    u = np.abs(np.asarray(v, dtype=float))
+    u = np.asarray(v, dtype=float) if continued else np.abs(np.asarray(v, dtype=float))
     x = np.asarray(x, dtype=float)
     cb, r, b, db_dv, capped, s_b, s_s = shear_zone(x, u, p, path)
     if p.s_s_frozen is not None:
@@ -103,11 +111,12 @@ def general_terms(x, v, p: SI, path: Path, extra: dict | None = None) -> Terms:
     return Terms(inertia, F_drive, F_fr, F_coll, Ep, 0.5 * p.K * u * u, s_b, s_s, r, capped)
 
 
-def voellmy_terms(x, v, p: SI, path: Path, extra: dict | None = None) -> Terms:
+def voellmy_terms(x, v, p: SI, path: Path, extra: dict | None = None, continued: bool = False) -> Terms:
     """Voellmy (V-M) and Coulomb (C-M, ``Mbar = 0``) models, eq. 45.
 
     ``m a = W sin(zeta) - (W cos(zeta) - U) tan(phi_b) - Mbar v^2`` with ``U = p_w Omega``
     (eq. 40, 43), slopes weighted by eq. 27.  Forces [N], ``Mbar`` [kg/m] from ``extra``.
+    The terms are even in ``v``, so ``continued`` (see :func:`general_terms`) changes nothing.
     """
     u = np.abs(np.asarray(v, dtype=float))
     x = np.asarray(x, dtype=float)
