@@ -203,3 +203,18 @@ def test_dask_cluster_with_a_killed_worker_loses_no_member(tmp_path):
 def test_example_spec_loads():
     spec = load_spec("examples/ensemble_fig8.toml")
     assert spec.n == 4000 and [d.name for d in spec.sampled] == ["e", "d_p", "phi_b"]
+
+
+def test_progress_shows_rate_and_time_left_and_says_when_nothing_is_left():
+    import io
+
+    from runout.ensemble import Progress
+
+    out = io.StringIO()
+    bar = Progress(100, done=0, stream=out)
+    time.sleep(0.01)
+    bar.update(40)
+    assert "40/100 members" in out.getvalue() and "/s" in out.getvalue() and "s left" in out.getvalue()
+    out = io.StringIO()
+    Progress(100, done=100, stream=out).update(0)
+    assert "100/100 members, all already computed" in out.getvalue()

@@ -230,7 +230,7 @@ def cmd_ensemble(args):
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be at least 1; got {args.workers}")
     spec = load_spec(args.spec)
-    print(f"runout: ensemble {spec.name}: {spec.n} members x {len(spec.models)} model(s), {spec.n_chunks} chunks -> {args.out}/{spec.name}", file=sys.stderr)
+    print(f"runout: ensemble {spec.name}: {spec.n} members x {len(spec.models)} model(s), {spec.n_chunks} chunks, batch rtol {spec.rtol:g} -> {args.out}/{spec.name}", file=sys.stderr)
     result = run_ensemble(spec, args.out, workers=args.workers, scheduler=args.scheduler, csv=args.csv)
     print(json.dumps(result, indent=2, default=float))
     return 0

@@ -339,7 +339,11 @@ class Progress:
         rate = (self.done - self.start_done) / el if el > 0 else 0.0
         left = (self.total - self.done) / rate if rate > 0 else float("inf")
         bar = "#" * int(30 * self.done / self.total)
-        print(f"\r[{bar:30s}] {self.done}/{self.total} members, {rate:,.0f}/s, {left:,.0f} s left", end="", file=self.stream, flush=True)
+        if self.done == self.start_done:  # nothing run yet (or nothing left on a resume)
+            tail = "all already computed" if self.done >= self.total else "starting"
+        else:
+            tail = f"{rate:,.0f}/s, {left:,.0f} s left"
+        print(f"\r[{bar:30s}] {self.done}/{self.total} members, {tail}", end="", file=self.stream, flush=True)
         if self.done >= self.total:
             print(file=self.stream)
 
