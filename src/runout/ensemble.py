@@ -108,7 +108,7 @@ class Spec:
     dists: list[Dist]
     sensitivity: dict | None = None
     raw: dict = field(default_factory=dict)
-    rtol: float = 1e-6  # relative tolerance of the batch solver
+    rtol: float = DEFAULT_RTOL  # relative tolerance of the batch solver
 
     @property
     def sampled(self) -> list[Dist]:

@@ -338,7 +338,7 @@ def validate_columns(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
                 bad |= given & ((a >= spec.hi) if spec.hi_open else (a > spec.hi))
         c = cols
         k = physics.restitution_k(c["e"], c["beta"])
-        dmin = np.where(c["gamma_w"] > 0.0, c["H"] * (1.0 - c["rho_b"] * c["g"] / c["gamma_w"]), -np.inf)
+        dmin = physics.d_w_min(c["H"], c["rho_b"], c["g"], c["gamma_w"])
         bad |= (c["alpha"] <= -c["theta"]) | (c["L"] < 0.5 * c["l"]) | (c["d_p"] >= c["H"]) | (c["nu_s"] >= c["nu_max"]) | (k >= 1.0)
         bad |= ~((dmin <= c["d_w"]) & (c["d_w"] <= c["H"]))
         bad |= c["rho_s_zone"] > c["rho_b"]  # NaN (none) compares False

@@ -203,10 +203,14 @@ def pore_pressure(gamma_w, H, d_w, cos_zeta):
 
 
 def d_w_min(H, rho_b, g, gamma_w):
-    """Lowest admissible ``d_w`` [m], eq. 41: ``H (1 - gamma_s/gamma_w)``, zero effective stress."""
-    if gamma_w <= 0.0:
-        return -np.inf
-    return H * (1.0 - rho_b * g / gamma_w)
+    """Lowest admissible ``d_w`` [m], eq. 41: ``H (1 - gamma_s/gamma_w)``, zero effective stress.
+
+    ``-inf`` without pore fluid (``gamma_w = 0``).  Floats or arrays over members.
+    """
+    gamma_w = np.asarray(gamma_w, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        out = np.where(gamma_w > 0.0, H * (1.0 - rho_b * g / gamma_w), -np.inf)
+    return out if np.ndim(out) else float(out)
 
 
 @jitable
