@@ -16,7 +16,7 @@ from strategies import random_params, wide_params
 MODELS = ("general", "coulomb", "voellmy")
 
 
-def assert_members_agree(members, model, compiled=True, energy_tol=1e-4):
+def assert_members_agree(members, model, compiled=True):
     batch = simulate_batch(members, model, compiled=compiled)
     for m, b in zip(members, batch):
         s = simulate(m, model, rtol=1e-10).summary
@@ -25,7 +25,7 @@ def assert_members_agree(members, model, compiled=True, energy_tol=1e-4):
             assert b["travel_m"] == pytest.approx(s["travel_m"], rel=1e-4, abs=1e-6)
             assert b["duration_s"] == pytest.approx(s["duration_s"], rel=1e-3, abs=1e-6)
             assert b["reversals"] == s["reversals"]
-        assert b["energy_residual"] < energy_tol
+        assert b["energy_residual"] < 1e-4
     return batch
 
 
@@ -110,6 +110,4 @@ def test_random_members_across_the_whole_allowed_ranges(values, model, log_mbar,
         except ParameterError:  # a cross-parameter rule (e.g. k >= 1): not a member
             continue
     if members:
-        # across the whole ranges a member can stop and restart a hundred times (measured
-        # worst energy residual 1.9e-4 of Ep(0) at the default rtol, 99% of members < 2e-5)
-        assert_members_agree(members, model, compiled, energy_tol=1e-3)
+        assert_members_agree(members, model, compiled)

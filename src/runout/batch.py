@@ -255,6 +255,7 @@ def _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_step
         s = np.where(rest & ~holds, np.sign(T0.F_drive), s)
     E_scale = np.maximum(p_all.m0 * p_all.g * np.maximum(p_all.L * np.sin(p_all.theta), p_all.H), 1.0)
     atol = np.stack([1e-3 * rtol * np.maximum(p_all.L, p_all.l), np.full(n, 1e-3 * rtol * 10.0), 1e-2 * rtol * E_scale, 1e-2 * rtol * E_scale])
+    rt = np.full(n, float(rtol))  # per member: tightened after its first restart (fast.RESTART_TIGHTEN)
     h = np.full(n, 1e-2)
     aiming = np.zeros(n, bool)
     tol_b_all = 1e-9 * np.maximum(p_all.L, p_all.l)
@@ -282,7 +283,7 @@ def _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_step
         k7 = _rhs(mdl, p, path, Mbar, y_new[0], y_new[1], si)
         ks.append(k7)
         err_vec = hi * sum(e * kk for e, kk in zip(_E, ks))
-        scale = atol[:, idx] + rtol * np.maximum(np.abs(yi), np.abs(y_new))
+        scale = atol[:, idx] + rt[idx] * np.maximum(np.abs(yi), np.abs(y_new))
         with np.errstate(over="ignore", invalid="ignore"):
             err = np.sqrt(np.mean((err_vec / scale) ** 2, axis=0))
         err = np.where(np.isfinite(err), err, 1e10)
@@ -372,6 +373,9 @@ def _integrate_numpy(mdl, p_all, path_all, Mbar_all, rtol, step_budget, max_step
             gm = idx[move_i]
             reversals[gm] += (s_new != s[gm]).astype(int)
             s[gm] = s_new
+            first = gm[rt[gm] == rtol]
+            rt[first] = rtol * fast.RESTART_TIGHTEN
+            atol[:, first] *= fast.RESTART_TIGHTEN
             si = s[idx]
             h_next[li] = 1e-3
             # restart derivative for the moving ones

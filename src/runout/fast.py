@@ -63,6 +63,11 @@ T_MAX, V0, SIN_T, COS_T, SIN_A, COS_A, Q1L2 = range(len(FIELDS) + 1, len(FIELDS)
 # stiffness limit: the next step is held to h |da/dv| <= STIFF_HRHO, and a step beyond twice
 # that (past the real stability limit of Dormand-Prince 5(4), about 3.3) is rejected
 STIFF_HRHO = 1.5
+# A member that comes to rest and moves again (slide-back, or a restart down-path) passes
+# the error of each stop on to the next; after its first restart it is integrated at this
+# fraction of rtol (measured: without it, members that stop a hundred times close their
+# energy budget only to ~2e-4 at rtol 1e-6).
+RESTART_TIGHTEN = 0.1
 GRID = 400  # speeds of the never-stop check, as runout.solver.NEVER_STOP_GRID
 MESSAGES = {
     0: "",
@@ -190,6 +195,7 @@ if AVAILABLE:  # pragma: no branch
         e_scale = max(m0 * g * max(L * np.sin(theta), H), 1.0)
         atol[2] = 1e-2 * rtol * e_scale
         atol[3] = atol[2]
+        rt = rtol
         y = np.zeros(4)
         y[1] = v0
         t, s = 0.0, 1.0
@@ -239,7 +245,7 @@ if AVAILABLE:  # pragma: no branch
                 e = 0.0
                 for j in range(7):
                     e += _E[j] * K[j, c]
-                sc = atol[c] + rtol * max(abs(y[c]), abs(y_new[c]))
+                sc = atol[c] + rt * max(abs(y[c]), abs(y_new[c]))
                 err += (hh * e / sc) ** 2
             err = np.sqrt(err / 4.0)
             if not np.isfinite(err):
@@ -336,6 +342,10 @@ if AVAILABLE:  # pragma: no branch
                     reversals += 1
                 s = s_new
                 h = 1e-3
+                if rt == rtol:  # the motion restarts from rest: from here on, RESTART_TIGHTEN x rtol
+                    rt = rtol * RESTART_TIGHTEN
+                    for c in range(4):
+                        atol[c] *= RESTART_TIGHTEN
                 _deriv_into(general, y, s, P, i, K, 0)
                 continue
             if t >= t_max * (1 - 1e-12):
