@@ -111,3 +111,14 @@ def test_random_members_across_the_whole_allowed_ranges(values, model, log_mbar,
             continue
     if members:
         assert_members_agree(members, model, compiled)
+
+
+@pytest.mark.parametrize("model", ["coulomb", "general"])
+def test_a_member_that_stops_and_restarts_eighty_times_keeps_its_energy_budget(model):
+    """Errors pass from stop to stop; after its first restart a member is integrated at a
+    tenth of rtol (without that: residual 1.5e-4 of Ep(0) here at the default rtol)."""
+    m = Params.from_mapping({"theta": 7.5, "alpha": 87.958, "l": 1.0, "L": 9.1667, "H": 1.0, "Omega": 1.0, "phi_b": 0.5, "e": 0.0, "beta": 0.0,
+                             "d_p": 0.0001, "eta": 0.3333, "v_crit": 0.0, "nu_max": 0.5, "nu_s": 0.0641, "rho_b": 1000.0, "rho_s": 1000.0, "a_i": 1.0,
+                             "phi": 1.0, "omega": 6.0833, "y_ref": 1.0, "gamma_w": 4324.357, "d_w": 0.3618, "t_max": 300.0, "Mbar": 1.0})
+    b = assert_members_agree([m], model)[0]
+    assert b["reversals"] >= 50 and not b["handed_off"]
