@@ -10,7 +10,8 @@ or without Numba, :func:`_integrate_numpy`, which advances all members together 
 NumPy kernels of :mod:`runout.models`.  Both follow the same step rules: a step that
 would cross a phase boundary (a kink of the path averages) is shortened to end on it,
 trial steps past a stop see the forces continued smoothly (``continued=True``), and the
-next step is held to ``h |da/dv| <= 1.5`` where the equation turns stiff.  The two are
+next step is held to ``h |da/dv| <= 1.5`` where the equation turns stiff, and a member
+is integrated at ``rtol / 10`` after its first restart from rest.  The two are
 tested against each other and both against the single-run engine.  Summaries carry the
 keys of ``runout run --json``; :func:`run_columns` returns them as columns.
 
@@ -126,9 +127,10 @@ def _step_max_shear_zone(p, sel, y0, y1, k0, k1, h, n=9):
 
 
 # Default relative tolerance, chosen by measurement (bench/accuracy_batch.py): both
-# integrators step onto the phase boundaries, continue the forces past a stop and limit the
-# step where the equation turns stiff; at 1e-6 the worst measured deviation from the engine
-# is 3.8e-5 in travel and 3.1e-4 in duration (required: 1e-4 and 1e-3).
+# integrators step onto the phase boundaries, continue the forces past a stop, limit the
+# step where the equation turns stiff and tighten rtol after a restart; at 1e-6 the worst
+# measured deviation from the engine is 3.8e-5 in travel and 3.2e-5 in duration
+# (required: 1e-4 and 1e-3).
 DEFAULT_RTOL = 1e-6
 # Steps after which a member is handed to the single-run engine.  A compiled step costs
 # about 0.5 us, so even 1e5 steps (a stiff member held to h |da/dv| <= 1.5) cost less than
