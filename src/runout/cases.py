@@ -1,11 +1,18 @@
-"""Built-in named cases, each number with its origin, and TOML case files.
+"""Built-in named cases, each number with its origin, scenarios (a path and the materials), TOML case files.
 
-A TOML file names a base case (optional, default ``paper-fig8``) and overrides any
-parameter at the top level; an unknown key is an error::
+A TOML file names a base case (optional, default ``paper-fig8``), overrides any material,
+block or run parameter at the top level and the path in a ``[path]`` table; an unknown
+key is an error::
 
     case = "paper-fig8"
     phi_b = 20.0
     d_w = 25.0
+
+    [path]
+    kind = "planes"     # the paper's two planes (Fig. 1)
+    theta = 30.0        # deg
+    alpha = 5.0         # deg
+    L = 1200.0          # m
 """
 
 from __future__ import annotations
@@ -16,7 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any, Mapping
 
-from .params import Params, ParameterError
+from .geometry import Profile, planes
+from .params import PLANES_SPECS, Params, ParameterError, check_planes
 
 PAPER = "paper (shared/paper.txt)"
 NOTES = "MODEL_NOTES section 5 default"
@@ -24,14 +32,86 @@ OURS = "our choice (README, modelling choices)"
 
 
 @dataclass(frozen=True)
+class Planes:
+    """A path of the paper's two planes (Fig. 1) in user units: ``theta``, ``alpha`` [deg], ``L`` [m]."""
+
+    theta: float = PLANES_SPECS["theta"].default
+    alpha: float = PLANES_SPECS["alpha"].default
+    L: float = PLANES_SPECS["L"].default
+    kind = "planes"
+
+    def values(self) -> dict[str, float]:
+        return {"theta": self.theta, "alpha": self.alpha, "L": self.L}
+
+    def profile(self, l: float) -> Profile:
+        """The two planes as a :class:`runout.geometry.Profile` (angles converted here, once)."""
+        return planes(math.radians(self.theta), math.radians(self.alpha), self.L, l)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """What one run needs: a path and the material, block and run parameters.
+
+    For a two-plane path, ``theta``, ``alpha`` and ``L`` act like parameters: :meth:`replace`
+    and :attr:`values` take and give them with the others.
+    """
+
+    path: Planes
+    params: Params
+
+    def __post_init__(self):
+        if isinstance(self.path, Planes):
+            v = check_planes(self.path.values(), self.params.l)
+            object.__setattr__(self, "path", Planes(**v))
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any] | None = None, base: "Scenario | None" = None) -> "Scenario":
+        """``base`` (default: the default path and parameters) with flat overrides ``values``."""
+        base = base or cls(Planes(), Params())
+        return base.replace(**dict(values or {}))
+
+    def replace(self, **changes: Any) -> "Scenario":
+        path_changes = {k: v for k, v in changes.items() if k in PLANES_SPECS}
+        path = self.path
+        if path_changes:
+            if not isinstance(path, Planes):
+                raise ParameterError(f"parameters {', '.join(map(repr, path_changes))} belong to a two-plane path; this case runs on another path")
+            path = Planes(**check_planes({**path.values(), **path_changes}, 0.0))
+        mat = {k: v for k, v in changes.items() if k not in PLANES_SPECS}
+        return Scenario(path, self.params.replace(**mat) if mat else self.params)
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """Flat user values: the path's parameters (two planes) and the materials."""
+        return {**(self.path.values() if isinstance(self.path, Planes) else {}), **self.params.values}
+
+    def profile(self) -> Profile:
+        return self.path.profile(self.params.l)
+
+    def si(self):
+        return self.params.si()
+
+    def derived(self):
+        return self.params.derived()
+
+    def __getattr__(self, name: str):
+        if name in ("path", "params"):
+            raise AttributeError(name)
+        values = self.values
+        if name in values:
+            return values[name]
+        raise AttributeError(name)
+
+
+@dataclass(frozen=True)
 class Case:
     name: str
     description: str
-    values: dict[str, tuple[Any, str]]  # name -> (value, origin)
+    values: dict[str, tuple[Any, str]]  # name -> (value, origin); the two planes' theta, alpha, L among them
     observed: dict[str, tuple[float, str]] = field(default_factory=dict)
 
-    def params(self) -> Params:
-        return Params.from_mapping({k: v for k, (v, _) in self.values.items()})
+    def scenario(self) -> Scenario:
+        return Scenario.from_values({k: v for k, (v, _) in self.values.items()})
 
 
 _FIG8 = {
@@ -155,8 +235,8 @@ def get_case(name: str) -> Case:
         raise ParameterError(f"unknown case {name!r}; built-in cases: {', '.join(CASES)}") from None
 
 
-def load_toml(path: str | FsPath) -> Params:
-    """Parameters from a TOML file: optional ``case = NAME`` plus parameter overrides."""
+def load_toml(path: str | FsPath) -> Scenario:
+    """A scenario from a TOML file: optional ``case = NAME``, parameter overrides, ``[path]``."""
     path = FsPath(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -167,22 +247,41 @@ def load_toml(path: str | FsPath) -> Params:
     base_name = data.pop("case", DEFAULT_CASE)
     if not isinstance(base_name, str):
         raise ParameterError(f"'case' in {str(path)!r} must be a case name string; built-in cases: {', '.join(CASES)}")
-    return Params.from_mapping(data, base=get_case(base_name).params())
+    base = get_case(base_name).scenario()
+    path_table = data.pop("path", None)
+    for k in data:
+        if k in PLANES_SPECS:
+            raise ParameterError(f"{str(path)!r}: {k!r} is a parameter of the path: give it in the [path] table (kind = \"planes\")")
+    overrides = dict(data)
+    if path_table is not None:
+        if not isinstance(path_table, dict):
+            raise ParameterError(f"{str(path)!r}: 'path' must be a table, [path]")
+        kind = path_table.get("kind", "planes")
+        if kind != "planes":
+            raise ParameterError(f"{str(path)!r}: [path] kind = {kind!r}; the known kinds: 'planes'")
+        extra = set(path_table) - {"kind", *PLANES_SPECS}
+        if extra:
+            raise ParameterError(f"{str(path)!r}: unknown key(s) in [path]: {', '.join(sorted(extra))}; a 'planes' path takes theta, alpha, L")
+        overrides.update({k: v for k, v in path_table.items() if k != "kind"})
+    return base.replace(**overrides)
 
 
-def resolve_params(case_or_params: Any = DEFAULT_CASE, overrides: Mapping[str, Any] | None = None) -> Params:
-    """A :class:`Params` from a case name, a TOML path, a :class:`Params` or a mapping, plus overrides."""
-    if isinstance(case_or_params, Params):
-        base = case_or_params
-    elif isinstance(case_or_params, str):
-        if case_or_params.endswith(".toml"):
-            base = load_toml(case_or_params)
+def resolve(case_or_scenario: Any = DEFAULT_CASE, overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """A :class:`Scenario` from a case name, a TOML path, a Scenario, a :class:`Params` (on
+    the default two planes) or a flat mapping, plus flat overrides."""
+    if isinstance(case_or_scenario, Scenario):
+        base = case_or_scenario
+    elif isinstance(case_or_scenario, Params):
+        base = Scenario(Planes(), case_or_scenario)
+    elif isinstance(case_or_scenario, str):
+        if case_or_scenario.endswith(".toml"):
+            base = load_toml(case_or_scenario)
         else:
-            base = get_case(case_or_params).params()
-    elif isinstance(case_or_params, Mapping):
-        base = Params.from_mapping(case_or_params)
-    elif case_or_params is None:
-        base = get_case(DEFAULT_CASE).params()
+            base = get_case(case_or_scenario).scenario()
+    elif isinstance(case_or_scenario, Mapping):
+        base = Scenario.from_values(case_or_scenario)
+    elif case_or_scenario is None:
+        base = get_case(DEFAULT_CASE).scenario()
     else:
-        raise ParameterError(f"expected a case name, a .toml path, Params or a mapping; got {type(case_or_params).__name__}")
+        raise ParameterError(f"expected a case name, a .toml path, a Scenario, Params or a mapping; got {type(case_or_scenario).__name__}")
     return base.replace(**dict(overrides)) if overrides else base

@@ -1,152 +1,209 @@
-"""The sliding path: position of the centroid along the path -> what the models need.
+"""The sliding path as data: a :class:`Profile`, a polyline parametrised by arc length.
 
-The models see the path only through :class:`Path`: for a centroid position ``x`` [m]
-(travel along the path from the start) they ask for the mean elevation of the base under
-the block, its derivative (the weighted slope sine), the weighted cosine and its
-derivative, the horizontal position and the share of the block on each plane.  For a
-block of length ``l`` draped over the path, these are averages over ``[x - l/2, x + l/2]``,
-so the paper's phase weighting (eq. 27: weights ``l1/l`` and ``l2/l``) is exact and every
-quantity is continuous across the phase boundaries.  A terrain profile can replace
-:class:`TwoPlanes` by implementing the same methods.
+Everything a rheology needs from the path is an average over the draped block: for a
+block of length ``l`` whose centroid is at path coordinate ``x`` (arc length [m]), its base
+covers ``[x - l/2, x + l/2]`` and
+
+* ``zbar(x)``: mean elevation of the base [m] (potential energy, eq. 13-27);
+* ``dzbar/dx = (z(front) - z(rear)) / l`` [-]: minus the weighted sine of the slope
+  (the driving force; eq. 27 weights each plane by the share of the block on it);
+* ``cbar(x) = (h(front) - h(rear)) / l`` [-]: the weighted cosine (``int cos ds = dh``);
+* ``dcbar/dx = (cos(front) - cos(rear)) / l`` [1/m];
+* ``hbar(x)``: mean horizontal position of the base [m].
+
+A :class:`Profile` stores the vertices (arc length ``s``, horizontal ``h``, elevation
+``z``), the slope of every segment and the cumulative integrals ``int z ds`` and
+``int h ds`` at the vertices, so each average is an exact difference between the block's
+front and rear, evaluated segment by segment so that no large numbers cancel.  The first
+and last segments continue without end (the paper's slope 1 extends up-path, slope 2
+down-path).  The averages are continuous in ``x``; their derivatives have kinks where the
+front or the rear crosses an interior vertex, at the centroid positions
+:meth:`Profile.boundaries`, on which the integrators land.
+
+The paper's two planes (Fig. 1) are one way to make a profile: :func:`planes`.  The same
+evaluation, :func:`block_average`, serves the single-run engine (NumPy arrays) and the
+compiled batch (scalars under Numba), through :func:`runout._jit.jitable`.  The lumped
+mass sees only the profile: turns of the path in plan view are not modelled.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ._jit import jitable
 
-
-class Path(Protocol):
-    """What a model needs from the path.  All lengths in m, angles in rad."""
-
-    l: float
-
-    def elevation(self, x):
-        """Mean elevation of the base under the block [m] (``zbar``)."""
-
-    def slope(self, x):
-        """``d zbar / dx`` [-]: minus the weighted sine of the slope (eq. 27)."""
-
-    def cos_mean(self, x):
-        """Weighted cosine of the slope under the block [-] (eq. 27)."""
-
-    def dcos_mean(self, x):
-        """``d cos_mean / dx`` [1/m]."""
-
-    def horizontal(self, x):
-        """Mean horizontal position of the base under the block [m]."""
-
-    def phase(self, x):
-        """Phase 1, 2 or 3 (on slope 1, straddling the toe, on slope 2)."""
-
-    def point(self, u):
-        """Horizontal position and elevation [m] of the path at path coordinate ``u``."""
-
-    def boundaries(self):
-        """Centroid positions [m] where the phase changes."""
+# rows of the table of a profile (Profile.table), one column per vertex
+ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH = range(7)
+N_ROWS = 7
+KINK_TOL = 1e-15  # a vertex is a kink where the slope's sine or cosine changes by more
 
 
-# The two-plane formulas as pure functions (scalars or arrays), shared by TwoPlanes and the
-# compiled kernels of runout.fast.
-@jitable
-def planes_shares(x, L, l):
-    """Lengths ``(l1, l2)`` [m] of the block on slope 1 and slope 2 (eqs. 28-29)."""
-    l2 = np.minimum(np.maximum(x + 0.5 * l - L, 0.0), l)
-    return l - l2, l2
+@jitable(inline=False)
+def phase_at(x, l, T):
+    """1 + the number of kinks the front of the block has reached and its rear has passed
+    (two planes: 1 on slope 1, 2 straddling the toe, 3 on slope 2); ``x`` a scalar [m]."""
+    n = 1
+    for k in range(1, T.shape[1] - 1):
+        if abs(T[ROW_DZ, k] - T[ROW_DZ, k - 1]) + abs(T[ROW_DH, k] - T[ROW_DH, k - 1]) > KINK_TOL:
+            if x + 0.5 * l >= T[ROW_S, k]:
+                n += 1
+            if x - 0.5 * l > T[ROW_S, k]:
+                n += 1
+    return n
 
 
 @jitable
-def planes_slope_sc(x, sin_theta, sin_alpha, L, l):
-    """``d zbar / dx`` [-] from the sines of the two slopes (eq. 27), see :func:`planes_slope`."""
-    l1, l2 = planes_shares(x, L, l)
-    return (l2 * sin_alpha - l1 * sin_theta) / l
+def _segment(T, s):
+    """Index of the segment that holds path coordinate ``s`` (the end segments extend without end)."""
+    n_seg = T.shape[1] - 1
+    i = np.searchsorted(T[ROW_S], s, side="right") - 1
+    return np.minimum(np.maximum(i, 0), n_seg - 1)
+
+
+@jitable(inline=False)
+def profile_point(T, s):
+    """Horizontal position and elevation [m] of the path at path coordinate ``s`` [m]."""
+    i = _segment(T, s)
+    d = s - T[ROW_S, i]
+    return T[ROW_H, i] + T[ROW_DH, i] * d, T[ROW_Z, i] + T[ROW_DZ, i] * d
+
+
+@jitable(inline=False)
+def profile_slope(T, s):
+    """``(dh/ds, dz/ds)`` [-] of the segment at path coordinate ``s``: the cosine and minus the sine of its slope."""
+    i = _segment(T, s)
+    return T[ROW_DH, i], T[ROW_DZ, i]
 
 
 @jitable
-def planes_cos_mean_sc(x, cos_theta, cos_alpha, L, l):
-    """Weighted cosine under the block [-] from the cosines of the two slopes (eq. 27)."""
-    l1, l2 = planes_shares(x, L, l)
-    return (l1 * cos_theta + l2 * cos_alpha) / l
+def block_average(x, l, T):
+    """Averages over a block of length ``l`` [m] with centroid at path coordinate ``x`` [m].
+
+    Returns ``(zbar, dzbar/dx, cbar, dcbar/dx, hbar)``: mean elevation of the base above
+    the toe [m], its derivative (minus the weighted sine) [-], weighted cosine [-] and its
+    derivative [1/m], mean horizontal position [m] (eq. 27-29 for two planes, exact for
+    any polyline).  ``T`` is :attr:`Profile.table`.  Rear on segment ``i``, front on
+    segment ``j``: the integral over the block is the part of segment ``i`` behind its
+    end, the whole segments between (cumulative tables) and the part of segment ``j``
+    before the front; on one segment, the values of a straight line.
+    """
+    rear = x - 0.5 * l
+    front = x + 0.5 * l
+    i = _segment(T, rear)
+    j = _segment(T, front)
+    dr = rear - T[ROW_S, i]
+    df = front - T[ROW_S, j]
+    z_i, z_j, dz_i, dz_j = T[ROW_Z, i], T[ROW_Z, j], T[ROW_DZ, i], T[ROW_DZ, j]
+    h_i, h_j, dh_i, dh_j = T[ROW_H, i], T[ROW_H, j], T[ROW_DH, i], T[ROW_DH, j]
+    z_r, z_f = z_i + dz_i * dr, z_j + dz_j * df
+    h_r, h_f = h_i + dh_i * dr, h_j + dh_j * df
+    same = 1.0 * (i == j)
+    many = 1.0 - same
+    i1 = np.minimum(i + 1, T.shape[1] - 1)
+    a = T[ROW_S, i1] - rear  # length of segment i under the block (across vertices)
+    z_1, h_1 = T[ROW_Z, i1], T[ROW_H, i1]
+    iz = a * 0.5 * (z_r + z_1) + (T[ROW_IZ, j] - T[ROW_IZ, i1]) + df * 0.5 * (z_j + z_f)
+    ih = a * 0.5 * (h_r + h_1) + (T[ROW_IH, j] - T[ROW_IH, i1]) + df * 0.5 * (h_j + h_f)
+    zbar = same * 0.5 * (z_r + z_f) + many * iz / l
+    hbar = same * 0.5 * (h_r + h_f) + many * ih / l
+    slope = same * dz_i + many * (dz_i * a + (z_j - z_1) + dz_j * df) / l
+    cbar = same * dh_i + many * (dh_i * a + (h_j - h_1) + dh_j * df) / l
+    dcbar = (dh_j - dh_i) / l
+    return zbar, slope, cbar, dcbar, hbar
 
 
-@jitable
-def planes_slope(x, theta, alpha, L, l):
-    """``d zbar / dx`` [-]: minus the weighted sine of the slope under the block (eq. 27)."""
-    return planes_slope_sc(x, np.sin(theta), np.sin(alpha), L, l)
+@dataclass(frozen=True, eq=False)
+class Profile:
+    """A path: vertices by arc length ``s`` [m] with horizontal position ``h`` [m] and elevation ``z`` [m].
 
-
-@jitable
-def planes_cos_mean(x, theta, alpha, L, l):
-    """Weighted cosine of the slope under the block [-] (eq. 27)."""
-    return planes_cos_mean_sc(x, np.cos(theta), np.cos(alpha), L, l)
-
-
-@dataclass(frozen=True)
-class TwoPlanes:
-    """Slope 1 (angle ``theta``, descending) meets slope 2 (angle ``alpha``) at the toe (Fig. 1).
-
-    ``alpha > 0`` rises (run-up), ``alpha < 0`` descends, ``alpha = 0`` is flat.  Path
-    coordinate ``u`` [m] is 0 at the initial centroid and ``L`` at the toe; the toe is the
-    origin of elevation and the start the origin of horizontal distance.  Slope 1
-    extends indefinitely up-path, slope 2 down-path.
+    ``toe``: the path coordinate from which ``front_beyond_toe_m`` is measured and whose
+    elevation is the datum of the potential energy (two planes: the foot of slope 1).
+    ``start``: path coordinate of the initial centroid.  Build one with :func:`planes` or
+    :meth:`from_points`.
     """
 
-    theta: float  # rad
-    alpha: float  # rad
-    L: float  # m
-    l: float  # m
+    s: np.ndarray
+    h: np.ndarray
+    z: np.ndarray
+    toe: float
+    start: float = 0.0
+    description: str = ""
+    table: np.ndarray = field(init=False, repr=False)
+    z_datum: float = field(init=False, repr=False)
 
-    def _shares(self, x):
-        x = np.asarray(x, dtype=float)
-        l1, l2 = planes_shares(x, self.L, self.l)
-        return x, x + 0.5 * self.l, l1, l2
+    def __post_init__(self):
+        s, h, z = (np.ascontiguousarray(a, dtype=float) for a in (self.s, self.h, self.z))
+        if s.ndim != 1 or s.shape != h.shape or s.shape != z.shape or s.size < 2:
+            raise ValueError("a profile needs at least two vertices, with s, h and z of one length")
+        if not (np.all(np.isfinite(s)) and np.all(np.isfinite(h)) and np.all(np.isfinite(z))):
+            raise ValueError("profile vertices must be finite")
+        ds = np.diff(s)
+        if np.any(ds <= 0):
+            raise ValueError("profile arc length must increase strictly")
+        z_datum = float(np.interp(self.toe, s, z)) if s[0] <= self.toe <= s[-1] else float(z[0] + (z[1] - z[0]) / ds[0] * (self.toe - s[0]))
+        zz = z - z_datum  # elevations above the toe
+        dz, dh = np.diff(zz) / ds, np.diff(h) / ds
+        T = np.zeros((N_ROWS, s.size))
+        T[ROW_S], T[ROW_H], T[ROW_Z] = s, h, zz
+        T[ROW_IZ, 1:] = np.cumsum(ds * 0.5 * (zz[1:] + zz[:-1]))
+        T[ROW_IH, 1:] = np.cumsum(ds * 0.5 * (h[1:] + h[:-1]))
+        T[ROW_DZ, :-1], T[ROW_DH, :-1] = dz, dh
+        T[ROW_DZ, -1], T[ROW_DH, -1] = dz[-1], dh[-1]
+        for name, v in (("s", s), ("h", h), ("z", z)):
+            v.setflags(write=False)
+            object.__setattr__(self, name, v)
+        T.setflags(write=False)
+        object.__setattr__(self, "table", T)
+        object.__setattr__(self, "z_datum", z_datum)
 
-    def share_on_slope1(self, x):
-        """``l1 / l`` [-] (eq. 28)."""
-        _, _, l1, _ = self._shares(x)
-        return l1 / self.l
+    @classmethod
+    def from_points(cls, h, z, toe: float | None = None, start: float = 0.0, description: str = "") -> "Profile":
+        """A profile through points ``(h, z)`` [m]; arc length from the first point."""
+        h, z = np.asarray(h, dtype=float), np.asarray(z, dtype=float)
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(h), np.diff(z)))])
+        return cls(s, h, z, s[int(np.argmin(z))] if toe is None else toe, start, description)
 
-    def elevation(self, x):
-        x, front, l1, l2 = self._shares(x)
-        rear = x - 0.5 * self.l
-        st, sa = np.sin(self.theta), np.sin(self.alpha)
-        return (st * l1 * (self.L - rear - 0.5 * l1) + sa * l2 * (front - self.L - 0.5 * l2)) / self.l
-
-    def slope(self, x):
-        return planes_slope(np.asarray(x, dtype=float), self.theta, self.alpha, self.L, self.l)
-
-    def cos_mean(self, x):
-        return planes_cos_mean(np.asarray(x, dtype=float), self.theta, self.alpha, self.L, self.l)
-
-    def dcos_mean(self, x):
-        x = np.asarray(x, dtype=float)
-        inside = (x > self.L - 0.5 * self.l) & (x < self.L + 0.5 * self.l)
-        return np.where(inside, (np.cos(self.alpha) - np.cos(self.theta)) / self.l, 0.0)
-
-    def horizontal(self, x):
-        x, front, l1, l2 = self._shares(x)
-        rear = x - 0.5 * self.l
-        ct, ca = np.cos(self.theta), np.cos(self.alpha)
-        return (ct * l1 * (rear + 0.5 * l1) + l2 * (self.L * ct + ca * (front - self.L - 0.5 * l2))) / self.l
-
-    def phase(self, x):
-        x = np.asarray(x, dtype=float)
-        return np.where(x < self.L - 0.5 * self.l, 1, np.where(x > self.L + 0.5 * self.l, 3, 2))
+    # -- the averages over the block (NumPy arrays in, arrays out) ----------------------
+    def block(self, x, l):
+        """``(zbar, dzbar/dx, cbar, dcbar/dx, hbar)`` at centroid positions ``x`` (see :func:`block_average`)."""
+        return block_average(np.asarray(x, dtype=float), float(l), self.table)
 
     def point(self, u):
-        u = np.asarray(u, dtype=float)
-        on1 = u <= self.L
-        h = np.where(on1, u * np.cos(self.theta), self.L * np.cos(self.theta) + (u - self.L) * np.cos(self.alpha))
-        z = np.where(on1, (self.L - u) * np.sin(self.theta), (u - self.L) * np.sin(self.alpha))
-        return h, z
+        """Horizontal position and elevation above the toe [m] of the path at path coordinate ``u``."""
+        return profile_point(self.table, np.asarray(u, dtype=float))
 
-    def boundaries(self):
-        return (self.L - 0.5 * self.l, self.L + 0.5 * self.l)
+    def kinks(self) -> np.ndarray:
+        """Path coordinates of the interior vertices where the slope changes [m]."""
+        T = self.table
+        d = np.abs(np.diff(T[ROW_DZ, :-1])) + np.abs(np.diff(T[ROW_DH, :-1]))
+        return T[ROW_S, 1:-1][d > KINK_TOL]
 
-    def slope_on(self, plane):
-        """Slope angle [rad] of plane 1 or 2, with the sign convention of ``slope``."""
-        return self.theta if plane == 1 else self.alpha
+    def boundaries(self, l: float) -> np.ndarray:
+        """Centroid positions [m] where the front or the rear of a block of length ``l`` is on a kink, sorted."""
+        k = self.kinks()
+        return np.unique(np.concatenate([k - 0.5 * l, k + 0.5 * l]))
+
+    def phase(self, x, l):
+        """:func:`phase_at` at every position of ``x`` (block length ``l`` [m])."""
+        x = np.asarray(x, dtype=float)
+        return np.array([phase_at(float(xi), float(l), self.table) for xi in x.reshape(-1)], dtype=int).reshape(x.shape)
+
+    def final_descends(self) -> bool:
+        """Whether the last segment (which continues without end) descends."""
+        return bool(self.table[ROW_DZ, -1] < 0.0)
+
+
+def planes(theta: float, alpha: float, L: float, l: float = 0.0) -> Profile:
+    """The paper's two planes (Fig. 1) as a :class:`Profile`: slope 1 at ``theta`` [rad]
+    descending to the toe, slope 2 at ``alpha`` [rad] beyond it (``> 0`` rises, ``< 0``
+    descends).  The initial centroid is at path coordinate 0 and horizontal position 0,
+    the toe at ``L`` [m] and elevation 0."""
+    st, ct, sa, ca = math.sin(theta), math.cos(theta), math.sin(alpha), math.cos(alpha)
+    reach = max(L, l, 1.0)
+    s = np.array([0.0, L, L + reach])
+    h = np.array([0.0, L * ct, L * ct + reach * ca])
+    z = np.array([L * st, 0.0, reach * sa])
+    return Profile(s, h, z, toe=L, start=0.0, description=f"two planes: theta = {math.degrees(theta):g} deg, alpha = {math.degrees(alpha):g} deg, L = {L:g} m")

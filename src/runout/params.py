@@ -58,10 +58,7 @@ _TAN_PHI_DEFAULT = 0.32  # Bagnold's inertial regime, tan(phi) = 0.32 (MODEL_NOT
 SPECS: dict[str, Spec] = {
     s.name: s
     for s in [
-        # geometry (Fig. 1)
-        Spec("theta", "deg", 30.0, 0.0, 90.0, "slope angle of the runout slope (slope 1)", lo_open=True, hi_open=True),
-        Spec("alpha", "deg", 0.0, -90.0, 90.0, "slope angle of slope 2: >0 rises (run-up), <0 descends; must exceed -theta", lo_open=True, hi_open=True),
-        Spec("L", "m", 1000.0, 0.0, 1e6, "distance along slope 1 from the initial centroid to the toe; at least l/2", lo_open=True),
+        # the block (Fig. 1)
         Spec("l", "m", 100.0, 0.0, 1e5, "length of the block along the path", lo_open=True),
         Spec("Omega", "m^2", 750.0, 0.0, 1e10, "basal area of the block", lo_open=True),
         Spec("H", "m", 25.0, 0.0, 1e4, "initial total height of the mass (s_b at rest)", lo_open=True),
@@ -97,9 +94,22 @@ SPECS: dict[str, Spec] = {
 
 NAMES = tuple(SPECS)
 
+# The path of the paper's two planes (Fig. 1): not material parameters, the parameters of
+# one kind of path (runout.geometry.Planes); a case file gives them in its [path] table.
+PLANES_SPECS: dict[str, Spec] = {
+    s.name: s
+    for s in [
+        Spec("theta", "deg", 30.0, 0.0, 90.0, "path (two planes): slope angle of the runout slope (slope 1)", lo_open=True, hi_open=True),
+        Spec("alpha", "deg", 0.0, -90.0, 90.0, "path (two planes): slope angle of slope 2: >0 rises (run-up), <0 descends; must exceed -theta", lo_open=True, hi_open=True),
+        Spec("L", "m", 1000.0, 0.0, 1e6, "path (two planes): distance along slope 1 from the initial centroid to the toe; at least l/2", lo_open=True),
+    ]
+}
+PLANES_NAMES = tuple(PLANES_SPECS)
+ALL_SPECS: dict[str, Spec] = {**PLANES_SPECS, **SPECS}  # every name a two-plane case takes, for tables and --set
+
 
 def _check_value(name: str, value: Any) -> float | None:
-    spec = SPECS[name]
+    spec = ALL_SPECS[name]
     if value is None or (isinstance(value, str) and value.strip().lower() in ("none", "")):
         if spec.optional:
             return None
@@ -128,11 +138,8 @@ def _check_value(name: str, value: Any) -> float | None:
 
 @dataclass(frozen=True)
 class SI:
-    """Parameters in SI units (angles in rad) with the derived quantities."""
+    """Material, block and run parameters in SI units (angles in rad) with the derived quantities."""
 
-    theta: float
-    alpha: float
-    L: float
     l: float
     Omega: float
     H: float
@@ -175,9 +182,18 @@ class SI:
     s_s_frozen: float | None = None
 
 
+def _known(name: str) -> None:
+    if name in PLANES_SPECS:
+        raise ParameterError(f"parameter {name!r} belongs to the two-plane path, not to the material table: give it in the case's [path] table, with --set, or to runout.simulate")
+    if name not in SPECS:
+        raise ParameterError(f"unknown parameter {name!r}; known parameters: {', '.join(ALL_SPECS)}")
+
+
 @dataclass(frozen=True)
 class Params:
-    """A validated parameter set in user units (degrees for angles, SI otherwise).
+    """A validated set of material, block and run parameters in user units (degrees for angles, SI otherwise).
+
+    The path is not part of it (see :mod:`runout.geometry` and :class:`runout.cases.Scenario`).
 
     Build it with :meth:`from_mapping` (or :func:`runout.cases.get_case`); every field is
     listed in :data:`SPECS` with its unit, default and allowed range.
@@ -188,8 +204,7 @@ class Params:
     def __post_init__(self):
         checked = {}
         for name in self.values:
-            if name not in SPECS:
-                raise ParameterError(f"unknown parameter {name!r}; known parameters: {', '.join(NAMES)}")
+            _known(name)
         for name, spec in SPECS.items():
             checked[name] = _check_value(name, self.values.get(name, spec.default))
         _cross_check(checked)
@@ -200,8 +215,7 @@ class Params:
         """Defaults (or ``base``) overridden by ``mapping``; unknown names are errors."""
         merged = dict((base or cls()).values)
         for name, value in (mapping or {}).items():
-            if name not in SPECS:
-                raise ParameterError(f"unknown parameter {name!r}; known parameters: {', '.join(NAMES)}")
+            _known(name)
             merged[name] = value
         return cls(merged)
 
@@ -241,7 +255,9 @@ def to_si(values: Mapping[str, Any]) -> SI:
     solver); ``rho_s_zone`` None or NaN means ``rho_b``.  Angles are converted here only.
     """
     v = dict(values)
-    for name in ("theta", "alpha", "phi_b", "phi"):
+    for name in PLANES_NAMES:
+        v.pop(name, None)
+    for name in ("phi_b", "phi"):
         v[name] = np.radians(v[name])
     rz = v["rho_s_zone"]
     if rz is None:
@@ -267,13 +283,6 @@ def to_si(values: Mapping[str, Any]) -> SI:
 
 def _cross_check(v: dict[str, float | None]) -> None:
     """Rules that involve more than one parameter."""
-    if v["alpha"] <= -v["theta"]:
-        raise ParameterError(
-            f"parameter 'alpha' = {v['alpha']:g} deg is outside the allowed range (-theta, 90) = ({-v['theta']:g}, 90) deg: "
-            "slope 2 must descend more gently than slope 1"
-        )
-    if v["L"] < 0.5 * v["l"]:
-        raise ParameterError(f"parameter 'L' = {v['L']:g} m is outside the allowed range [l/2, 1e6] = [{0.5 * v['l']:g}, 1e6] m: the block must start on slope 1")
     if v["d_p"] >= v["H"]:
         raise ParameterError(f"parameter 'd_p' = {v['d_p']:g} m is outside the allowed range (0, H) = (0, {v['H']:g}) m")
     if v["nu_s"] >= v["nu_max"]:
@@ -296,18 +305,51 @@ def _cross_check(v: dict[str, float | None]) -> None:
         raise ParameterError("parameters 'Mbar' and 'xi' both given: give one of them (Mbar = rho_b g Omega / xi, eq. 46)")
 
 
-def validate_columns(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
+def check_planes(values: Mapping[str, Any], l: float) -> dict[str, float]:
+    """The parameters ``theta, alpha, L`` of a two-plane path (user units), validated; ``l``
+    [m] is the block length (the block must start on slope 1).  Missing ones take their defaults."""
+    for name in values:
+        if name not in PLANES_SPECS:
+            raise ParameterError(f"unknown parameter {name!r} of a two-plane path; known: {', '.join(PLANES_NAMES)}")
+    v = {name: _check_value(name, values.get(name, spec.default)) for name, spec in PLANES_SPECS.items()}
+    if v["alpha"] <= -v["theta"]:
+        raise ParameterError(
+            f"parameter 'alpha' = {v['alpha']:g} deg is outside the allowed range (-theta, 90) = ({-v['theta']:g}, 90) deg: "
+            "slope 2 must descend more gently than slope 1"
+        )
+    if v["L"] < 0.5 * l:
+        raise ParameterError(f"parameter 'L' = {v['L']:g} m is outside the allowed range [l/2, 1e6] = [{0.5 * l:g}, 1e6] m: the block must start on slope 1")
+    return v
+
+
+def check_member(values: Mapping[str, Any]) -> tuple["Params", dict[str, float] | None]:
+    """A flat parameter set (materials, and ``theta, alpha, L`` of a two-plane path if any
+    is given): the validated :class:`Params` and planes values (or None)."""
+    mat = {k: v for k, v in values.items() if k not in PLANES_SPECS}
+    params = Params(mat)
+    given = {k: v for k, v in values.items() if k in PLANES_SPECS}
+    return params, (check_planes(given, params.l) if given else None)
+
+
+def validate_columns(values: Mapping[str, Any], planes: bool | None = None) -> dict[str, np.ndarray]:
     """Many parameter sets at once: user-unit values as columns (arrays over members, or
     scalars shared by all), defaults for what is missing; returns one float array per
     parameter (``NaN`` = none for the optional ones).
 
-    The rules are those of :class:`Params` (each parameter's range from :data:`SPECS`, then
-    the cross-checks of ``_cross_check``), applied to whole arrays.  The first member that
-    breaks one is reported with :class:`Params`' own message, prefixed by its index.
+    With ``planes`` (by default: when any of ``theta, alpha, L`` is given) the members run
+    on two planes of their own and those columns are validated and returned too.  The rules
+    are those of :func:`check_member` (each parameter's range from :data:`SPECS`, then the
+    cross-checks), applied to whole arrays.  The first member that breaks one is reported
+    with the scalar rules' own message, prefixed by its index.
     """
+    if planes is None:
+        planes = any(name in PLANES_SPECS for name in values)
+    specs = ALL_SPECS if planes else SPECS
     for name in values:
-        if name not in SPECS:
-            raise ParameterError(f"unknown parameter {name!r}; known parameters: {', '.join(NAMES)}")
+        if name not in specs:
+            if name in PLANES_SPECS:
+                raise ParameterError(f"parameter {name!r} belongs to a two-plane path; these members run on a given path")
+            raise ParameterError(f"unknown parameter {name!r}; known parameters: {', '.join(specs)}")
     lengths = {name: np.shape(v)[0] for name, v in values.items() if np.ndim(v) == 1}
     if any(np.ndim(v) > 1 for v in values.values()):
         raise ParameterError("parameter columns must be scalars or one-dimensional arrays")
@@ -315,7 +357,7 @@ def validate_columns(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
         raise ParameterError(f"parameter columns differ in length: {lengths}")
     n = next(iter(lengths.values())) if lengths else 1
     cols: dict[str, np.ndarray] = {}
-    for name, spec in SPECS.items():
+    for name, spec in specs.items():
         raw = values.get(name, spec.default)
         if raw is None or (np.ndim(raw) == 1 and np.asarray(raw).dtype == object and any(r is None for r in raw)):
             if not spec.optional:
@@ -328,7 +370,7 @@ def validate_columns(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
         cols[name] = np.array(np.broadcast_to(col, (n,)))
     bad = np.zeros(n, dtype=bool)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        for name, spec in SPECS.items():
+        for name, spec in specs.items():
             a = cols[name]
             given = ~np.isnan(a) if spec.optional else np.ones(n, dtype=bool)
             bad |= given & ~np.isfinite(a)
@@ -339,32 +381,42 @@ def validate_columns(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
         c = cols
         k = physics.restitution_k(c["e"], c["beta"])
         dmin = physics.d_w_min(c["H"], c["rho_b"], c["g"], c["gamma_w"])
-        bad |= (c["alpha"] <= -c["theta"]) | (c["L"] < 0.5 * c["l"]) | (c["d_p"] >= c["H"]) | (c["nu_s"] >= c["nu_max"]) | (k >= 1.0)
+        bad |= (c["d_p"] >= c["H"]) | (c["nu_s"] >= c["nu_max"]) | (k >= 1.0)
         bad |= ~((dmin <= c["d_w"]) & (c["d_w"] <= c["H"]))
         bad |= c["rho_s_zone"] > c["rho_b"]  # NaN (none) compares False
         bad |= ~np.isnan(c["Mbar"]) & ~np.isnan(c["xi"])
+        if planes:
+            bad |= (c["alpha"] <= -c["theta"]) | (c["L"] < 0.5 * c["l"])
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        member = {name: (None if np.isnan(a[i]) and SPECS[name].optional else float(a[i])) for name, a in cols.items()}
+        member = {name: (None if np.isnan(a[i]) and specs[name].optional else float(a[i])) for name, a in cols.items()}
         try:
-            Params(member)
+            check_member(member)
         except ParameterError as exc:
             raise MemberParameterError(i, str(exc)) from None
-        raise RuntimeError(f"internal error: member {i} fails the column checks but passes Params: {member}")
+        raise RuntimeError(f"internal error: member {i} fails the column checks but passes the scalar rules: {member}")
     return cols
 
 
+def member_values(cols: Mapping[str, np.ndarray], i: int) -> dict[str, float | None]:
+    """Member ``i`` of validated columns as a flat mapping of user values (``NaN`` -> none)."""
+    return {name: (None if ALL_SPECS[name].optional and np.isnan(a[i]) else float(a[i])) for name, a in cols.items()}
+
+
 def member_params(cols: Mapping[str, np.ndarray], i: int) -> "Params":
-    """Member ``i`` of validated columns as a :class:`Params` (``NaN`` -> none)."""
-    return Params({name: (None if SPECS[name].optional and np.isnan(a[i]) else float(a[i])) for name, a in cols.items()})
+    """The materials of member ``i`` of validated columns as a :class:`Params`."""
+    return Params({k: v for k, v in member_values(cols, i).items() if k in SPECS})
 
 
-def params_table(params: Params | None = None) -> list[dict[str, str]]:
-    """Rows of the parameter table (name, unit, value, range, meaning)."""
-    params = params or Params()
+def params_table(values: Mapping[str, Any] | None = None) -> list[dict[str, str]]:
+    """Rows of the parameter table (name, unit, value, range, meaning) for flat user values
+    (materials, and the planes parameters when the path is two planes)."""
+    values = values if values is not None else Params().values
     rows = []
-    for name, spec in SPECS.items():
-        value = params.values[name]
+    for name, spec in ALL_SPECS.items():
+        if name not in values:
+            continue
+        value = values[name]
         rows.append(
             {
                 "name": name,
@@ -378,4 +430,5 @@ def params_table(params: Params | None = None) -> list[dict[str, str]]:
     return rows
 
 
-__all__ = ["Params", "ParameterError", "SPECS", "NAMES", "SI", "params_table", "validate_columns", "member_params", "MemberParameterError"]
+__all__ = ["Params", "ParameterError", "SPECS", "NAMES", "PLANES_SPECS", "ALL_SPECS", "SI", "params_table", "validate_columns",
+           "member_params", "member_values", "check_member", "check_planes", "MemberParameterError"]

@@ -63,6 +63,7 @@ def splitting_r_over_v(v, eta, v_crit):
     return 2.0 * eta * ratio / np.pi
 
 
+@jitable
 def splitting_dr_dv(v, eta, v_crit):
     """Derivative ``dr/d|v|`` of eq. 6 [s/m]."""
     u = np.abs(v)
@@ -125,6 +126,7 @@ def thicknesses(r, b, s0, rho_b, rho_sz):
     return s_b, s_s
 
 
+@jitable
 def column_moment(s_b, s_s, rho_b, rho_sz, omega_area, g):
     """``P = g Omega [rho_b s_b (s_s + s_b/2) + rho_sz s_s^2/2]`` [J], eqs. 15, 17.
 
@@ -135,6 +137,7 @@ def column_moment(s_b, s_s, rho_b, rho_sz, omega_area, g):
     return g * omega_area * (rho_b * s_b * (s_s + 0.5 * s_b) + 0.5 * rho_sz * s_s * s_s)
 
 
+@jitable
 def column_moment_dsb(s_b, rho_b, rho_sz, omega_area, g):
     """``dP/ds_b`` along the mass-conserving path ``ds_s/ds_b = -rho_b/rho_sz`` [J/m]."""
     return g * omega_area * rho_b * s_b * (1.0 - rho_b / rho_sz)
@@ -158,6 +161,7 @@ def collision_coefficient(e, rho_s, nu_s, d_p, omega_zf, omega_area):
     return 8.0 * (1.0 - e * e) * rho_s * nu_s * d_p * d_p * g_function(nu_s) * omega_area / omega_zf**3
 
 
+@jitable
 def collision_M(c_coll, s_s):
     """Collisional coefficient ``M = C / s_s^2`` [kg/m], eq. 38; ``dE_coll/dt = M v^3`` (eq. 34)."""
     return c_coll / (s_s * s_s)

@@ -1,0 +1,157 @@
+"""How a run ends and what it reports: one set of rules for the single-run engine and the batch.
+
+* **Rest and restart** (:func:`rest_rule`): when the speed reaches zero, the mass stays at
+  rest if the driving force does not exceed the resistance at rest, friction plus, for the
+  G-M, the limit of its collisional force as ``v -> 0+`` (``M v^2`` with ``s_s`` vanishing
+  like ``v``, see the model docs); otherwise it moves off in the direction of the driving
+  force (a slide-back if that is up-path).
+* **Never stopping** (:func:`keeps_moving`): once the block lies wholly on the last
+  segment of the path (which continues without end), the forces depend on the speed only;
+  if that segment descends and the net force is not negative at some speed between rest
+  and the entry speed, the speed never falls below it, and the run ends there.
+* **Summary** (:func:`end_geometry`, :func:`summary_columns`): travel, front position,
+  the crown and the reach angle, the energy residual, the end message.
+
+The scalar rules are :func:`runout._jit.jitable`: the compiled batch stepper calls the
+same functions on scalars that the engine calls on NumPy values.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import jitable
+from .geometry import block_average, profile_point, profile_slope
+
+# end codes and their messages, the same for the engine and the batch
+RUNNING, START_HELD, START_HELD_COLL, REST, REST_COLL, NEVER_STOPS, T_MAX, SEGMENTS = range(8)
+MESSAGES = {
+    RUNNING: "",
+    START_HELD: "static friction holds at the start: the mass does not move",
+    START_HELD_COLL: "the G-M's collisional resistance at v -> 0+ (M v^2 with s_s vanishing like v) and friction exceed the driving force: the mass does not start",
+    REST: "at rest: static friction holds",
+    REST_COLL: "at rest: static friction holds (with the G-M's collisional resistance at v -> 0+)",
+    NEVER_STOPS: "the mass never stops: on the last segment of the path the net force is not negative at some speed up to the entry speed, "
+                 "so it slides on at a steady speed or faster; the run ends as the block moves wholly onto that segment",
+    T_MAX: "t_max reached while the mass was still moving",
+    SEGMENTS: "the segment budget of the run was used up (endless oscillation?)",
+}
+NEVER_STOP_GRID = 400  # speeds at which the never-stop rule checks the net force
+
+
+@jitable(inline=False)
+def rest_rule(F_drive, F_fr, F_coll):
+    """At zero speed: ``(direction, held)``.  ``held`` is 0 when the mass moves off (in
+    ``direction`` = the sign of the driving force), 1 when friction holds it, 2 when only
+    friction plus the G-M's collisional limit at ``v -> 0+`` hold it (``direction`` 0)."""
+    if abs(F_drive) <= F_fr:
+        return 0.0, 1
+    if abs(F_drive) <= F_fr + F_coll:
+        return 0.0, 2
+    return (1.0 if F_drive > 0.0 else -1.0), 0
+
+
+@jitable(inline=False)
+def keeps_moving(F_drive, F_fr, F_coll):
+    """The never-stop criterion at one speed on the last segment: the net force is not negative."""
+    return F_drive - F_fr - F_coll >= 0.0
+
+
+@jitable(inline=False)
+def grid_speed(v_entry, q):
+    """Speed ``q`` of the never-stop grid, ``q = 0 .. NEVER_STOP_GRID - 1``, from 0 to ``v_entry`` [m/s]."""
+    return abs(v_entry) * q / (NEVER_STOP_GRID - 1)
+
+
+@jitable(inline=False)
+def end_geometry(x0, x_end, l, H, toe, T):
+    """What a run's end position means on the path ``T`` (:attr:`runout.geometry.Profile.table`).
+
+    ``x0``, ``x_end``: initial and final centroid positions [m]; ``l``, ``H``: block length and
+    height [m]; ``toe``: path coordinate of the toe.  Returns ``(front beyond the toe [m],
+    centroid horizontal displacement [m], centroid drop [m], reach angle [deg], front
+    horizontal position [m], front elevation above the toe [m])``.  The reach angle is from
+    the crown, the upper rear corner of the initial block (the rear point moved by ``H``
+    along ``(-sin, cos)`` of the slope under it: for the two planes ``H sin(theta)`` up-path
+    and ``H cos(theta)`` up), to the final front.
+    """
+    front = x_end + 0.5 * l
+    h_f, z_f = profile_point(T, front)
+    rear0 = x0 - 0.5 * l
+    h_r, z_r = profile_point(T, rear0)
+    cos_r, dz_r = profile_slope(T, rear0)
+    h_c = h_r + H * dz_r  # dz/ds = -sin(slope)
+    z_c = z_r + H * cos_r
+    reach = np.degrees(np.arctan2(z_c - z_f, h_f - h_c))
+    z0, _s0, _c0, _d0, hb0 = block_average(x0, l, T)
+    z1, _s1, _c1, _d1, hb1 = block_average(x_end, l, T)
+    return front - toe, hb1 - hb0, z0 - z1, reach, h_f, z_f
+
+
+@jitable(inline=False)
+def energy_residual(max_deviation, Ep0):
+    """``max |sum of energies - E(0)| / Ep(0)`` [-] (``Ep`` above the toe; unscaled where ``Ep(0) = 0``)."""
+    return max_deviation / abs(Ep0) if Ep0 != 0.0 else max_deviation
+
+
+SUMMARY_KEYS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s", "stopped",
+                "never_stops", "energy_residual", "final_phase", "reversals", "s_s_max_m", "front_x_m", "front_z_m")
+
+
+def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None) -> dict:
+    """The summary of many runs as columns (one entry per member; the engine passes one).
+
+    ``geo``: the six rows of :func:`end_geometry` per member; ``phase``: the final phase
+    (:func:`runout.geometry.phase_at`); ``extra_max``: the rheology's tracked maxima
+    (:attr:`runout.rheology.Rheology.maxima`) as columns; ``code``: end codes (:data:`MESSAGES`).
+    """
+    n = np.size(x_end)
+
+    def col(a, dtype=float):
+        return np.array(np.broadcast_to(np.asarray(a, dtype=dtype), (n,)))
+
+    geo = np.asarray(geo, dtype=float).reshape(6, n)
+    code = col(code, np.int64)
+    messages = np.array([MESSAGES[int(c)] for c in code], dtype=object)
+    if details is not None:
+        messages = np.array([m + d for m, d in zip(messages, details)], dtype=object)
+    return {
+        "model": np.full(n, rh.label, dtype=object),
+        "travel_m": col(x_end) - col(x0),
+        "front_beyond_toe_m": geo[0],
+        "horizontal_m": geo[1],
+        "drop_m": geo[2],
+        "reach_angle_deg": geo[3],
+        "vmax_ms": col(vmax),
+        "duration_s": col(t_end),
+        "stopped": np.isin(code, (START_HELD, START_HELD_COLL, REST, REST_COLL)),
+        "never_stops": code == NEVER_STOPS,
+        "energy_residual": col(residual),
+        "final_phase": col(phase, np.int64),
+        "reversals": col(reversals, np.int64),
+        "s_s_max_m": col(extra_max.get("s_s_max_m", 0.0)),
+        "front_x_m": geo[4],
+        "front_z_m": geo[5],
+        "Mbar_kg_per_m": col(Mbar, object),
+        "Mbar_source": col(Mbar_source, object),
+        "message": messages,
+        "end_code": code,
+    }
+
+
+def row(columns: dict, i: int = 0) -> dict:
+    """Member ``i`` of summary columns as a plain dict (JSON-ready scalars)."""
+    out = {}
+    for k, v in columns.items():
+        x = v[i]
+        if isinstance(x, np.generic):
+            x = x.item()
+        out[k] = x
+    return out
+
+
+def reach_angle_deg(drop: float, horizontal: float) -> float:
+    """Reach (travel) angle [deg] of a drop over a horizontal distance [m]."""
+    return math.degrees(math.atan2(drop, horizontal))

@@ -1,0 +1,443 @@
+"""The batch stepper: every member integrated by compiled Dormand-Prince 5(4) with its own step.
+
+One loop per member (Numba, members spread over the cores).  The forces are not written
+here: :func:`_deriv` evaluates the path averages with :func:`runout.geometry.block_average`
+and the rheology's own kernel (selected at compile time by its
+:attr:`~runout.rheology.Rheology.dispatch_id`), and the rest, never-stop and summary rules
+are those of :mod:`runout.outcome`, the same functions the single-run engine calls.  What
+lives here are the step rules, each found by measurement (docs/batch.md):
+
+* a step that would cross a boundary (a centroid position where the front or rear is on a
+  kink of the path, :meth:`runout.geometry.Profile.boundaries`, any number of them) is
+  shortened to end on it;
+* past a stop, inside a trial step, the forces are continued smoothly (the kernels take a
+  signed speed), so the kink of ``|v|`` does not spoil the error estimate; the stop is
+  located on the root of the cubic Hermite interpolant of ``v``;
+* the next step is held to ``h |da/dv| <= STIFF_HRHO`` (stiffness detection as in Hairer
+  and Wanner's DOPRI5), a step beyond twice that rejected;
+* after a member's first restart from rest it is integrated at ``RESTART_TIGHTEN * rtol``.
+
+``NUMBA_DISABLE_JIT=1`` runs the same code as plain Python (slow; for debugging).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _jit
+
+_jit.enable_numba()
+
+import numba  # noqa: E402
+from numba.core import types  # noqa: E402
+from numba.extending import overload  # noqa: E402
+
+from . import outcome  # noqa: E402
+from . import rheology as rheo  # noqa: E402
+from ._dopri import A as _TAB_A, B as _TAB_B, E as _TAB_E  # noqa: E402
+from .geometry import ROW_DZ, block_average, phase_at  # noqa: E402
+from .outcome import end_geometry, energy_residual, grid_speed, keeps_moving, rest_rule  # noqa: E402
+
+# The GNU OpenMP layer aborts a process that forks after using it (multiprocessing's
+# default on Linux); Numba's own work-queue layer does not.
+numba.config.THREADING_LAYER = "workqueue"
+
+# stiffness limit: the next step is held to h |da/dv| <= STIFF_HRHO, and a step beyond twice
+# that (past the real stability limit of Dormand-Prince 5(4), about 3.3) is rejected
+STIFF_HRHO = 1.5
+# A member that comes to rest and moves again (slide-back, or a restart down-path) passes
+# the error of each stop on to the next; after its first restart it is integrated at this
+# fraction of rtol (measured: without it, members that stop a hundred times close their
+# energy budget only to ~2e-4 at rtol 1e-6).
+RESTART_TIGHTEN = 0.1
+
+# outputs per member
+F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID = range(8)
+F_GEO = 8  # six rows of outcome.end_geometry
+N_F = F_GEO + 6
+I_CODE, I_REV, I_HANDOFF, I_STEPS, I_REJECTED, I_PHASE = range(6)
+N_I = 6
+
+
+def call_kernel(kid, u, zbar, dzdx, cbar, dcbar, c):
+    """The kernel of the rheology with dispatch id ``kid`` (compiled: chosen at compile time)."""
+    return rheo.kernel_by_id(kid)(u, zbar, dzdx, cbar, dcbar, c)
+
+
+@overload(call_kernel, jit_options={"error_model": "numpy"}, inline="always")
+def _call_kernel_overload(kid, u, zbar, dzdx, cbar, dcbar, c):
+    if not isinstance(kid, types.IntegerLiteral):
+        return None
+    fn = rheo.kernel_by_id(kid.literal_value)
+
+    def impl(kid, u, zbar, dzdx, cbar, dcbar, c):
+        return fn(u, zbar, dzdx, cbar, dcbar, c)
+
+    return impl
+
+
+_NJ = dict(cache=True, error_model="numpy")
+
+
+@numba.njit(**_NJ)
+def _terms(kid, x, u, c, T):
+    """:data:`runout.rheology.TERMS` of the rheology ``kid`` at ``(x, u)``."""
+    numba.literally(kid)
+    zbar, dzdx, cbar, dcbar, _h = block_average(x, c[rheo.C_L], T)
+    return call_kernel(kid, u, zbar, dzdx, cbar, dcbar, c)
+
+
+@numba.njit(inline="always", **_NJ)
+def _motion(tm, s, u, track):
+    """``(dv/dt, F_coll u, F_fr u, Ep + E_gt, tracked term)`` from the terms ``tm`` moving in direction ``s``."""
+    a = (tm[rheo.T_F_DRIVE] - s * (tm[rheo.T_F_FR] + tm[rheo.T_F_COLL])) / tm[rheo.T_INERTIA]
+    tr = tm[track] if track >= 0 else 0.0
+    return a, tm[rheo.T_F_COLL] * u, tm[rheo.T_F_FR] * u, tm[rheo.T_EP] + tm[rheo.T_EGT], tr
+
+
+@numba.njit(inline="always", **_NJ)
+def _deriv_inline(kid, track, x, v, s, c, T):
+    """:func:`_motion` at ``(x, v)`` (``u = s v``, the speed along the motion, negative only past a
+    stop inside a trial step), geometry and kernel inlined: the stepper's hot path."""
+    u = s * v
+    zbar, dzdx, cbar, dcbar, _h = block_average(x, c[rheo.C_L], T)
+    return _motion(call_kernel(kid, u, zbar, dzdx, cbar, dcbar, c), s, u, track)
+
+
+@numba.njit(**_NJ)
+def _deriv(kid, track, x, v, s, c, T):
+    """:func:`_deriv_inline` as a function of its own (the stepper's rarely taken paths)."""
+    numba.literally(kid)
+    return _motion(_terms(kid, x, s * v, c, T), s, s * v, track)
+
+
+@numba.njit(**_NJ)
+def _herm(y0, d0, y1, d1, h, th):
+    th2 = th * th
+    th3 = th2 * th
+    return (2 * th3 - 3 * th2 + 1) * y0 + (th3 - 2 * th2 + th) * h * d0 + (-2 * th3 + 3 * th2) * y1 + (th3 - th2) * h * d1
+
+
+@numba.njit(**_NJ)
+def _first_root(f0, d0, f1, d1, h):
+    """Fraction of the step where the Hermite interpolant of a positive-then-negative f reaches 0."""
+    lo, hi = 0.0, 1.0
+    for _ in range(32):
+        mid = 0.5 * (lo + hi)
+        if _herm(f0, d0, f1, d1, h, mid) > 0:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+_A = np.zeros((7, 6))  # row 6: the fifth-order weights, stage 7 is the new point (FSAL)
+for _st in range(1, 7):
+    _A[_st, :_st] = _TAB_A[_st]
+_B = np.array(_TAB_B[:6])
+_E = np.array(_TAB_E)
+
+
+@numba.njit(**_NJ)
+def _step_track_max(kid, track, y0, k0, y1, k1, h, c, T):
+    """Largest tracked term on one step: 9 Hermite samples of (x, v), refined by a parabola."""
+    numba.literally(kid)
+    best, jbest = -np.inf, 0
+    vals = np.empty(9)
+    for q in range(9):
+        thq = q / 8.0
+        xq = _herm(y0[0], k0[0], y1[0], k1[0], h, thq)
+        uq = abs(_herm(y0[1], k0[1], y1[1], k1[1], h, thq))
+        vals[q] = _terms(kid, xq, uq, c, T)[track]
+        if vals[q] > best:
+            best, jbest = vals[q], q
+    if 0 < jbest < 8:
+        f0, f1, f2 = vals[jbest - 1], vals[jbest], vals[jbest + 1]
+        den = f0 - 2 * f1 + f2
+        if den < 0:
+            off = 0.5 * (f0 - f2) / den
+            if abs(off) <= 1.0:
+                best = max(best, f1 - 0.125 * (f2 - f0) ** 2 / den)
+    return best
+
+
+@numba.njit(**_NJ)
+def _never_stops(kid, x_on_last, v_entry, c, T):
+    """The never-stop rule of runout.outcome on its grid of speeds."""
+    numba.literally(kid)
+    for q in range(outcome.NEVER_STOP_GRID):
+        tm = _terms(kid, x_on_last, grid_speed(v_entry, q), c, T)
+        if keeps_moving(tm[rheo.T_F_DRIVE], tm[rheo.T_F_FR], tm[rheo.T_F_COLL]):
+            return True
+    return False
+
+
+@numba.njit(**_NJ)
+def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
+    """Dormand-Prince 5(4) for one member with the batch rules (module docstring)."""
+    numba.literally(kid)
+    l, H, g, m0 = c[rheo.C_L], c[rheo.C_H], c[rheo.C_G], c[rheo.C_M0]
+    t_max, v0 = c[rheo.C_T_MAX], c[rheo.C_V0]
+    nb = B.shape[0]
+    last_b = B[nb - 1] if nb > 0 else -np.inf
+    descends = T[ROW_DZ, T.shape[1] - 1] < 0.0
+    L_scale = max(abs(toe - x0), l)
+    tm0 = _terms(kid, x0, abs(v0), c, T)
+    Ep0 = tm0[rheo.T_EP]
+    E0 = Ep0 + tm0[rheo.T_EGT] + 0.5 * m0 * v0 * v0
+    zbar0 = block_average(x0, l, T)[0]
+    atol = np.empty(4)
+    atol[0] = 1e-3 * rtol * L_scale
+    atol[1] = 1e-3 * rtol * 10.0
+    e_scale = max(m0 * g * max(zbar0, H), 1.0)
+    atol[2] = 1e-2 * rtol * e_scale
+    atol[3] = atol[2]
+    rt = rtol
+    y = np.zeros(4)
+    y[0] = x0
+    y[1] = v0
+    t, s = 0.0, 1.0
+    handoff, code, reversals, rejected = 0, outcome.RUNNING, 0, 0
+    vmax, trmax, max_dev = abs(v0), 0.0, 0.0
+    if v0 == 0.0:
+        s, held = rest_rule(tm0[rheo.T_F_DRIVE], tm0[rheo.T_F_FR], tm0[rheo.T_F_COLL])
+        if held == 1:
+            code = outcome.START_HELD
+        elif held == 2:
+            code = outcome.START_HELD_COLL
+    checked_last = False
+    if code == outcome.RUNNING and s > 0 and descends and x0 >= last_b:
+        checked_last = True
+        if _never_stops(kid, x0, v0, c, T):
+            code = outcome.NEVER_STOPS
+    K = np.empty((7, 4))
+    y_new = np.empty(4)
+    h, aiming, steps = 1e-2, False, 0
+    tol_b, b_aims, h_resume = 1e-9 * L_scale, 0, 0.0
+    tr_start = tm0[track] if track >= 0 else 0.0
+    trmax = max(trmax, tr_start)
+    py0, pk0, py1, pk1 = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
+    ph, have_prev, rising = 0.0, False, True
+    e_new, tr_new = 0.0, 0.0
+    if code == outcome.RUNNING:
+        K[0, 0] = y[1]
+        K[0, 1], K[0, 2], K[0, 3], _e, _tr = _deriv(kid, track, y[0], y[1], s, c, T)
+    while code == outcome.RUNNING:
+        if steps >= step_budget:
+            handoff = 1
+            break
+        hh = min(h, t_max - t)
+        vs = 0.0
+        for st in range(1, 7):  # stages 2-7 (7: the new point, FSAL); only x and v feed the forces
+            ax, av = 0.0, 0.0
+            for j in range(st):
+                ax += _A[st, j] * K[j, 0]
+                av += _A[st, j] * K[j, 1]
+            if st < 6:
+                vs = y[1] + hh * av
+            xs, vst = y[0] + hh * ax, y[1] + hh * av
+            K[st, 0] = vst
+            K[st, 1], K[st, 2], K[st, 3], e_new, tr_new = _deriv_inline(kid, track, xs, vst, s, c, T)
+        for cc in range(4):
+            acc = 0.0
+            for j in range(6):
+                acc += _B[j] * K[j, cc]
+            y_new[cc] = y[cc] + hh * acc
+        # stiffness: |da/dv| from the last two stages, both at t + h (the estimate with which the
+        # DOPRI5 code of Hairer and Wanner detects stiffness); near the stability limit of the
+        # explicit pair its error estimate is unreliable
+        dv6 = abs(y_new[1] - vs)
+        h_stiff = STIFF_HRHO * dv6 / abs(K[6, 1] - K[5, 1]) if K[6, 1] != K[5, 1] and dv6 > 0.0 else np.inf
+        err = 0.0
+        for cc in range(4):
+            e = 0.0
+            for j in range(7):
+                e += _E[j] * K[j, cc]
+            sc = atol[cc] + rt * max(abs(y[cc]), abs(y_new[cc]))
+            err += (hh * e / sc) ** 2
+        err = np.sqrt(err / 4.0)
+        if not np.isfinite(err):
+            err = 1e10
+        steps += 1
+        factor = min(5.0, max(0.2, 0.9 * max(err, 1e-10) ** -0.2))
+        # the path averages have kinks at the boundaries: a step that crosses one is shortened
+        # to end on it (whatever its error), so that no step straddles a kink
+        if b_aims < 4 and err < 1e3 and nb > 0:
+            if y_new[0] > y[0]:
+                kb = np.searchsorted(B, y[0] + tol_b, side="right")
+                bk = B[kb] if kb < nb else np.inf
+                hit = bk < y_new[0] - tol_b
+            else:
+                kb = np.searchsorted(B, y[0] - tol_b, side="left") - 1
+                bk = B[kb] if kb >= 0 else -np.inf
+                hit = bk > y_new[0] + tol_b
+            if hit:
+                d0, d1 = y[0] - bk, y_new[0] - bk
+                sg = 1.0 if d1 > 0.0 else -1.0
+                th = _first_root(-sg * d0, -sg * K[0, 0], -sg * d1, -sg * K[6, 0], hh)
+                if b_aims == 0:
+                    h_resume = hh * min(factor, 1.0)
+                h = hh * max(th, 1e-6) * (1.0 + 1e-9)
+                b_aims += 1
+                continue
+        if hh > 2.0 * h_stiff:
+            err = max(err, 1.1)
+            factor = min(factor, h_stiff / hh)
+        if err > 1.0:
+            rejected += 1
+            h = hh * max(factor, 0.2)
+            continue
+        sv = s * y_new[1]
+        crossed = sv < 0.0
+        landed = (aiming or crossed) and abs(sv) <= 1e-7 * max(1.0, vmax)
+        if crossed and not landed:
+            th = _first_root(s * y[1], s * K[0, 1], sv, s * K[6, 1], hh)
+            h = hh * max(th, 1e-6) * (1.0 + 1e-9)
+            aiming = True
+            continue
+        # accepted step: maxima inside it
+        vm = max(abs(y[1]), abs(y_new[1]))
+        if s * K[0, 1] > 0 and s * K[6, 1] < 0:
+            for q in range(33):
+                vm = max(vm, abs(_herm(y[1], K[0, 1], y_new[1], K[6, 1], hh, q / 32.0)))
+        vmax = max(vmax, vm)
+        if track >= 0:
+            # the tracked term at the step's end; where it starts to fall after rising, a local
+            # maximum lies in this step or the previous one: both are sampled on their Hermite
+            # interpolants (and the first step, which may start at a maximum)
+            trmax = max(trmax, tr_new)
+            if tr_new < tr_start and (rising or not have_prev):
+                trmax = max(trmax, _step_track_max(kid, track, y, K[0], y_new, K[6], hh, c, T))
+                if have_prev:
+                    trmax = max(trmax, _step_track_max(kid, track, py0, pk0, py1, pk1, ph, c, T))
+            rising = tr_new >= tr_start
+            tr_start = tr_new
+            for cc in range(4):
+                py0[cc], pk0[cc], py1[cc], pk1[cc] = y[cc], K[0, cc], y_new[cc], K[6, cc]
+            ph = hh
+            have_prev = True
+        x_old = y[0]
+        if s > 0 and descends and not checked_last and x_old <= last_b < y_new[0]:
+            checked_last = True
+            if _never_stops(kid, last_b + l, abs(y_new[1]), c, T):
+                # end exactly where the block moves wholly onto the last segment
+                th = _first_root(last_b - y[0], -K[0, 0], last_b - y_new[0], -K[6, 0], hh)
+                for cc in range(1, 4):
+                    y_new[cc] = _herm(y[cc], K[0, cc], y_new[cc], K[6, cc], hh, th)
+                y_new[0] = last_b
+                y[:] = y_new
+                t = t + th * hh
+                tm = _terms(kid, y[0], abs(y[1]), c, T)
+                max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + 0.5 * m0 * y[1] * y[1] + y[2] + y[3] - E0))
+                code = outcome.NEVER_STOPS
+                break
+        for cc in range(4):
+            y[cc] = y_new[cc]
+            K[0, cc] = K[6, cc]
+        t = t + hh
+        max_dev = max(max_dev, abs(e_new + 0.5 * m0 * y[1] * y[1] + y[2] + y[3] - E0))
+        on_b = b_aims > 0
+        b_aims = 0
+        if landed:
+            y[1] = 0.0
+            aiming = False
+            tm = _terms(kid, y[0], 0.0, c, T)
+            s_new, held = rest_rule(tm[rheo.T_F_DRIVE], tm[rheo.T_F_FR], tm[rheo.T_F_COLL])
+            max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + y[2] + y[3] - E0))
+            if held > 0:
+                code = outcome.REST if held == 1 else outcome.REST_COLL
+                break
+            if s_new != s:
+                reversals += 1
+            s = s_new
+            h = 1e-3
+            if rt == rtol:  # the motion restarts from rest: from here on, RESTART_TIGHTEN x rtol
+                rt = rtol * RESTART_TIGHTEN
+                for cc in range(4):
+                    atol[cc] *= RESTART_TIGHTEN
+            K[0, 0] = y[1]
+            K[0, 1], K[0, 2], K[0, 3], _e, _tr = _deriv(kid, track, y[0], y[1], s, c, T)
+            continue
+        if t >= t_max * (1 - 1e-12):
+            code = outcome.T_MAX
+            break
+        h = min(hh * factor, max(h_stiff, hh * 0.2))
+        if on_b:
+            h = max(h, h_resume)  # the size the step had before it was shortened
+            h_resume = 0.0
+    res_f[i, F_T], res_f[i, F_X], res_f[i, F_V], res_f[i, F_ECOLL], res_f[i, F_EFR] = t, y[0], y[1], y[2], y[3]
+    res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0)
+    geo = end_geometry(x0, y[0], l, H, toe, T)
+    for k in range(6):
+        res_f[i, F_GEO + k] = geo[k]
+    res_i[i, I_CODE], res_i[i, I_REV], res_i[i, I_HANDOFF] = code, reversals, handoff
+    res_i[i, I_STEPS], res_i[i, I_REJECTED], res_i[i, I_PHASE] = steps, rejected, phase_at(y[0], l, T)
+
+
+@numba.njit(parallel=True, **_NJ)
+def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, X0, TOE, rtol, step_budget, res_f, res_i):
+    numba.literally(kid)
+    for i in numba.prange(P.shape[0]):
+        T = TAB[:, TOFF[i]:TOFF[i] + TNV[i]]
+        B = BND[BOFF[i]:BOFF[i] + BNB[i]]
+        _member(kid, track, P[i], T, B, X0[i], TOE[i], rtol, step_budget, res_f, res_i, i)
+
+
+_ENTRY: dict = {}
+
+
+def _run_members(kid, *args):
+    """:func:`_members` for dispatch id ``kid``.  Numba compiles (or loads from its cache) one
+    specialisation per id; a call from Python first types ``kid`` as a plain integer, which the
+    dispatcher must reject before it retries with the literal, so the specialisation found
+    is kept and called directly from then on."""
+    fn = _ENTRY.get(kid)
+    if fn is not None:
+        return fn(kid, *args)
+    _members(kid, *args)
+    if not numba.config.DISABLE_JIT:
+        for sig, cres in _members.overloads.items():
+            if isinstance(sig[0], types.IntegerLiteral) and sig[0].literal_value == kid:
+                _ENTRY[kid] = cres.entry_point
+    return None
+
+
+def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_budget: int):
+    """Every member (rows of the constants ``P``, :func:`runout.rheology.pack`) on its path
+    ``profiles[index[i]]`` (:class:`runout.geometry.Profile`), by the compiled stepper.
+
+    Returns ``(res_f, res_i)``: per member the float outputs ``t, x, v, E_coll, E_fr, vmax,
+    tracked maximum, energy residual`` and the six rows of :func:`runout.outcome.end_geometry`;
+    the integer outputs ``end code, reversals, handed_off, steps, rejected steps, final phase``.
+    """
+    n = P.shape[0]
+    index = np.asarray(index, dtype=np.int64)
+    tables = [p.table for p in profiles]
+    nv = np.array([t.shape[1] for t in tables], dtype=np.int64)
+    toff = np.concatenate([[0], np.cumsum(nv)[:-1]]).astype(np.int64)
+    TAB = np.ascontiguousarray(np.concatenate(tables, axis=1))
+    # the boundaries depend on the block length: one list per (path, l)
+    l = P[:, rheo.C_L]
+    keys = np.stack([index.astype(float), l], axis=1)
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    lists = [profiles[int(k)].boundaries(float(lk)) for k, lk in uniq]
+    sizes = np.array([b.size for b in lists], dtype=np.int64)
+    offs = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    BND = np.concatenate(lists) if lists else np.zeros(0)
+    inverse = inverse.reshape(-1)
+    X0 = np.array([p.start for p in profiles], dtype=float)[index]
+    TOE = np.array([p.toe for p in profiles], dtype=float)[index]
+    res_f = np.zeros((n, N_F))
+    res_i = np.zeros((n, N_I), dtype=np.int64)
+    if len(rh.maxima) > 1:
+        raise NotImplementedError("the batch stepper tracks one extra maximum per rheology")
+    track = next(iter(rh.maxima.values())) if rh.maxima else -1
+    _run_members(rh.dispatch_id, track, np.ascontiguousarray(P, dtype=float), TAB, np.ascontiguousarray(toff[index]), np.ascontiguousarray(nv[index]),
+                 np.ascontiguousarray(BND, dtype=float), np.ascontiguousarray(offs[inverse]), np.ascontiguousarray(sizes[inverse]), X0, TOE,
+                 float(rtol), int(step_budget), res_f, res_i)
+    return res_f, res_i
+
+
+def terms(rh, x, u, c, T):
+    """The compiled kernel of ``rh`` at scalars ``(x, u)`` for constants ``c`` and path table ``T`` (tests)."""
+    return _terms(rh.dispatch_id, float(x), float(u), np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(T))
