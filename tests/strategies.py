@@ -2,7 +2,7 @@
 
 from hypothesis import strategies as st
 
-from runout.params import SPECS
+from runout.params import ALL_SPECS as SPECS
 
 
 @st.composite

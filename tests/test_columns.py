@@ -1,4 +1,4 @@
-"""Validation of parameter columns (many members at once) follows the rules of Params exactly."""
+"""Validation of parameter columns (many members at once) follows the scalar rules (check_member) exactly."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from runout.batch import member_columns, run_columns, simulate_batch
 from runout.cases import get_case
-from runout.params import SPECS, MemberParameterError, ParameterError, Params, member_params, validate_columns
+from runout.params import ALL_SPECS, MemberParameterError, ParameterError, check_member, member_values, validate_columns
 
 
 def _scaled(spec, t):
@@ -20,10 +20,10 @@ def _scaled(spec, t):
 @st.composite
 def raw_member(draw):
     """A member near the defaults with a few parameters pushed across or along their ranges."""
-    names = draw(st.lists(st.sampled_from([n for n in SPECS if not SPECS[n].optional]), min_size=1, max_size=4, unique=True))
-    values = dict(get_case("paper-fig8").params().values)
+    names = draw(st.lists(st.sampled_from([n for n in ALL_SPECS if not ALL_SPECS[n].optional]), min_size=1, max_size=4, unique=True))
+    values = dict(get_case("paper-fig8").scenario().values)
     for n in names:
-        values[n] = _scaled(SPECS[n], draw(st.floats(0.0, 1.0)))
+        values[n] = _scaled(ALL_SPECS[n], draw(st.floats(0.0, 1.0)))
     if draw(st.booleans()):
         values["Mbar"] = draw(st.sampled_from([None, -1.0, 8e4]))
         values["xi"] = draw(st.sampled_from([None, 500.0]))
@@ -32,7 +32,7 @@ def raw_member(draw):
 
 def _params_accepts(values):
     try:
-        Params(values)
+        check_member(values)
         return True
     except ParameterError:
         return False
@@ -42,18 +42,19 @@ def _params_accepts(values):
 @given(st.lists(raw_member(), min_size=1, max_size=6))
 def test_columns_are_rejected_exactly_where_params_rejects(members):
     verdicts = [_params_accepts(m) for m in members]
-    cols = {n: [m[n] for m in members] for n in SPECS}
+    cols = {n: [m[n] for m in members] for n in ALL_SPECS}
     if all(verdicts):
         out = validate_columns(cols)
         for i, m in enumerate(members):
-            assert member_params(out, i).values == Params(m).values
+            params, planes = check_member(m)
+            assert member_values(out, i) == {**planes, **params.values}
     else:
         with pytest.raises(MemberParameterError) as err:
             validate_columns(cols)
         first = verdicts.index(False)
         assert err.value.member == first
         with pytest.raises(ParameterError) as direct:
-            Params(members[first])
+            check_member(members[first])
         assert str(direct.value) in str(err.value)  # the same message, prefixed by the member
 
 
@@ -71,7 +72,7 @@ def test_column_errors_name_the_member_the_parameter_and_the_range():
 
 
 def test_columns_and_a_list_of_params_give_the_same_summaries():
-    base = get_case("paper-fig8").params()
+    base = get_case("paper-fig8").scenario()
     members = [base.replace(phi_b=p, e=e) for p, e in [(14.0, 0.2), (18.0, 0.5), (22.0, 0.8)]]
     listed = simulate_batch(members, "general")
     cols = run_columns({**base.values, "phi_b": np.array([14.0, 18.0, 22.0]), "e": np.array([0.2, 0.5, 0.8])}, "general")

@@ -12,10 +12,7 @@ DRY = {"d_w": 25.0}  # d_w = H: no pore pressure
 
 def total_horizontal_path(res):
     """Horizontal distance travelled by the base centroid, back-and-forth counted (sum of |dh|)."""
-    from runout.solver import make_path
-
-    path = make_path(res.params.si())
-    h = path.horizontal(res.x)
+    h = res.profile.block(res.x, res.params.l)[4]
     return float(np.sum(np.abs(np.diff(h))))
 
 
@@ -59,9 +56,10 @@ def test_voellmy_speed_on_one_plane():
     """v^2(x) = v_inf^2 (1 - exp(-2 Mbar x / m)) while the block is on slope 1."""
     res = simulate("paper-fig8", "voellmy", L=5000.0, Mbar=8e4, **DRY)
     p = res.params.si()
+    theta, L = math.radians(res.scenario.theta), res.scenario.L
     mu = p.tan_phi_b
-    v_inf2 = p.m0 * p.g * (math.sin(p.theta) - mu * math.cos(p.theta)) / p.Mbar
-    on1 = res.x < p.L - p.l / 2
+    v_inf2 = p.m0 * p.g * (math.sin(theta) - mu * math.cos(theta)) / p.Mbar
+    on1 = res.x < L - p.l / 2
     x, v = res.x[on1], res.v[on1]
     np.testing.assert_allclose(v**2, v_inf2 * (1 - np.exp(-2 * p.Mbar * x / p.m0)), rtol=1e-7, atol=1e-9)
 
@@ -73,7 +71,7 @@ def test_voellmy_stop_on_the_flat(Mbar):
     res = simulate("paper-fig8", "voellmy", Mbar=Mbar, **DRY)
     p = res.params.si()
     assert res.summary["final_phase"] == 3
-    x3 = p.L + p.l / 2  # block entirely on the flat from here on
+    x3 = res.scenario.L + p.l / 2  # block entirely on the flat from here on
     # the integrator restarts at the phase boundary, so the state there is a stored sample
     j = int(np.argmin(np.abs(res.x - x3)))
     assert abs(res.x[j] - x3) < 1e-9
@@ -88,8 +86,9 @@ def test_voellmy_stop_on_the_flat(Mbar):
 def test_coulomb_on_one_plane_is_uniformly_accelerated():
     res = simulate("paper-fig8", "coulomb", L=3000.0, **DRY)
     p = res.params.si()
-    a = p.g * (math.sin(p.theta) - p.tan_phi_b * math.cos(p.theta))
-    on1 = res.x < p.L - p.l / 2
+    theta = math.radians(res.scenario.theta)
+    a = p.g * (math.sin(theta) - p.tan_phi_b * math.cos(theta))
+    on1 = res.x < res.scenario.L - p.l / 2
     np.testing.assert_allclose(res.x[on1], 0.5 * a * res.t[on1] ** 2, rtol=1e-9, atol=1e-9)
 
 

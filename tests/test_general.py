@@ -9,13 +9,13 @@ from hypothesis import HealthCheck, given, settings
 
 from runout import physics, simulate
 from runout.cases import CASES
-from runout.models import get_model
-from runout.params import Params
+from runout import rheology as rheo
+from runout.cases import Scenario
 
 from strategies import random_params
 from runout.solver import integrate
 
-GM = get_model("general")
+GM = rheo.get("general")
 
 
 def _cm_limit(params):
@@ -26,10 +26,10 @@ def _cm_limit(params):
 @pytest.mark.parametrize("case", ["paper-fig8", "paper-param", "frank-1903"])
 @pytest.mark.parametrize("d_w", [None, 0.5])
 def test_gm_reduces_to_coulomb(case, d_w):
-    params = CASES[case].params()
+    params = CASES[case].scenario()
     if d_w is not None:
         params = params.replace(d_w=d_w * params.H)
-    gm = integrate(GM, _cm_limit(params), {}, params=params)
+    gm = integrate(GM, params, {}, si=_cm_limit(params))
     cm = simulate(params, "coulomb")
     for key in ("travel_m", "duration_s", "vmax_ms"):
         assert gm.summary[key] == pytest.approx(cm.summary[key], rel=1e-8)
@@ -37,9 +37,9 @@ def test_gm_reduces_to_coulomb(case, d_w):
 
 @pytest.mark.parametrize("s_frozen", [1.0, 2.5, 6.0])
 def test_gm_with_frozen_shear_zone_is_voellmy(s_frozen):
-    params = CASES["paper-fig8"].params()
+    params = CASES["paper-fig8"].scenario()
     p = dataclasses.replace(params.si(), split=False, K=0.0, s_s_frozen=s_frozen)
-    gm = integrate(GM, p, {}, params=params)
+    gm = integrate(GM, params, {}, si=p)
     vm = simulate(params, "voellmy", Mbar=p.C_coll / s_frozen**2)
     for key in ("travel_m", "duration_s", "vmax_ms"):
         assert gm.summary[key] == pytest.approx(vm.summary[key], rel=1e-8)
@@ -47,11 +47,11 @@ def test_gm_with_frozen_shear_zone_is_voellmy(s_frozen):
 
 def test_granular_temperature_alone_only_slows_the_clock():
     """With Coulomb resistance, inertia m0 + K leaves the path unchanged and stretches time by sqrt(1 + K/m0)."""
-    params = CASES["paper-fig8"].params()
+    params = CASES["paper-fig8"].scenario()
     base = _cm_limit(params)
     p = dataclasses.replace(base, K=params.si().K)
-    a = integrate(GM, base, {}, params=params)
-    b = integrate(GM, p, {}, params=params)
+    a = integrate(GM, params, {}, si=base)
+    b = integrate(GM, params, {}, si=p)
     k = params.si().k
     assert b.summary["travel_m"] == pytest.approx(a.summary["travel_m"], rel=1e-9)
     assert b.summary["duration_s"] == pytest.approx(a.summary["duration_s"] / math.sqrt(1 - k), rel=1e-8)
@@ -106,16 +106,15 @@ def test_grain_size_trend():
 
 
 def test_collision_force_has_a_finite_low_speed_limit():
-    p = Params().si()
-    from runout.solver import make_path
-
-    path = make_path(p)
-    F = [float(GM.terms(0.0, v, p, path).F_coll) for v in (1e-14, 1e-10, 1e-6)]
+    sc = Scenario.from_values()
+    p = sc.si()
+    c, T = rheo.pack(p)[0], sc.profile().table
+    F = [float(rheo.evaluate(GM, 0.0, v, c, T).F_coll) for v in (1e-14, 1e-10, 1e-6)]
     C = p.C_coll
     rov = physics.splitting_r_over_v(0.0, p.eta, p.v_crit)
     assert F[0] == pytest.approx(C / (rov * p.H) ** 2, rel=1e-9)
     assert F[2] == pytest.approx(F[0], rel=1e-5)
-    assert float(GM.terms(0.0, 0.0, p, path).F_coll) == pytest.approx(F[0], rel=1e-9)
+    assert float(rheo.evaluate(GM, 0.0, 0.0, c, T).F_coll) == pytest.approx(F[0], rel=1e-9)
 
 
 def test_dilated_shear_zone_converges_as_start_speed_vanishes():
@@ -156,7 +155,7 @@ def test_slide_back_in_general_model():
 @settings(max_examples=50, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(random_params())
 def test_general_model_is_finite_and_closes_energy_on_random_inputs(values):
-    res = simulate(Params.from_mapping({**values, "t_max": 600.0}), "general", rtol=1e-9)
+    res = simulate(Scenario.from_values({**values, "t_max": 600.0}), "general", rtol=1e-9)
     s = res.summary
     # every run ends for a stated reason: at rest, never stopping, or out of time
     assert s["stopped"] or s["never_stops"] or ("t_max" in s["message"] and s["duration_s"] == 600.0), s["message"]

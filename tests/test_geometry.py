@@ -1,50 +1,106 @@
-"""The two-plane path: exact averages over the draped block, continuity, derivatives."""
+"""The path as data: a Profile's block averages are exact, for two planes and for any polyline."""
 
 import math
 
 import numpy as np
 import pytest
 
-from runout.geometry import TwoPlanes
+from runout.geometry import Profile, block_average, planes
 
-PATHS = [
-    TwoPlanes(math.radians(30), math.radians(0), 1000.0, 100.0),
-    TwoPlanes(math.radians(38), math.radians(20), 500.0, 300.0),
-    TwoPlanes(math.radians(30), math.radians(-15), 1630.0, 100.0),
+PLANES = [
+    (math.radians(30), math.radians(0), 1000.0, 100.0),
+    (math.radians(38), math.radians(20), 500.0, 300.0),
+    (math.radians(30), math.radians(-15), 1630.0, 100.0),
 ]
 
 
-@pytest.mark.parametrize("path", PATHS)
-def test_phase_one_and_three_closed_forms(path):
-    x1 = np.linspace(-200.0, path.L - path.l / 2, 7)
-    np.testing.assert_allclose(path.elevation(x1), (path.L - x1) * math.sin(path.theta), rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(path.slope(x1), -math.sin(path.theta), rtol=1e-12)
-    x3 = np.linspace(path.L + path.l / 2, path.L + 3000.0, 7)
-    np.testing.assert_allclose(path.elevation(x3), (x3 - path.L) * math.sin(path.alpha), rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(path.cos_mean(x3), math.cos(path.alpha), rtol=1e-12)
+@pytest.mark.parametrize("theta, alpha, L, l", PLANES)
+def test_two_planes_closed_forms(theta, alpha, L, l):
+    """Eqs. 27-29: on either plane the averages are the plane's; straddling the toe, weighted by l1/l, l2/l."""
+    prof = planes(theta, alpha, L)
+    x1 = np.linspace(-200.0, L - l / 2, 7)
+    zbar, slope, cbar, dcbar, hbar = prof.block(x1, l)
+    np.testing.assert_allclose(zbar, (L - x1) * math.sin(theta), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(slope, -math.sin(theta), rtol=1e-12)
+    np.testing.assert_allclose(cbar, math.cos(theta), rtol=1e-12)
+    np.testing.assert_allclose(hbar, x1 * math.cos(theta), rtol=1e-12, atol=1e-9)
+    x3 = np.linspace(L + l / 2, L + 3000.0, 7)
+    zbar, slope, cbar, dcbar, hbar = prof.block(x3, l)
+    np.testing.assert_allclose(zbar, (x3 - L) * math.sin(alpha), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(cbar, math.cos(alpha), rtol=1e-12)
+    x2 = L + 0.3 * l - 0.5 * l  # 30 % of the block beyond the toe
+    l2 = 0.3 * l
+    _, slope, cbar, dcbar, _ = prof.block(x2, l)
+    assert slope == pytest.approx((l2 * math.sin(alpha) - (l - l2) * math.sin(theta)) / l, rel=1e-12)
+    assert cbar == pytest.approx(((l - l2) * math.cos(theta) + l2 * math.cos(alpha)) / l, rel=1e-12)
+    assert dcbar == pytest.approx((math.cos(alpha) - math.cos(theta)) / l, rel=1e-12)
+    assert prof.boundaries(l).tolist() == [L - l / 2, L + l / 2]
+    assert prof.phase(np.array([0.0, x2, L + l]), l).tolist() == [1, 2, 3]
 
 
-@pytest.mark.parametrize("path", PATHS)
-def test_derivatives_match_finite_differences(path):
-    x = np.linspace(path.L - path.l, path.L + path.l, 41) + 0.123
-    h = 1e-5
-    np.testing.assert_allclose((path.elevation(x + h) - path.elevation(x - h)) / (2 * h), path.slope(x), atol=1e-8)
-    np.testing.assert_allclose((path.cos_mean(x + h) - path.cos_mean(x - h)) / (2 * h), path.dcos_mean(x), atol=1e-8)
-    # the base moves horizontally by the weighted cosine per unit travel
-    np.testing.assert_allclose((path.horizontal(x + h) - path.horizontal(x - h)) / (2 * h), path.cos_mean(x), atol=1e-8)
+def _polyline():
+    rng = np.random.default_rng(3)
+    h = np.concatenate([[0.0], np.cumsum(rng.uniform(5.0, 60.0, 40))])
+    z = 800.0 - np.cumsum(np.concatenate([[0.0], rng.uniform(-10.0, 40.0, 40)]))
+    return Profile.from_points(h, z, toe=float(np.hypot(np.diff(h), np.diff(z))[:25].sum()))
 
 
-@pytest.mark.parametrize("path", PATHS)
-def test_continuous_across_phase_boundaries(path):
-    for b in path.boundaries():
-        for f in (path.elevation, path.slope, path.cos_mean, path.horizontal):
-            assert abs(f(b - 1e-9) - f(b + 1e-9)) < 1e-6
+@pytest.mark.parametrize("l", [7.0, 120.0, 900.0])
+def test_any_polyline_averages_equal_quadrature(l):
+    """zbar, cbar and hbar against a fine trapezoidal quadrature of the polyline under the block."""
+    prof = _polyline()
+    for x in np.linspace(prof.s[0] - 50.0, prof.s[-1] + 50.0, 23):
+        u = np.linspace(x - l / 2, x + l / 2, 400001)
+        h, z = prof.point(u)
+        zbar, slope, cbar, dcbar, hbar = prof.block(x, l)
+        assert zbar == pytest.approx(np.trapezoid(z, u) / l, rel=1e-8, abs=1e-8)
+        assert hbar == pytest.approx(np.trapezoid(h, u) / l, rel=1e-8, abs=1e-8)
+        dh = np.gradient(h, u)
+        assert cbar == pytest.approx(np.trapezoid(dh, u) / l, rel=1e-6)
 
 
-def test_elevation_is_mean_of_the_profile():
-    path = PATHS[1]
-    x = path.L + 40.0  # straddles the toe
-    u = np.linspace(x - path.l / 2, x + path.l / 2, 200001)
-    _, z = path.point(u)
-    assert path.elevation(x) == pytest.approx(np.trapezoid(z, u) / path.l, rel=1e-8)
-    assert path.share_on_slope1(x) == pytest.approx((path.l / 2 - 40.0) / path.l)
+def test_derivatives_are_exact_differences_front_minus_rear():
+    prof = _polyline()
+    l, d = 120.0, 1e-5
+    x = np.linspace(prof.s[1], prof.s[-2], 57) + 0.123
+    z0, s0, c0, dc0, h0 = prof.block(x, l)
+    zp, sp, cp, dcp, hp = prof.block(x + d, l)
+    zm, sm, cm, dcm, hm = prof.block(x - d, l)
+    np.testing.assert_allclose((zp - zm) / (2 * d), s0, atol=1e-7)
+    np.testing.assert_allclose((cp - cm) / (2 * d), dc0, atol=1e-7)
+    np.testing.assert_allclose((hp - hm) / (2 * d), c0, atol=1e-7)  # the base moves by cbar per unit travel
+
+
+def test_averages_continuous_across_every_boundary():
+    prof = _polyline()
+    l = 120.0
+    for b in prof.boundaries(l):
+        lo, hi = prof.block(b - 1e-9, l), prof.block(b + 1e-9, l)
+        for k in (0, 1, 2, 4):
+            assert abs(lo[k] - hi[k]) < 1e-6
+
+
+def test_no_cancellation_far_from_the_origin():
+    """A 1 m block 1e6 m down a 30 deg plane: the slope is exact, not a difference of large numbers."""
+    prof = planes(math.radians(30), 0.0, 2e6)
+    _, slope, cbar, _, _ = prof.block(1e6 + 0.123, 1.0)
+    assert slope == -math.sin(math.radians(30)) and cbar == math.cos(math.radians(30))
+
+
+def test_bad_profiles_rejected():
+    with pytest.raises(ValueError, match="at least two vertices"):
+        Profile(np.array([0.0]), np.array([0.0]), np.array([0.0]), toe=0.0)
+    with pytest.raises(ValueError, match="increase strictly"):
+        Profile(np.array([0.0, 1.0, 1.0]), np.zeros(3), np.zeros(3), toe=0.0)
+    with pytest.raises(ValueError, match="finite"):
+        Profile(np.array([0.0, 1.0]), np.array([0.0, np.nan]), np.zeros(2), toe=0.0)
+
+
+def test_the_same_function_serves_scalars_and_arrays():
+    prof = _polyline()
+    xs = np.linspace(0.0, 1500.0, 11)
+    arr = block_average(xs, 50.0, prof.table)
+    for i, x in enumerate(xs):
+        sc = block_average(float(x), 50.0, prof.table)
+        for k in range(5):
+            assert float(sc[k]) == pytest.approx(float(arr[k][i]), rel=1e-15, abs=1e-12)

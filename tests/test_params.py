@@ -5,8 +5,8 @@ import math
 import pytest
 
 from runout import simulate
-from runout.cases import CASES, load_toml, resolve_params
-from runout.params import SPECS, Params, ParameterError
+from runout.cases import CASES, Scenario, load_toml, resolve
+from runout.params import ALL_SPECS, SPECS, Params, ParameterError
 
 
 def _outside(spec):
@@ -18,22 +18,32 @@ def _outside(spec):
     return out
 
 
-@pytest.mark.parametrize("name", [n for n, s in SPECS.items() if s.lo is not None or s.hi is not None])
+@pytest.mark.parametrize("name", [n for n, s in ALL_SPECS.items() if s.lo is not None or s.hi is not None])
 def test_out_of_range_is_rejected_with_name_value_and_range(name):
-    spec = SPECS[name]
+    spec = ALL_SPECS[name]
     for bad in _outside(spec):
         with pytest.raises(ParameterError) as err:
-            Params.from_mapping({name: bad})
+            Scenario.from_values({name: bad})
         msg = str(err.value)
         assert repr(name) in msg and f"{bad:g}" in msg
         assert "range" in msg
 
 
-@pytest.mark.parametrize("name", list(SPECS))
+@pytest.mark.parametrize("name", list(ALL_SPECS))
 def test_nan_and_wrong_type_rejected(name):
     for bad in (math.nan, math.inf, "abc", [1.0], True):
         with pytest.raises(ParameterError, match=repr(name)):
-            Params.from_mapping({name: bad})
+            Scenario.from_values({name: bad})
+
+
+def test_path_parameters_are_not_materials():
+    """theta, alpha, L belong to the two-plane path: the material table refuses them, naming where they go."""
+    for name in ("theta", "alpha", "L"):
+        assert name not in SPECS
+        with pytest.raises(ParameterError, match=f"'{name}' belongs to the two-plane path"):
+            Params.from_mapping({name: 10.0})
+    sc = Scenario.from_values({"theta": 25.0, "phi_b": 20.0})
+    assert sc.path.theta == 25.0 and sc.params.phi_b == 20.0 and "theta" not in sc.params.values
 
 
 def test_unknown_name_rejected():
@@ -59,7 +69,7 @@ def test_unknown_name_rejected():
 )
 def test_cross_parameter_rules(values, fragment):
     with pytest.raises(ParameterError) as err:
-        Params.from_mapping(values)
+        Scenario.from_values(values)
     assert fragment in str(err.value)
 
 
@@ -79,13 +89,13 @@ def test_derived_quantities_are_not_inputs():
 
 def test_every_case_is_valid_and_documented():
     for case in CASES.values():
-        case.params()
+        case.scenario()
         for name, (_, origin) in case.values.items():
-            assert name in SPECS and origin
+            assert name in ALL_SPECS and origin
 
 
 def test_frank_case_reproduces_its_sourced_geometry():
-    p = CASES["frank-1903"].params()
+    p = CASES["frank-1903"].scenario()
     th, al = math.radians(p.theta), math.radians(p.alpha)
     crown_z = (p.L + p.l / 2) * math.sin(th) + p.H * math.cos(th)
     assert crown_z == pytest.approx(880.0)  # 760 m drop + 120 m run-up
@@ -96,10 +106,19 @@ def test_frank_case_reproduces_its_sourced_geometry():
 
 def test_toml_case_file(tmp_path):
     f = tmp_path / "my.toml"
-    f.write_text('case = "paper-param"\nphi_b = 20.0\nd_w = 35.0\n')
+    f.write_text('case = "paper-param"\nphi_b = 20.0\nd_w = 35.0\n[path]\nkind = "planes"\nalpha = 5.0\n')
     p = load_toml(f)
-    assert p.phi_b == 20.0 and p.d_w == 35.0 and p.theta == 38.0
-    assert resolve_params(str(f)).phi_b == 20.0
+    assert p.phi_b == 20.0 and p.d_w == 35.0 and p.theta == 38.0 and p.alpha == 5.0
+    assert resolve(str(f)).phi_b == 20.0
+    f.write_text("theta = 20.0\n")
+    with pytest.raises(ParameterError, match=r"'theta' is a parameter of the path: give it in the \[path\] table"):
+        load_toml(f)
+    f.write_text('[path]\nkind = "dem"\n')
+    with pytest.raises(ParameterError, match="kind = 'dem'"):
+        load_toml(f)
+    f.write_text('[path]\nbeta = 1.0\n')
+    with pytest.raises(ParameterError, match=r"unknown key\(s\) in \[path\]: beta"):
+        load_toml(f)
     f.write_text("phi_bee = 20.0\n")
     with pytest.raises(ParameterError, match="unknown parameter 'phi_bee'"):
         load_toml(f)

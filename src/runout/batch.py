@@ -145,6 +145,6 @@ def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source) -> dict:
     extra = {key: rf[:, stepper.F_TRACK] for key in rh.maxima}
     return outcome.summary_columns(
         rh, x0, rf[:, stepper.F_X], rf[:, stepper.F_T], rf[:, stepper.F_VMAX], extra, ri[:, stepper.I_CODE], ri[:, stepper.I_REV],
-        rf[:, stepper.F_RESID], rf[:, stepper.F_GEO:stepper.F_GEO + 6].T, ri[:, stepper.I_PHASE],
+        rf[:, stepper.F_RESID], rf[:, stepper.F_GEO:].T, ri[:, stepper.I_PHASE],
         np.full(n, None, dtype=object) if Mbar is None else Mbar.astype(object), Mbar_source,
     )

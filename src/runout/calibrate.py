@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .cases import resolve_params
-from .params import SPECS, ParameterError
+from .cases import resolve
+from .params import ALL_SPECS as SPECS, ParameterError
 from .solver import simulate
 
 OBSERVABLES = ("reach_angle_deg", "horizontal_m", "front_beyond_toe_m", "travel_m", "duration_s", "vmax_ms")
@@ -57,7 +57,7 @@ def calibrate(case, observed_name: str, observed: float, fit: str, model: str = 
         raise ParameterError(f"unknown parameter {fit!r} to fit; known parameters: {', '.join(SPECS)}")
     if not math.isfinite(observed):
         raise ParameterError(f"observed {observed_name} = {observed!r} is not finite")
-    base = resolve_params(case)
+    base = resolve(case)
     if fit == "Mbar" and model != "voellmy":
         raise ParameterError("Mbar acts only in the Voellmy model: use --model voellmy")
     if fit in ("Mbar", "xi") and model == "voellmy":

@@ -8,9 +8,9 @@ import json
 import sys
 from pathlib import Path as FsPath
 
-from .cases import CASES, DEFAULT_CASE, resolve_params
-from .models import MODELS
-from .params import SPECS, ParameterError, params_table
+from .cases import CASES, DEFAULT_CASE, resolve
+from .params import ALL_SPECS, ParameterError, params_table
+from .rheology import REGISTRY as MODELS
 
 SUMMARY_KEYS = [
     ("travel_m", "centroid travel [m]", "{:.1f}"),
@@ -32,8 +32,8 @@ def _parse_set(items):
             raise ParameterError(f"--set expects NAME=VALUE, got {item!r}")
         name, value = item.split("=", 1)
         name = name.strip()
-        if name not in SPECS:
-            raise ParameterError(f"unknown parameter {name!r} in --set; known parameters: {', '.join(SPECS)}")
+        if name not in ALL_SPECS:
+            raise ParameterError(f"unknown parameter {name!r} in --set; known parameters: {', '.join(ALL_SPECS)}")
         out[name] = value.strip()
     return out
 
@@ -89,9 +89,8 @@ def _write_outputs(results, out: FsPath, case_label: str):
 
 def cmd_run(args):
     overrides = _parse_set(args.set)
-    params = resolve_params(args.case, overrides)
+    params = resolve(args.case, overrides)
     models = list(MODELS) if args.model == "all" else [args.model]
-    models = [m for m in ("general", "coulomb", "voellmy") if m in models]
     results = _run_models(params, models)
     case_label = args.case + (" with " + ", ".join(f"{k}={v}" for k, v in overrides.items()) if overrides else "")
     if args.json:
@@ -106,15 +105,15 @@ def cmd_run(args):
 
 
 def cmd_params(args):
-    params = resolve_params(args.case)
-    rows = params_table(params)
+    scenario = resolve(args.case)
+    rows = params_table(scenario.values)
     w = {k: max(len(k), *(len(r[k]) for r in rows)) for k in ("name", "unit", "value", "range")}
     print(f"parameters of case {args.case} (angles in degrees)")
     print(f"{'name':{w['name']}s}  {'unit':{w['unit']}s}  {'value':>{w['value']}s}  {'range':{w['range']}s}  meaning")
     for r in rows:
         print(f"{r['name']:{w['name']}s}  {r['unit']:{w['unit']}s}  {r['value']:>{w['value']}s}  {r['range']:{w['range']}s}  {r['meaning']}")
     print("\nderived (SI):")
-    for k, v in params.derived().items():
+    for k, v in scenario.derived().items():
         print(f"  {k} = {v:.6g}")
     return 0
 
@@ -158,7 +157,7 @@ def cmd_calibrate(args):
         except ValueError:
             raise ParameterError(f"--bounds expects LO,HI; got {args.bounds!r}") from None
         bounds = (lo, hi)
-    case = resolve_params(args.case, _parse_set(args.set))
+    case = resolve(args.case, _parse_set(args.set))
     print(f"runout: calibrating {args.fit} of {MODELS[args.model].label} on {args.case} ...", file=sys.stderr, flush=True)
     c = calibrate(case, name.strip(), value, args.fit, args.model, bounds)
     out = {
@@ -241,7 +240,7 @@ def build_parser():
     sub = ap.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate a case")
     run.add_argument("case", nargs="?", default=DEFAULT_CASE, help=f"built-in case or a .toml file (default {DEFAULT_CASE})")
-    run.add_argument("--model", default="all", choices=["general", "coulomb", "voellmy", "all"])
+    run.add_argument("--model", default="all", choices=[*MODELS, "all"], help="the rheology to run (default: all)")
     run.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
     run.add_argument("--out", metavar="DIR", help="write time series (CSV), plots (PNG) and summary.json")
@@ -260,7 +259,7 @@ def build_parser():
     cb.add_argument("case", help="built-in case or .toml file")
     cb.add_argument("--observed", required=True, metavar="NAME=VALUE", help="e.g. front_beyond_toe_m=1620, reach_angle_deg=13.9")
     cb.add_argument("--fit", required=True, metavar="PARAM")
-    cb.add_argument("--model", default="general", choices=["general", "coulomb", "voellmy"])
+    cb.add_argument("--model", default="general", choices=list(MODELS))
     cb.add_argument("--bounds", metavar="LO,HI")
     cb.add_argument("--set", action="append", metavar="NAME=VALUE")
     cb.add_argument("--json", action="store_true")

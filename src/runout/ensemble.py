@@ -42,11 +42,10 @@ import numpy as np
 from scipy import stats
 from scipy.stats import qmc
 
-from . import fast
 from .batch import DEFAULT_RTOL, run_columns
 from .cases import DEFAULT_CASE, get_case
-from .models import MODELS
-from .params import SPECS, MemberParameterError, Params, ParameterError, validate_columns
+from .rheology import REGISTRY as MODELS
+from .params import ALL_SPECS as SPECS, MemberParameterError, ParameterError, validate_columns
 
 DISTS = {
     "fixed": ("value",),
@@ -125,7 +124,7 @@ class Spec:
         return math.ceil(self.n / self.chunk)
 
 
-def _range(name: str, base: Params) -> tuple[float, float]:
+def _range(name: str, base) -> tuple[float, float]:
     spec = SPECS[name]
     if name == "d_w":
         return base.derived()["d_w_min"], base.H
@@ -142,7 +141,7 @@ def parse_spec(data: dict[str, Any]) -> Spec:
         if key not in allowed:
             raise ParameterError(f"unknown ensemble key {key!r}; allowed: {', '.join(sorted(allowed))}")
     case = data.get("case", DEFAULT_CASE)
-    base = get_case(case).params()
+    base = get_case(case).scenario()
     models = data.get("models", [data["model"]] if "model" in data else ["general"])
     if isinstance(models, str):
         models = [models]
@@ -300,7 +299,7 @@ def members_for(spec: Spec, unit: np.ndarray, offset: int = 0) -> tuple[dict[str
     Every member is validated (:func:`runout.params.validate_columns`); an error names the
     member (``offset`` + its row) and its sampled values.
     """
-    base = get_case(spec.case).params()
+    base = get_case(spec.case).scenario()
     fixed = {d.name: d.args["value"] for d in spec.dists if d.kind == "fixed"}
     base = base.replace(**fixed) if fixed else base
     sampled = {d.name: d.ppf(unit[:, j]) for j, d in enumerate(spec.sampled)}
@@ -320,7 +319,7 @@ def run_chunk(spec: Spec, c: int) -> dict[str, np.ndarray]:
     table.update(sampled)
     for model in spec.models:
         res = run_columns(cols, model, rtol=spec.rtol)
-        label = MODELS[model].label.replace("-", "").lower()  # gm, cm, vm
+        label = MODELS[model].column_prefix  # gm, cm, vm
         for key in SUMMARY_COLUMNS:
             table[f"{label}_{key}"] = np.asarray(res[key])
     return table
@@ -387,16 +386,15 @@ def run_ensemble(spec: Spec, out="runout-ensemble", workers: int | None = None, 
 def _run_chunk_on_worker(spec: Spec, c: int) -> dict[str, np.ndarray]:
     """:func:`run_chunk` on a Dask worker, its compiled loop on as many threads as the worker
     has (Numba would otherwise start one thread per core in every worker process)."""
-    if fast.AVAILABLE:
-        from dask.distributed import get_worker
+    from dask.distributed import get_worker
 
-        import numba
+    import numba
 
-        try:
-            n = get_worker().state.nthreads
-        except (ValueError, AttributeError):  # not on a worker, or an older distributed
-            n = numba.config.NUMBA_NUM_THREADS
-        numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
+    try:
+        n = get_worker().state.nthreads
+    except (ValueError, AttributeError):  # not on a worker, or an older distributed
+        n = numba.config.NUMBA_NUM_THREADS
+    numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
     return run_chunk(spec, c)
 
 
@@ -453,7 +451,7 @@ def finalize(spec: Spec, root: FsPath, csv: bool = False, plots: bool = True) ->
                 w.write_table(pq.read_table(f))
     result = {"name": spec.name, "n": spec.n, "models": {}, "table": str(root / "members.parquet")}
     for model in spec.models:
-        lab = MODELS[model].label.replace("-", "").lower()
+        lab = MODELS[model].column_prefix
         cols = [f"{lab}_{k}" for k in ("front_beyond_toe_m", "stopped", "never_stops") + OUTPUTS]
         t = read_table(root, cols).to_pydict()
         stopped = np.asarray(t[f"{lab}_stopped"], bool)

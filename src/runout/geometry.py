@@ -38,7 +38,7 @@ from ._jit import jitable
 # rows of the table of a profile (Profile.table), one column per vertex
 ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH = range(7)
 N_ROWS = 7
-KINK_TOL = 1e-15  # a vertex is a kink where the slope's sine or cosine changes by more
+KINK_TOL = 1e-12  # a vertex is a kink where the sine or cosine of the slope changes by more (collinear vertices carry round-off)
 
 
 @jitable(inline=False)

@@ -38,6 +38,7 @@ MESSAGES = {
     T_MAX: "t_max reached while the mass was still moving",
     SEGMENTS: "the segment budget of the run was used up (endless oscillation?)",
 }
+N_GEOMETRY = 8  # values returned by end_geometry
 NEVER_STOP_GRID = 400  # speeds at which the never-stop rule checks the net force
 
 
@@ -87,7 +88,7 @@ def end_geometry(x0, x_end, l, H, toe, T):
     reach = np.degrees(np.arctan2(z_c - z_f, h_f - h_c))
     z0, _s0, _c0, _d0, hb0 = block_average(x0, l, T)
     z1, _s1, _c1, _d1, hb1 = block_average(x_end, l, T)
-    return front - toe, hb1 - hb0, z0 - z1, reach, h_f, z_f
+    return front - toe, hb1 - hb0, z0 - z1, reach, h_f, z_f, h_f - h_c, z_c - z_f
 
 
 @jitable(inline=False)
@@ -97,13 +98,14 @@ def energy_residual(max_deviation, Ep0):
 
 
 SUMMARY_KEYS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s", "stopped",
-                "never_stops", "energy_residual", "final_phase", "reversals", "s_s_max_m", "front_x_m", "front_z_m")
+                "never_stops", "energy_residual", "final_phase", "reversals", "s_s_max_m", "front_x_m", "front_z_m",
+                "crown_to_front_horizontal_m", "crown_to_front_drop_m")
 
 
 def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None) -> dict:
     """The summary of many runs as columns (one entry per member; the engine passes one).
 
-    ``geo``: the six rows of :func:`end_geometry` per member; ``phase``: the final phase
+    ``geo``: the rows of :func:`end_geometry` per member; ``phase``: the final phase
     (:func:`runout.geometry.phase_at`); ``extra_max``: the rheology's tracked maxima
     (:attr:`runout.rheology.Rheology.maxima`) as columns; ``code``: end codes (:data:`MESSAGES`).
     """
@@ -112,7 +114,7 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
     def col(a, dtype=float):
         return np.array(np.broadcast_to(np.asarray(a, dtype=dtype), (n,)))
 
-    geo = np.asarray(geo, dtype=float).reshape(6, n)
+    geo = np.asarray(geo, dtype=float).reshape(N_GEOMETRY, n)
     code = col(code, np.int64)
     messages = np.array([MESSAGES[int(c)] for c in code], dtype=object)
     if details is not None:
@@ -134,6 +136,8 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
         "s_s_max_m": col(extra_max.get("s_s_max_m", 0.0)),
         "front_x_m": geo[4],
         "front_z_m": geo[5],
+        "crown_to_front_horizontal_m": geo[6],
+        "crown_to_front_drop_m": geo[7],
         "Mbar_kg_per_m": col(Mbar, object),
         "Mbar_source": col(Mbar_source, object),
         "message": messages,

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import empirical
 from .cases import get_case
-from .solver import make_path, simulate
+from .solver import simulate
 
 TABLE1 = [(0.3, 1.75), (0.5, 1.75), (0.7, 1.75), (0.3, 1.5), (0.3, 1.0), (0.3, 0.5)]  # (e, beta), paper Table 1
 DP_STUDY = (0.05, 0.10, 0.15)
@@ -158,13 +158,7 @@ def calibration_table(cal) -> tuple[list[str], list[list[str]]]:
 
 def crown_and_front(res) -> tuple[float, float]:
     """Horizontal distance and drop [m] from the crown (upper rear corner) to the final front."""
-    p = res.params.si()
-    path = make_path(p)
-    h_rear, z_rear = path.point(-0.5 * p.l)
-    h_c = float(h_rear) - p.H * math.sin(p.theta)
-    z_c = float(z_rear) + p.H * math.cos(p.theta)
-    h_f, z_f = path.point(res.summary["travel_m"] + 0.5 * p.l)
-    return float(h_f) - h_c, z_c - float(z_f)
+    return res.summary["crown_to_front_horizontal_m"], res.summary["crown_to_front_drop_m"]
 
 
 # --------------------------------------------------------------------------------------
@@ -432,8 +426,8 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
 
     fr = list(data["frank"].items())
     obs = get_case("frank-1903").observed
-    p = data["frank"]["general"].params.si()
-    x_obs = p.L + obs["front_beyond_toe_m"][0] - 0.5 * p.l  # centroid position of the observed front
+    gm = data["frank"]["general"]
+    x_obs = gm.profile.toe + obs["front_beyond_toe_m"][0] - 0.5 * gm.params.l  # centroid position of the observed front
     flab = [(r.label, r) for _, r in fr]
     fig, axes = curves(flab, [VV])
     axes[0].axvline(x_obs, color="k", ls="--", label="observed front (as centroid position)")

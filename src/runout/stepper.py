@@ -53,8 +53,8 @@ RESTART_TIGHTEN = 0.1
 
 # outputs per member
 F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID = range(8)
-F_GEO = 8  # six rows of outcome.end_geometry
-N_F = F_GEO + 6
+F_GEO = 8  # then the rows of outcome.end_geometry
+N_F = F_GEO + outcome.N_GEOMETRY
 I_CODE, I_REV, I_HANDOFF, I_STEPS, I_REJECTED, I_PHASE = range(6)
 N_I = 6
 
@@ -368,7 +368,7 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
     res_f[i, F_T], res_f[i, F_X], res_f[i, F_V], res_f[i, F_ECOLL], res_f[i, F_EFR] = t, y[0], y[1], y[2], y[3]
     res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0)
     geo = end_geometry(x0, y[0], l, H, toe, T)
-    for k in range(6):
+    for k in range(outcome.N_GEOMETRY):
         res_f[i, F_GEO + k] = geo[k]
     res_i[i, I_CODE], res_i[i, I_REV], res_i[i, I_HANDOFF] = code, reversals, handoff
     res_i[i, I_STEPS], res_i[i, I_REJECTED], res_i[i, I_PHASE] = steps, rejected, phase_at(y[0], l, T)
