@@ -1,6 +1,6 @@
 """Accuracy of the batch solver against the single-run engine, as a function of rtol.
 
-    python bench/accuracy_batch.py [--members N] [--rtol 1e-6,1e-7,1e-8] [--seed S] [--models M,..] [--numpy]
+    python bench/accuracy_batch.py [--members N] [--rtol 1e-6,1e-7,1e-8] [--seed S] [--models M,..]
 
 Members are drawn with NumPy (seeded) from three families: the paper-fig8 case with
 e, d_p, phi_b scattered (as in bench_batch.py); "moderate" random sets (slopes 8-70 deg,
@@ -24,13 +24,14 @@ import numpy as np
 from runout import simulate
 from runout.batch import run_columns
 from runout.cases import get_case
-from runout.params import ParameterError, Params, SPECS
+from runout.cases import Scenario
+from runout.params import ALL_SPECS, ParameterError
 
 MODELS = ("general", "coulomb", "voellmy")
 
 
 def fig8(rng, n):
-    base = get_case("paper-fig8").params().values
+    base = get_case("paper-fig8").scenario().values
     return [{**base, "e": rng.uniform(0.1, 0.9), "d_p": rng.uniform(0.02, 0.15), "phi_b": rng.uniform(12, 24)} for _ in range(n)]
 
 
@@ -63,7 +64,7 @@ def draw(family, rng, n):
     while len(out) < n:
         v = {**(moderate(rng) if family == "moderate" else wide(rng)), "t_max": 600.0, "Mbar": 10 ** rng.uniform(3, 7)}
         try:
-            out.append(Params.from_mapping(v).values)
+            out.append(Scenario.from_values(v).values)
         except ParameterError:
             pass  # a draw outside the cross-checked ranges (e.g. k >= 1): draw again
     return out
@@ -75,20 +76,19 @@ def main():
     ap.add_argument("--rtol", default="1e-6,1e-7,1e-8")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--models", default=",".join(MODELS))
-    ap.add_argument("--numpy", action="store_true", help="measure the NumPy integrator instead of the compiled one")
     args = ap.parse_args()
     rtols = [float(r) for r in args.rtol.split(",")]
     rng = np.random.default_rng(args.seed)
     report = []
     for family in ("fig8", "moderate", "wide"):
         members = draw(family, rng, args.members)
-        cols = {k: np.array([np.nan if m[k] is None else m[k] for m in members], float) for k in SPECS}
+        cols = {k: np.array([np.nan if m[k] is None else m[k] for m in members], float) for k in ALL_SPECS}
         for model in args.models.split(","):
             t0 = time.perf_counter()
-            ref = [simulate(Params(m), model, rtol=1e-10).summary for m in members]
+            ref = [simulate(Scenario.from_values(m), model, rtol=1e-10).summary for m in members]
             t_ref = time.perf_counter() - t0
             for rtol in rtols:
-                b = run_columns(cols, model, rtol=rtol, compiled=not args.numpy)
+                b = run_columns(cols, model, rtol=rtol)
                 ex = et = 0.0
                 mismatch = 0
                 for i, s in enumerate(ref):

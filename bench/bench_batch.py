@@ -8,9 +8,8 @@ LSODA, rtol 1e-10), the single-run engine. Reported: members per second of each,
 ratio, for the batch solver at its default tolerance (`runout.batch.DEFAULT_RTOL`, whose
 accuracy bench/accuracy_batch.py measures): `run_columns` on the sampled columns (what
 `runout ensemble` calls: validation, integration, summaries; the compiled path uses both
-cores through Numba's threads), `simulate_batch` on a list of `Params` (adds building the
-columns and one dict per member), the same with two worker processes of one thread each, the NumPy fallback
-path; and the peak resident memory of an ensemble of K members run in chunks (a separate
+cores through Numba's threads), `simulate_batch` on a list of scenarios (adds building the
+columns and one dict per member), the same with two worker processes of one thread each; and the peak resident memory of an ensemble of K members run in chunks (a separate
 process, so that nothing else is counted).  Each batch figure is the best of --repeat runs.
 """
 
@@ -32,13 +31,13 @@ from runout.cases import get_case
 
 
 def members(n, seed=0):
-    base = get_case("paper-fig8").params()
+    base = get_case("paper-fig8").scenario()
     rng = np.random.default_rng(seed)
     return [base.replace(e=rng.uniform(0.1, 0.9), d_p=rng.uniform(0.02, 0.15), phi_b=rng.uniform(12, 24)) for _ in range(n)]
 
 
 def columns(n, seed=0):
-    base = get_case("paper-fig8").params()
+    base = get_case("paper-fig8").scenario()
     rng = np.random.default_rng(seed)
     return {**base.values, "e": rng.uniform(0.1, 0.9, n), "d_p": rng.uniform(0.02, 0.15, n), "phi_b": rng.uniform(12, 24, n)}
 
@@ -109,11 +108,10 @@ def main():
             list(pool.map(_batch_job, [(8, 9, model)] * 2))  # start the workers
             done = list(pool.map(_batch_job, [(half, 3, model), (args.members - half, 4, model)]))
             rate2 = sum(n for n, _ in done) / max(dt for _, dt in done)  # the two ran side by side
-        rate_np = best_rate(lambda: simulate_batch(ms, model, compiled=False), args.members, 1)
         report[model] = {"baseline_members_per_s": base_rate, "columns_members_per_s": rate_cols, "ratio": rate_cols / base_rate, "list_members_per_s": rate, "ratio_list": rate / base_rate,
-                         "list_2_processes_members_per_s": rate2, "numpy_path_members_per_s": rate_np}
+                         "list_2_processes_members_per_s": rate2}
         print(f"{model:8s} baseline {base_rate:7.1f}/s   columns {rate_cols:8.0f}/s (x{rate_cols / base_rate:5.0f})   list {rate:8.0f}/s (x{rate / base_rate:5.0f})   "
-              f"2 processes {rate2:8.0f}/s   NumPy path {rate_np:7.0f}/s", flush=True)
+              f"2 processes {rate2:8.0f}/s", flush=True)
     if args.memory_members:
         mib, secs = peak_memory(args.memory_members, args.memory_model)
         report["peak_memory"] = {"members": args.memory_members, "model": args.memory_model, "peak_rss_MiB": mib, "seconds": secs}

@@ -6,7 +6,7 @@ with its special cases, the Coulomb (C-M) and Voellmy (V-M) models.
 
 from .cases import CASES, Planes, Scenario, get_case
 from .geometry import Profile, planes
-from .params import ParameterError, Params, SPECS
+from .params import SPECS, ParameterError, Params
 from .rheology import REGISTRY as MODELS
 from .solver import Result, simulate
 

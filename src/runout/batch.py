@@ -20,7 +20,14 @@ import numpy as np
 from . import rheology
 from .cases import Planes, Scenario
 from .geometry import Profile
-from .params import PLANES_SPECS, SI, ParameterError, member_values, to_si, validate_columns
+from .params import (
+    PLANES_SPECS,
+    SI,
+    ParameterError,
+    member_values,
+    to_si,
+    validate_columns,
+)
 
 # Default relative tolerance, chosen by measurement (bench/accuracy_batch.py, docs/batch.md):
 # at 1e-6 the worst measured deviation from the engine is 3.8e-5 in travel and 3.2e-5 in
@@ -122,7 +129,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
 
 
 def _params(v):
-    from .params import Params, SPECS
+    from .params import SPECS, Params
 
     return Params({k: x for k, x in v.items() if k in SPECS})
 

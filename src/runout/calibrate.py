@@ -16,7 +16,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .cases import resolve
-from .params import ALL_SPECS as SPECS, ParameterError
+from .params import ALL_SPECS as SPECS
+from .params import ParameterError
 from .solver import simulate
 
 OBSERVABLES = ("reach_angle_deg", "horizontal_m", "front_beyond_toe_m", "travel_m", "duration_s", "vmax_ms")

@@ -18,13 +18,12 @@ key is an error::
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any, Mapping
 
 from .geometry import Profile, planes
-from .params import PLANES_SPECS, Params, ParameterError, check_planes
+from .params import PLANES_SPECS, ParameterError, Params, check_planes
 
 PAPER = "paper (shared/paper.txt)"
 NOTES = "MODEL_NOTES section 5 default"
@@ -237,13 +236,10 @@ def get_case(name: str) -> Case:
 
 def load_toml(path: str | FsPath) -> Scenario:
     """A scenario from a TOML file: optional ``case = NAME``, parameter overrides, ``[path]``."""
+    from .io import read_toml
+
     path = FsPath(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"case file {str(path)!r} not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"case file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "case file")
     base_name = data.pop("case", DEFAULT_CASE)
     if not isinstance(base_name, str):
         raise ParameterError(f"'case' in {str(path)!r} must be a case name string; built-in cases: {', '.join(CASES)}")

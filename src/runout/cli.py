@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 from pathlib import Path as FsPath
@@ -63,27 +62,17 @@ def _table(results, case_label):
 
 
 def _write_outputs(results, out: FsPath, case_label: str):
-    from . import plots
+    from . import io, plots
 
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    cols = ["t", "x", "v", "a", "s_b", "s_s", "H", "r", "phase", "at_bound", "Ep", "Ek", "Egt", "Ecoll", "Efr"]
-    units = ["s", "m", "m/s", "m/s^2", "m", "m", "m", "-", "-", "-", "J", "J", "J", "J", "J"]
     for r in results:
-        f = out / f"timeseries_{r.model}.csv"
-        with f.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([f"{c} [{u}]" for c, u in zip(cols, units)])
-            for row in zip(*(r.series[c] for c in cols)):
-                w.writerow([f"{float(v):.10g}" for v in row])
-        written.append(f)
+        written.append(io.write_timeseries_csv(r, out / f"timeseries_{r.model}.csv"))
         written.append(plots.plot_energies(r, out / f"energies_{r.model}.png", f"{case_label}: energies, {r.label}"))
-        if r.model == "general":
-            written.append(plots.plot_thickness(r, out / "thickness_general.png", f"{case_label}: G-M thicknesses"))
+        if "s_s_max_m" in MODELS[r.model].maxima:
+            written.append(plots.plot_thickness(r, out / f"thickness_{r.model}.png", f"{case_label}: {r.label} thicknesses"))
     written.append(plots.plot_motion(results, out / "motion.png", case_label))
-    f = out / "summary.json"
-    f.write_text(json.dumps([dict(r.summary) for r in results], indent=2))
-    written.append(f)
+    written.append(io.write_json([dict(r.summary) for r in results], out / "summary.json"))
     return written
 
 

@@ -34,7 +34,9 @@ from numba.extending import overload  # noqa: E402
 
 from . import outcome  # noqa: E402
 from . import rheology as rheo  # noqa: E402
-from ._dopri import A as _TAB_A, B as _TAB_B, E as _TAB_E  # noqa: E402
+from ._dopri import A as _TAB_A  # noqa: E402
+from ._dopri import B as _TAB_B
+from ._dopri import E as _TAB_E
 from .geometry import ROW_DZ, block_average, phase_at  # noqa: E402
 from .outcome import end_geometry, energy_residual, grid_speed, keeps_moving, rest_rule  # noqa: E402
 

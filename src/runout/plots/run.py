@@ -1,4 +1,4 @@
-"""Figures of one or more runs (Matplotlib, written as PNG; nothing is shown on screen)."""
+"""Figures of one or more runs: motion, thicknesses, energies."""
 
 from __future__ import annotations
 

@@ -1,0 +1,57 @@
+"""Sobol indices and Morris screening (SALib) on the ensemble's input distributions."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from ..batch import run_columns
+from ..params import ParameterError
+from ..rheology import REGISTRY as MODELS
+from .sampling import members_for
+from .spec import OUTPUTS, Spec
+
+
+# --------------------------------------------------------------------------------------
+# sensitivity (SALib)
+# --------------------------------------------------------------------------------------
+def sensitivity(spec: Spec, root: FsPath) -> dict:
+    """Sobol indices (first order and total, with 95% confidence) or Morris screening of
+    travel, vmax and duration, on the SALib design mapped through the input distributions."""
+    from SALib.analyze import morris as morris_a
+    from SALib.analyze import sobol as sobol_a
+    from SALib.sample import morris as morris_s
+    from SALib.sample import sobol as sobol_s
+
+    dists = spec.sampled
+    if len(dists) < 2:
+        raise ParameterError("sensitivity needs at least two sampled parameters")
+    problem = {"num_vars": len(dists), "names": [d.name for d in dists], "bounds": [[0.0, 1.0]] * len(dists)}
+    method, n = spec.sensitivity["method"], spec.sensitivity.get("n", 256)
+    if method == "sobol":
+        U = sobol_s.sample(problem, n, calc_second_order=False, seed=spec.seed)
+    else:
+        U = morris_s.sample(problem, n, num_levels=4, seed=spec.seed)
+    U = np.clip(U, 0.0, 1.0 - 1e-12)
+    cols, _ = members_for(spec, U)
+    out = {"method": method, "n_runs": int(U.shape[0])}
+    for model in spec.models:
+        res = run_columns(cols, model, rtol=spec.rtol)
+        label = MODELS[model].label
+        unfinished = int(np.sum(~res["stopped"]))
+        if unfinished:
+            out[label] = {"error": f"{unfinished} of {U.shape[0]} members did not come to rest; indices need every member to stop"}
+            continue
+        out[label] = {}
+        for key in OUTPUTS:
+            Y = np.asarray(res[key], dtype=float)
+            if method == "sobol":
+                Si = sobol_a.analyze(problem, Y, calc_second_order=False, seed=spec.seed)
+                out[label][key] = {nm: {"S1": float(Si["S1"][j]), "S1_conf": float(Si["S1_conf"][j]), "ST": float(Si["ST"][j]), "ST_conf": float(Si["ST_conf"][j])} for j, nm in enumerate(problem["names"])}
+            else:
+                Si = morris_a.analyze(problem, U, Y, num_levels=4, seed=spec.seed)
+                out[label][key] = {nm: {"mu_star": float(Si["mu_star"][j]), "mu_star_conf": float(Si["mu_star_conf"][j]), "sigma": float(Si["sigma"][j])} for j, nm in enumerate(problem["names"])}
+    (root / f"sensitivity_{method}.json").write_text(json.dumps(out, indent=2))
+    return out

@@ -1,0 +1,182 @@
+"""Ensemble specs: the TOML keys, the input distributions, validation, the name (a hash)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from .. import io
+from ..batch import DEFAULT_RTOL
+from ..cases import DEFAULT_CASE, get_case
+from ..params import ALL_SPECS as SPECS
+from ..params import ParameterError
+from ..rheology import REGISTRY as MODELS
+
+DISTS = {
+    "fixed": ("value",),
+    "uniform": ("low", "high"),
+    "normal": ("mean", "sd"),
+    "lognormal": ("median", "sigma_log"),
+    "triangular": ("low", "mode", "high"),
+}
+SAMPLINGS = ("mc", "lhs", "sobol")
+
+
+# Generation of the sampling and of the batch solver behind a table; part of every spec's
+# hash, so that a resumed ensemble never mixes chunks computed by two generations.
+# 2: keyed (Feistel) Latin-hypercube permutation, batch solver at rtol 1e-6.
+ENSEMBLE_FORMAT = 2
+SUMMARY_COLUMNS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s", "stopped", "never_stops", "energy_residual", "reversals", "s_s_max_m", "handed_off")
+OUTPUTS = ("travel_m", "vmax_ms", "duration_s")
+
+
+@dataclass
+class Dist:
+    name: str
+    kind: str
+    args: dict[str, float]
+    lo: float
+    hi: float
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        """Inverse CDF of the distribution truncated to ``[lo, hi]`` (``u`` in [0, 1))."""
+        if self.kind == "fixed":
+            return np.full_like(u, self.args["value"], dtype=float)
+        d = self._frozen()
+        c_lo, c_hi = d.cdf(self.lo), d.cdf(self.hi)
+        if not c_hi > c_lo:
+            raise ParameterError(f"distribution of {self.name!r} has no probability inside its allowed range [{self.lo:g}, {self.hi:g}]")
+        x = d.ppf(c_lo + np.asarray(u) * (c_hi - c_lo))
+        return np.clip(x, self.lo, self.hi)
+
+    def _frozen(self):
+        a = self.args
+        if self.kind == "uniform":
+            return stats.uniform(a["low"], a["high"] - a["low"])
+        if self.kind == "normal":
+            return stats.norm(a["mean"], a["sd"])
+        if self.kind == "lognormal":
+            return stats.lognorm(a["sigma_log"], scale=a["median"])
+        if self.kind == "triangular":
+            width = a["high"] - a["low"]
+            return stats.triang((a["mode"] - a["low"]) / width, loc=a["low"], scale=width)
+        raise AssertionError(self.kind)
+
+
+@dataclass
+class Spec:
+    case: str
+    models: list[str]
+    n: int
+    sampling: str
+    seed: int
+    chunk: int
+    dists: list[Dist]
+    sensitivity: dict | None = None
+    raw: dict = field(default_factory=dict)
+    rtol: float = DEFAULT_RTOL  # relative tolerance of the batch solver
+
+    @property
+    def sampled(self) -> list[Dist]:
+        return [d for d in self.dists if d.kind != "fixed"]
+
+    @property
+    def name(self) -> str:
+        """Short hash of the canonical spec: the ensemble's name."""
+        text = json.dumps(self.raw, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+    @property
+    def n_chunks(self) -> int:
+        return math.ceil(self.n / self.chunk)
+
+
+def _range(name: str, base) -> tuple[float, float]:
+    spec = SPECS[name]
+    if name == "d_w":
+        return base.derived()["d_w_min"], base.H
+    lo = -math.inf if spec.lo is None else spec.lo
+    hi = math.inf if spec.hi is None else spec.hi
+    eps = 1e-12 * max(1.0, abs(lo), abs(hi)) if math.isfinite(lo) and math.isfinite(hi) else 1e-12
+    return (lo + eps if spec.lo_open else lo), (hi - eps if spec.hi_open else hi)
+
+
+def parse_spec(data: dict[str, Any]) -> Spec:
+    """Validate a spec mapping (from TOML); unknown keys and bad values are errors."""
+    allowed = {"case", "model", "models", "n", "sampling", "seed", "chunk", "params", "sensitivity", "rtol"}
+    for key in data:
+        if key not in allowed:
+            raise ParameterError(f"unknown ensemble key {key!r}; allowed: {', '.join(sorted(allowed))}")
+    case = data.get("case", DEFAULT_CASE)
+    base = get_case(case).scenario()
+    models = data.get("models", [data["model"]] if "model" in data else ["general"])
+    if isinstance(models, str):
+        models = [models]
+    for m in models:
+        if m not in MODELS:
+            raise ParameterError(f"unknown model {m!r} in the ensemble; choose from {', '.join(MODELS)}")
+    sampling = data.get("sampling", "mc")
+    if sampling not in SAMPLINGS:
+        raise ParameterError(f"sampling = {sampling!r}; choose one of {', '.join(SAMPLINGS)}")
+    ints = {}
+    for key, default, lo in (("n", 1000, 1), ("seed", 0, 0), ("chunk", 2000, 1)):
+        v = data.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ParameterError(f"ensemble {key!r} must be an integer >= {lo}; got {v!r}")
+        ints[key] = v
+    # the tolerance actually used is part of the spec (and of its hash), so that a changed
+    # default never mixes chunks computed at two tolerances
+    rtol = data.get("rtol", DEFAULT_RTOL)
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (0.0 < rtol < 1e-2):
+        raise ParameterError(f"ensemble 'rtol' must be a number in (0, 1e-2); got {rtol!r}")
+    dists = []
+    for name, d in (data.get("params") or {}).items():
+        if name not in SPECS:
+            raise ParameterError(f"unknown parameter {name!r} in [params]; known parameters: {', '.join(SPECS)}")
+        if not isinstance(d, dict) or "dist" not in d:
+            raise ParameterError(f"[params.{name}] needs dist = one of {', '.join(DISTS)}")
+        kind = d["dist"]
+        if kind not in DISTS:
+            raise ParameterError(f"[params.{name}] dist = {kind!r}; choose one of {', '.join(DISTS)}")
+        keys = set(d) - {"dist"}
+        if keys != set(DISTS[kind]):
+            raise ParameterError(f"[params.{name}] dist = {kind!r} takes {', '.join(DISTS[kind])}; got {', '.join(sorted(keys)) or 'nothing'}")
+        args = {}
+        for k in DISTS[kind]:
+            v = d[k]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParameterError(f"[params.{name}] {k} must be a finite number; got {v!r}")
+            args[k] = float(v)
+        if kind in ("normal",) and args["sd"] <= 0 or kind == "lognormal" and (args["sigma_log"] <= 0 or args["median"] <= 0):
+            raise ParameterError(f"[params.{name}] {kind} needs a positive spread (and median)")
+        if kind in ("uniform", "triangular") and not args["low"] < args["high"]:
+            raise ParameterError(f"[params.{name}] needs low < high")
+        if kind == "triangular" and not args["low"] <= args["mode"] <= args["high"]:
+            raise ParameterError(f"[params.{name}] needs low <= mode <= high")
+        lo, hi = _range(name, base)
+        if kind == "fixed":
+            base.replace(**{name: args["value"]})  # validates the value
+        dists.append(Dist(name, kind, args, lo, hi))
+    sens = data.get("sensitivity")
+    if sens is not None:
+        if set(sens) - {"method", "n"} or sens.get("method") not in ("sobol", "morris"):
+            raise ParameterError("[sensitivity] takes method = 'sobol' or 'morris' and n (an integer)")
+        if not isinstance(sens.get("n", 256), int) or sens.get("n", 256) < 2:
+            raise ParameterError("[sensitivity] n must be an integer >= 2")
+    raw = {"case": case, "models": models, "n": ints["n"], "sampling": sampling, "seed": ints["seed"], "chunk": ints["chunk"],
+           "params": {d.name: {"dist": d.kind, **d.args} for d in dists}, "sensitivity": sens, "rtol": float(rtol),
+           "format": ENSEMBLE_FORMAT}
+    spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol))
+    if sens is None and len(spec.sampled) == 0:
+        raise ParameterError("the ensemble samples no parameter: give [params.NAME] with a distribution")
+    return spec
+
+
+def load_spec(path) -> Spec:
+    return parse_spec(io.read_toml(path, "ensemble spec"))

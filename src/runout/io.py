@@ -1,0 +1,91 @@
+"""File input and output in one place: TOML case and spec files, time-series CSV, JSON, Parquet tables.
+
+Each reader names the file in its errors (:class:`runout.params.ParameterError`), so the
+command line reports one line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import tomllib
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from .params import ParameterError
+
+# the columns of a run's time series and their units
+TIMESERIES_COLUMNS = (("t", "s"), ("x", "m"), ("v", "m/s"), ("a", "m/s^2"), ("s_b", "m"), ("s_s", "m"), ("H", "m"), ("r", "-"), ("phase", "-"),
+                      ("at_bound", "-"), ("Ep", "J"), ("Ek", "J"), ("Egt", "J"), ("Ecoll", "J"), ("Efr", "J"))
+
+
+def read_toml(path, what: str = "case file") -> dict:
+    """The mapping in a TOML file; ``what`` names the kind of file in the errors."""
+    path = FsPath(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ParameterError(f"{what} {str(path)!r} not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+
+
+def write_timeseries_csv(result, path: FsPath) -> FsPath:
+    """A run's time series as CSV, units in the header."""
+    with FsPath(path).open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([f"{c} [{u}]" for c, u in TIMESERIES_COLUMNS])
+        for row in zip(*(result.series[c] for c, _ in TIMESERIES_COLUMNS)):
+            w.writerow([f"{float(v):.10g}" for v in row])
+    return FsPath(path)
+
+
+def write_json(obj, path: FsPath) -> FsPath:
+    FsPath(path).write_text(json.dumps(obj, indent=2, default=float))
+    return FsPath(path)
+
+
+def write_chunk(table: dict, path: FsPath) -> FsPath:
+    """One chunk of an ensemble table as Parquet, written atomically (it exists only when complete)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = FsPath(path)
+    tmp = path.with_suffix(".tmp")
+    pq.write_table(pa.table({k: np.asarray(v) for k, v in table.items()}), tmp)
+    tmp.replace(path)
+    return path
+
+
+def chunk_files(root: FsPath) -> list[FsPath]:
+    return sorted((FsPath(root) / "chunks").glob("chunk_*.parquet"))
+
+
+def read_chunks(root: FsPath, columns=None):
+    """The chunks of an ensemble folder as one Arrow table (optionally only ``columns``)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    return pa.concat_tables([pq.read_table(f, columns=columns) for f in chunk_files(root)])
+
+
+def combine_chunks(root: FsPath, out: FsPath, csv_out: FsPath | None = None) -> None:
+    """Stream the chunks into one Parquet table (never all in memory at once), and CSV on request."""
+    import pyarrow.parquet as pq
+
+    files = chunk_files(root)
+    writer = None
+    for f in files:
+        t = pq.read_table(f)
+        if writer is None:
+            writer = pq.ParquetWriter(out, t.schema)
+        writer.write_table(t)
+    if writer:
+        writer.close()
+    if csv_out is not None:
+        import pyarrow.csv as pcsv
+
+        with pcsv.CSVWriter(csv_out, pq.read_schema(out)) as w:
+            for f in files:
+                w.write_table(pq.read_table(f))

@@ -1,0 +1,49 @@
+"""Figures of an ensemble: exceedance of the front, histograms of the outputs, travel against each input."""
+
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from ..params import ALL_SPECS
+from .run import plt
+
+OUTPUTS = (("travel_m", "centroid travel [m]"), ("vmax_ms", "maximum speed [m/s]"), ("duration_s", "duration [s]"))
+
+
+def plot_ensemble(root: FsPath, lab: str, label: str, n: int, t: dict, stopped: np.ndarray, never: np.ndarray, inputs: dict) -> list[FsPath]:
+    """``exceedance_<lab>.png``, ``histograms_<lab>.png`` and ``travel_vs_inputs_<lab>.png`` in ``root``.
+
+    ``t``: the model's columns (``<lab>_front_beyond_toe_m``, ``<lab>_travel_m``, ...), ``inputs``: the sampled inputs."""
+    from ..ensemble.statistics import exceedance
+
+    root = FsPath(root)
+    written = []
+    front = np.asarray(t[f"{lab}_front_beyond_toe_m"], float)
+    xs = np.linspace(min(0.0, np.nanmin(front)), np.nanmax(front) * 1.05 + 1.0, 400)
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    ax.plot(xs, exceedance(front, stopped, xs))
+    ax.set_xlabel("distance of the front beyond the toe x [m]"), ax.set_ylabel("P[front beyond x] [-]")
+    ax.set_title(f"{label}: exceedance probability of the front, {n} members ({int(never.sum())} never stop)", fontsize=9)
+    ax.grid(alpha=0.3)
+    written.append(root / f"exceedance_{lab}.png")
+    fig.tight_layout(), fig.savefig(written[-1], dpi=100), plt.close(fig)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    for ax, (key, xl) in zip(axes, OUTPUTS):
+        ax.hist(np.asarray(t[f"{lab}_{key}"], float)[stopped], bins=50)
+        ax.set_xlabel(xl), ax.set_ylabel("members"), ax.grid(alpha=0.3)
+    fig.suptitle(f"{label}: members at rest", fontsize=10)
+    written.append(root / f"histograms_{lab}.png")
+    fig.tight_layout(), fig.savefig(written[-1], dpi=100), plt.close(fig)
+    if inputs:
+        names = list(inputs)
+        fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 4), squeeze=False)
+        travel = np.asarray(t[f"{lab}_travel_m"], float)
+        sel = np.flatnonzero(stopped)[:20000]
+        for ax, nm in zip(axes[0], names):
+            ax.plot(np.asarray(inputs[nm])[sel], travel[sel], ".", ms=2, alpha=0.4)
+            ax.set_xlabel(f"{nm} [{ALL_SPECS[nm].unit}]"), ax.set_ylabel("centroid travel [m]"), ax.grid(alpha=0.3)
+        written.append(root / f"travel_vs_inputs_{lab}.png")
+        fig.tight_layout(), fig.savefig(written[-1], dpi=100), plt.close(fig)
+    return written

@@ -1,0 +1,50 @@
+"""Reproduce the paper: Figs. 2-15, the numbers behind them and its findings, checked.
+
+``runout reproduce [--out DIR] [--quick]`` runs the studies, writes one PNG per figure,
+``report.md`` and a self-contained ``report.html`` (figures embedded).  Each finding the
+paper states in words is evaluated from the computed numbers by :func:`evaluate_findings`
+(never by hand), with the numbers shown; where one does not hold, the report gives our
+explanation.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from .findings import Finding, evaluate_findings, numbers
+from .report import write_report
+from .studies import (
+    FIG14_BASE,
+    TABLE1,
+    calibrate_frank,
+    crown_and_front,
+    run_studies,
+    scaled_geometry,
+)
+from .tables import Figure, calibration_table
+
+
+def reproduce(out="runout-reproduce", quick: bool = False, progress=None):
+    """Run everything, write figures and the reports; return (figures, findings, paths)."""
+    out = FsPath(out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = progress or (lambda msg: print(f"runout reproduce: {msg}", file=sys.stderr, flush=True))
+    t0 = time.perf_counter()
+    data = run_studies(quick, say)
+    say("figures")
+    from ..plots.reproduce import make_figures
+
+    figs = make_figures(data, out)
+    findings = evaluate_findings(numbers(data))
+    paths = write_report(out, figs, findings, time.perf_counter() - t0, quick, data.get("frank_cal"))
+    say(f"wrote {len(figs)} figures, {paths[0]} and {paths[1]} in {time.perf_counter() - t0:.1f} s")
+    return figs, findings, paths
+
+
+__all__ = ["reproduce", "run_studies", "evaluate_findings", "numbers", "write_report", "Finding", "Figure", "scaled_geometry",
+           "calibrate_frank", "calibration_table", "crown_and_front", "TABLE1", "FIG14_BASE"]

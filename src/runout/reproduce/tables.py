@@ -1,0 +1,66 @@
+"""The numbers behind each figure as table rows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path as FsPath
+
+import numpy as np
+
+
+@dataclass
+class Figure:
+    number: int
+    title: str
+    path: FsPath
+    table_head: list[str]
+    table_rows: list[list[str]]
+    note: str = ""
+
+
+def _row_numbers(res) -> dict:
+    s = res.summary
+    e = s["energies_at_end_J"]
+    return {
+        "travel [m]": s["travel_m"],
+        "front beyond toe [m]": s["front_beyond_toe_m"],
+        "vmax [m/s]": s["vmax_ms"],
+        "duration [s]": s["duration_s"],
+        "s_s,max [m]": float(np.max(res.s_s)),
+        "s_b,min [m]": float(np.min(res.s_b)),
+        "Ecoll end [GJ]": e["Ecoll"] / 1e9,
+        "Efr end [GJ]": e["Efr"] / 1e9,
+        "Egt max [GJ]": float(np.max(res.Egt)) / 1e9,
+        "stopped": s["stopped"],
+    }
+
+
+def _fmt(v):
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _table(labelled_results):
+    rows = []
+    head = None
+    for label, res in labelled_results:
+        nums = _row_numbers(res)
+        head = ["run"] + list(nums)
+        rows.append([label] + [_fmt(v) for v in nums.values()])
+    return head or [], rows
+
+
+def calibration_table(cal) -> tuple[list[str], list[list[str]]]:
+    head = ["model", "fitted parameter", "value", "front beyond toe [m]", "reach angle [deg]", "vmax [m/s]", "duration [s]", "message"]
+    rows = []
+    for model, fit, c in cal:
+        s = c.summary or {}
+        rows.append([
+            {"general": "G-M", "coulomb": "C-M", "voellmy": "V-M"}[model], fit, _fmt(c.value) if c.value is not None else "none",
+            _fmt(s.get("front_beyond_toe_m", float("nan"))), _fmt(s.get("reach_angle_deg", float("nan"))),
+            _fmt(s.get("vmax_ms", float("nan"))), _fmt(s.get("duration_s", float("nan"))), c.message,
+        ])
+    return head, rows
