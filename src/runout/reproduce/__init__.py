@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path as FsPath
 
-import numpy as np
 
 from .findings import Finding, evaluate_findings, numbers
 from .report import write_report
