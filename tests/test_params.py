@@ -128,3 +128,15 @@ def test_toml_case_file(tmp_path):
     f.write_text("phi_b = \n")
     with pytest.raises(ParameterError, match="not valid TOML"):
         load_toml(f)
+
+
+def test_the_parameter_page_is_the_generated_table():
+    """docs/parameters.md carries the table of the parameter specs (runout params --markdown), not a hand copy."""
+    from pathlib import Path
+
+    from runout.params import params_markdown
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "parameters.md").read_text()
+    assert params_markdown() in page
+    for name in ALL_SPECS:
+        assert f"| `{name}` |" in page

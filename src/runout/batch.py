@@ -45,8 +45,18 @@ class _Validated(dict):
 
 def member_columns(members: Sequence) -> dict[str, np.ndarray]:
     """Flat user values of scenarios (or :class:`Params`, on the default planes) as float columns (none -> NaN)."""
+    from operator import itemgetter
+
+    from .params import ALL_SPECS
+
     rows = [(m if isinstance(m, Scenario) else Scenario(Planes(), m)).values for m in members]
-    return {k: np.array([np.nan if r[k] is None else r[k] for r in rows], dtype=float) for k in rows[0]}
+    keys = list(rows[0])
+    plain = [k for k in keys if not ALL_SPECS[k].optional]
+    cols = dict(zip(plain, np.array([itemgetter(*plain)(r) for r in rows], dtype=float).T))
+    for k in keys:
+        if ALL_SPECS[k].optional:
+            cols[k] = np.array([np.nan if r[k] is None else r[k] for r in rows], dtype=float)
+    return cols
 
 
 def columns_si(cols: dict[str, np.ndarray]) -> SI:

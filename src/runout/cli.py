@@ -94,6 +94,11 @@ def cmd_run(args):
 
 
 def cmd_params(args):
+    if args.markdown:
+        from .params import params_markdown
+
+        print(params_markdown(), end="")
+        return 0
     scenario = resolve(args.case)
     rows = params_table(scenario.values)
     w = {k: max(len(k), *(len(r[k]) for r in rows)) for k in ("name", "unit", "value", "range")}
@@ -235,7 +240,8 @@ def build_parser():
     run.add_argument("--out", metavar="DIR", help="write time series (CSV), plots (PNG) and summary.json")
     run.set_defaults(func=cmd_run)
     pp = sub.add_parser("params", help="print the parameter table")
-    pp.add_argument("case", nargs="?", default=DEFAULT_CASE)
+    pp.add_argument("case", nargs="?", default=DEFAULT_CASE, help=f"built-in case or a .toml file (default {DEFAULT_CASE})")
+    pp.add_argument("--markdown", action="store_true", help="print the table of every parameter with its default as Markdown (docs/parameters.md)")
     pp.set_defaults(func=cmd_params)
     cs = sub.add_parser("cases", help="list the built-in cases")
     cs.add_argument("-v", "--verbose", action="store_true", help="show every value and its origin")

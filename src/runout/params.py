@@ -70,16 +70,16 @@ SPECS: dict[str, Spec] = {
         # grains and shear zone
         Spec("e", "-", 0.3, 0.0, 1.0, "restitution coefficient of the grains"),
         Spec("beta", "-", 1.75, 0.0, 2.0, "coefficient of eq. 37, k = (1 - e^2) beta^2 / 4 must stay below 1"),
-        Spec("d_p", "m", 0.05, 0.0, 10.0, "characteristic grain diameter; below H", lo_open=True),
+        Spec("d_p", "m", 0.05, 0.0, 10.0, "characteristic grain diameter; below H", lo_open=True, range_note="(0, min(10, H))"),
         Spec("rho_s", "kg/m^3", 2650.0, 1000.0, 6000.0, "density of the grains (solid phase)"),
-        Spec("nu_s", "-", 0.67, 0.0, 1.0, "solid fraction of the shear zone; below nu_max", lo_open=True, hi_open=True),
+        Spec("nu_s", "-", 0.67, 0.0, 1.0, "solid fraction of the shear zone; below nu_max", lo_open=True, hi_open=True, range_note="(0, nu_max)"),
         Spec("nu_max", "-", 0.74, 0.0, 1.0, "maximum solid fraction (close packing)", lo_open=True, hi_open=True),
         Spec("a_i", "-", 0.042, 0.0, 1.0, "Bagnold coefficient of dispersive pressure (Bagnold 1954; Takahashi 1981)", lo_open=True),
         Spec("phi", "deg", math.degrees(math.atan(_TAN_PHI_DEFAULT)), 0.0, 89.0, "internal dynamic friction angle of the grains (eq. 1)", lo_open=True),
         Spec("eta", "s/m", 0.02, 0.005, 0.5, "steepness of the splitting function r(v), eq. 6 (paper range)"),
         Spec("v_crit", "m/s", 20.0, 0.0, 200.0, "speed at which collisions take over, eq. 6"),
         Spec("omega", "-", 1.0, 0.0, 10.0, "Zhang-Foda coefficient, eq. 38", lo_open=True),
-        Spec("rho_s_zone", "kg/m^3", None, 100.0, 3500.0, "bulk density of the shear zone; none = rho_b (no dilation); at most rho_b", optional=True),
+        Spec("rho_s_zone", "kg/m^3", None, 100.0, 3500.0, "bulk density of the shear zone; none = rho_b (no dilation); at most rho_b", optional=True, range_note="[100, rho_b] or none"),
         Spec("y_ref", "m", 1.0, 0.0, 1000.0, "depth over which the speed v is sheared in eq. 1 (du/dy = v / y_ref)", lo_open=True),
         # Coulomb / Voellmy
         Spec("Mbar", "kg/m", None, 0.0, 1e16, "Voellmy coefficient of eq. 45; none: from xi if given, else from a G-M run by eq. 47", optional=True),
@@ -100,8 +100,8 @@ PLANES_SPECS: dict[str, Spec] = {
     s.name: s
     for s in [
         Spec("theta", "deg", 30.0, 0.0, 90.0, "path (two planes): slope angle of the runout slope (slope 1)", lo_open=True, hi_open=True),
-        Spec("alpha", "deg", 0.0, -90.0, 90.0, "path (two planes): slope angle of slope 2: >0 rises (run-up), <0 descends; must exceed -theta", lo_open=True, hi_open=True),
-        Spec("L", "m", 1000.0, 0.0, 1e6, "path (two planes): distance along slope 1 from the initial centroid to the toe; at least l/2", lo_open=True),
+        Spec("alpha", "deg", 0.0, -90.0, 90.0, "path (two planes): slope angle of slope 2: >0 rises (run-up), <0 descends; must exceed -theta", lo_open=True, hi_open=True, range_note="(-theta, 90)"),
+        Spec("L", "m", 1000.0, 0.0, 1e6, "path (two planes): distance along slope 1 from the initial centroid to the toe; at least l/2", lo_open=True, range_note="[l/2, 1e6]"),
     ]
 }
 PLANES_NAMES = tuple(PLANES_SPECS)
@@ -406,6 +406,14 @@ def member_values(cols: Mapping[str, np.ndarray], i: int) -> dict[str, float | N
 def member_params(cols: Mapping[str, np.ndarray], i: int) -> "Params":
     """The materials of member ``i`` of validated columns as a :class:`Params`."""
     return Params({k: v for k, v in member_values(cols, i).items() if k in SPECS})
+
+
+def params_markdown() -> str:
+    """The parameter table of every name a two-plane case takes, as Markdown (docs/parameters.md is this, tested)."""
+    lines = ["| name | unit | default | allowed range | meaning |", "|---|---|---|---|---|"]
+    for r in params_table({n: s.default for n, s in ALL_SPECS.items()}):
+        lines.append(f"| `{r['name']}` | {r['unit']} | {r['default']} | {r['range']} | {r['meaning']} |")
+    return "\n".join(lines) + "\n"
 
 
 def params_table(values: Mapping[str, Any] | None = None) -> list[dict[str, str]]:
