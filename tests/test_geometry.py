@@ -19,21 +19,22 @@ def test_two_planes_closed_forms(theta, alpha, L, l):
     """Eqs. 27-29: on either plane the averages are the plane's; straddling the toe, weighted by l1/l, l2/l."""
     prof = planes(theta, alpha, L)
     x1 = np.linspace(-200.0, L - l / 2, 7)
-    zbar, slope, cbar, dcbar, hbar = prof.block(x1, l)
+    zbar, slope, cbar, dcbar, hbar, _ = prof.block(x1, l)
     np.testing.assert_allclose(zbar, (L - x1) * math.sin(theta), rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(slope, -math.sin(theta), rtol=1e-12)
     np.testing.assert_allclose(cbar, math.cos(theta), rtol=1e-12)
     np.testing.assert_allclose(hbar, x1 * math.cos(theta), rtol=1e-12, atol=1e-9)
     x3 = np.linspace(L + l / 2, L + 3000.0, 7)
-    zbar, slope, cbar, dcbar, hbar = prof.block(x3, l)
+    zbar, slope, cbar, dcbar, hbar, _ = prof.block(x3, l)
     np.testing.assert_allclose(zbar, (x3 - L) * math.sin(alpha), rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(cbar, math.cos(alpha), rtol=1e-12)
     x2 = L + 0.3 * l - 0.5 * l  # 30 % of the block beyond the toe
     l2 = 0.3 * l
-    _, slope, cbar, dcbar, _ = prof.block(x2, l)
+    _, slope, cbar, dcbar, _, kbar = prof.block(x2, l)
     assert slope == pytest.approx((l2 * math.sin(alpha) - (l - l2) * math.sin(theta)) / l, rel=1e-12)
     assert cbar == pytest.approx(((l - l2) * math.cos(theta) + l2 * math.cos(alpha)) / l, rel=1e-12)
     assert dcbar == pytest.approx((math.cos(alpha) - math.cos(theta)) / l, rel=1e-12)
+    assert kbar == pytest.approx((theta + alpha) / l, rel=1e-12)  # the turning at the toe, spread over the block
     assert prof.boundaries(l).tolist() == [L - l / 2, L + l / 2]
     assert prof.phase(np.array([0.0, x2, L + l]), l).tolist() == [1, 2, 3]
 
@@ -52,7 +53,7 @@ def test_any_polyline_averages_equal_quadrature(l):
     for x in np.linspace(prof.s[0] - 50.0, prof.s[-1] + 50.0, 23):
         u = np.linspace(x - l / 2, x + l / 2, 400001)
         h, z = prof.point(u)
-        zbar, slope, cbar, dcbar, hbar = prof.block(x, l)
+        zbar, slope, cbar, dcbar, hbar, _ = prof.block(x, l)
         assert zbar == pytest.approx(np.trapezoid(z, u) / l, rel=1e-8, abs=1e-8)
         assert hbar == pytest.approx(np.trapezoid(h, u) / l, rel=1e-8, abs=1e-8)
         dh = np.gradient(h, u)
@@ -63,9 +64,9 @@ def test_derivatives_are_exact_differences_front_minus_rear():
     prof = _polyline()
     l, d = 120.0, 1e-5
     x = np.linspace(prof.s[1], prof.s[-2], 57) + 0.123
-    z0, s0, c0, dc0, h0 = prof.block(x, l)
-    zp, sp, cp, dcp, hp = prof.block(x + d, l)
-    zm, sm, cm, dcm, hm = prof.block(x - d, l)
+    z0, s0, c0, dc0, h0, _ = prof.block(x, l)
+    zp, sp, cp, dcp, hp, _ = prof.block(x + d, l)
+    zm, sm, cm, dcm, hm, _ = prof.block(x - d, l)
     np.testing.assert_allclose((zp - zm) / (2 * d), s0, atol=1e-7)
     np.testing.assert_allclose((cp - cm) / (2 * d), dc0, atol=1e-7)
     np.testing.assert_allclose((hp - hm) / (2 * d), c0, atol=1e-7)  # the base moves by cbar per unit travel
@@ -83,7 +84,7 @@ def test_averages_continuous_across_every_boundary():
 def test_no_cancellation_far_from_the_origin():
     """A 1 m block 1e6 m down a 30 deg plane: the slope is exact, not a difference of large numbers."""
     prof = planes(math.radians(30), 0.0, 2e6)
-    _, slope, cbar, _, _ = prof.block(1e6 + 0.123, 1.0)
+    _, slope, cbar, _, _, _ = prof.block(1e6 + 0.123, 1.0)
     assert slope == -math.sin(math.radians(30)) and cbar == math.cos(math.radians(30))
 
 
@@ -102,5 +103,5 @@ def test_the_same_function_serves_scalars_and_arrays():
     arr = block_average(xs, 50.0, prof.table)
     for i, x in enumerate(xs):
         sc = block_average(float(x), 50.0, prof.table)
-        for k in range(5):
+        for k in range(6):
             assert float(sc[k]) == pytest.approx(float(arr[k][i]), rel=1e-15, abs=1e-12)

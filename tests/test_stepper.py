@@ -69,10 +69,10 @@ def test_forces_continue_smoothly_through_a_stop():
 
 
 @rheo.jitable
-def _double_friction_kernel(u, zbar, dzdx, cbar, dcbar, c):
+def _double_friction_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
     """Coulomb with twice the friction: a rheology that none of the solvers knows by name."""
-    out = rheo.voellmy_kernel(u, zbar, dzdx, cbar, dcbar, c)
-    return out[0], out[1], 2.0 * out[2], out[3], out[4], out[5], out[6], out[7], out[8], out[9]
+    out = rheo.voellmy_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c)
+    return out[0], out[1], 2.0 * out[2], out[3], out[4], out[5], out[6], out[7], out[8], out[9], out[10]
 
 
 @pytest.fixture

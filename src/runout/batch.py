@@ -119,7 +119,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     derived = rh.derive(p_all, run_general)
     Mbar = np.broadcast_to(np.asarray(derived["Mbar"], dtype=float), p_all.l.shape)
     profiles, index = _paths(cols, path)
-    P = rheology.pack(p_all, Mbar)
+    P = rheology.pack(p_all, Mbar, np.array([pr.curvature for pr in profiles])[index])
     rf, ri = stepper.integrate(rh, P, profiles, index, rtol, step_budget)
     source = derived.get("Mbar_source")
     x0 = np.array([pr.start for pr in profiles], dtype=float)[index]
@@ -163,5 +163,5 @@ def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source) -> dict:
     return outcome.summary_columns(
         rh, x0, rf[:, stepper.F_X], rf[:, stepper.F_T], rf[:, stepper.F_VMAX], extra, ri[:, stepper.I_CODE], ri[:, stepper.I_REV],
         rf[:, stepper.F_RESID], rf[:, stepper.F_GEO:].T, ri[:, stepper.I_PHASE],
-        np.full(n, None, dtype=object) if Mbar is None else Mbar.astype(object), Mbar_source,
+        np.full(n, None, dtype=object) if Mbar is None else Mbar.astype(object), Mbar_source, detached=rf[:, stepper.F_DETACHED] > 0.5,
     )

@@ -9,7 +9,11 @@ covers ``[x - l/2, x + l/2]`` and
   (the driving force; eq. 27 weights each plane by the share of the block on it);
 * ``cbar(x) = (h(front) - h(rear)) / l`` [-]: the weighted cosine (``int cos ds = dh``);
 * ``dcbar/dx = (cos(front) - cos(rear)) / l`` [1/m];
-* ``hbar(x)``: mean horizontal position of the base [m].
+* ``hbar(x)``: mean horizontal position of the base [m];
+* ``kbar(x) = (psi(rear) - psi(front)) / l`` [1/m]: the mean curvature of the path under
+  the block, ``psi`` the slope angle (positive descending), so ``kbar > 0`` where the
+  path is concave (turns upward).  On a polyline the curvature sits at the vertices: the
+  mean is the turning of the vertices under the block divided by ``l``.
 
 A :class:`Profile` stores the vertices (arc length ``s``, horizontal ``h``, elevation
 ``z``), the slope of every segment and the cumulative integrals ``int z ds`` and
@@ -36,8 +40,8 @@ import numpy as np
 from ._jit import jitable
 
 # rows of the table of a profile (Profile.table), one column per vertex
-ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH = range(7)
-N_ROWS = 7
+ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH, ROW_PSI = range(8)
+N_ROWS = 8
 KINK_TOL = 1e-12  # a vertex is a kink where the sine or cosine of the slope changes by more (collinear vertices carry round-off)
 
 
@@ -82,10 +86,10 @@ def profile_slope(T, s):
 def block_average(x, l, T):
     """Averages over a block of length ``l`` [m] with centroid at path coordinate ``x`` [m].
 
-    Returns ``(zbar, dzbar/dx, cbar, dcbar/dx, hbar)``: mean elevation of the base above
-    the toe [m], its derivative (minus the weighted sine) [-], weighted cosine [-] and its
-    derivative [1/m], mean horizontal position [m] (eq. 27-29 for two planes, exact for
-    any polyline).  ``T`` is :attr:`Profile.table`.  Rear on segment ``i``, front on
+    Returns ``(zbar, dzbar/dx, cbar, dcbar/dx, hbar, kbar)``: mean elevation of the base
+    above the toe [m], its derivative (minus the weighted sine) [-], weighted cosine [-]
+    and its derivative [1/m], mean horizontal position [m] (eq. 27-29 for two planes,
+    exact for any polyline), mean curvature [1/m] (positive where concave).  ``T`` is :attr:`Profile.table`.  Rear on segment ``i``, front on
     segment ``j``: the integral over the block is the part of segment ``i`` behind its
     end, the whole segments between (cumulative tables) and the part of segment ``j``
     before the front; on one segment, the values of a straight line.
@@ -112,7 +116,8 @@ def block_average(x, l, T):
     slope = same * dz_i + many * (dz_i * a + (z_j - z_1) + dz_j * df) / l
     cbar = same * dh_i + many * (dh_i * a + (h_j - h_1) + dh_j * df) / l
     dcbar = (dh_j - dh_i) / l
-    return zbar, slope, cbar, dcbar, hbar
+    kbar = (T[ROW_PSI, i] - T[ROW_PSI, j]) / l
+    return zbar, slope, cbar, dcbar, hbar, kbar
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,6 +136,7 @@ class Profile:
     toe: float
     start: float = 0.0
     description: str = ""
+    curvature: bool = False  # the centripetal load at bends (docs/paths.md); False: the paper's model
     table: np.ndarray = field(init=False, repr=False)
     z_datum: float = field(init=False, repr=False)
 
@@ -152,6 +158,7 @@ class Profile:
         T[ROW_IH, 1:] = np.cumsum(ds * 0.5 * (h[1:] + h[:-1]))
         T[ROW_DZ, :-1], T[ROW_DH, :-1] = dz, dh
         T[ROW_DZ, -1], T[ROW_DH, -1] = dz[-1], dh[-1]
+        T[ROW_PSI] = np.arctan2(-T[ROW_DZ], T[ROW_DH])  # slope angle of each segment, positive descending
         for name, v in (("s", s), ("h", h), ("z", z)):
             v.setflags(write=False)
             object.__setattr__(self, name, v)
@@ -160,15 +167,16 @@ class Profile:
         object.__setattr__(self, "z_datum", z_datum)
 
     @classmethod
-    def from_points(cls, h, z, toe: float | None = None, start: float = 0.0, description: str = "") -> "Profile":
-        """A profile through points ``(h, z)`` [m]; arc length from the first point."""
+    def from_points(cls, h, z, toe: float | None = None, start: float = 0.0, description: str = "", curvature: bool = False) -> "Profile":
+        """A profile through points ``(h, z)`` [m]; arc length from the first point; the toe
+        by default at the lowest vertex."""
         h, z = np.asarray(h, dtype=float), np.asarray(z, dtype=float)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(h), np.diff(z)))])
-        return cls(s, h, z, s[int(np.argmin(z))] if toe is None else toe, start, description)
+        return cls(s, h, z, s[int(np.argmin(z))] if toe is None else toe, start, description, curvature)
 
     # -- the averages over the block (NumPy arrays in, arrays out) ----------------------
     def block(self, x, l):
-        """``(zbar, dzbar/dx, cbar, dcbar/dx, hbar)`` at centroid positions ``x`` (see :func:`block_average`)."""
+        """``(zbar, dzbar/dx, cbar, dcbar/dx, hbar, kbar)`` at centroid positions ``x`` (see :func:`block_average`)."""
         return block_average(np.asarray(x, dtype=float), float(l), self.table)
 
     def point(self, u):

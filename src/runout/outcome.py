@@ -39,7 +39,8 @@ MESSAGES = {
     SEGMENTS: "the segment budget of the run was used up (endless oscillation?)",
 }
 N_GEOMETRY = 8  # values returned by end_geometry
-NEVER_STOP_GRID = 400  # speeds at which the never-stop rule checks the net force
+NEVER_STOP_GRID = 400
+DETACHED_NOTE = "the mass left the ground at a convex bend (centripetal load above its weight): no friction there"  # speeds at which the never-stop rule checks the net force
 
 
 @jitable(inline=False)
@@ -86,8 +87,8 @@ def end_geometry(x0, x_end, l, H, toe, T):
     h_c = h_r + H * dz_r  # dz/ds = -sin(slope)
     z_c = z_r + H * cos_r
     reach = np.degrees(np.arctan2(z_c - z_f, h_f - h_c))
-    z0, _s0, _c0, _d0, hb0 = block_average(x0, l, T)
-    z1, _s1, _c1, _d1, hb1 = block_average(x_end, l, T)
+    z0, _s0, _c0, _d0, hb0, _k0 = block_average(x0, l, T)
+    z1, _s1, _c1, _d1, hb1, _k1 = block_average(x_end, l, T)
     return front - toe, hb1 - hb0, z0 - z1, reach, h_f, z_f, h_f - h_c, z_c - z_f
 
 
@@ -102,12 +103,14 @@ SUMMARY_KEYS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "rea
                 "crown_to_front_horizontal_m", "crown_to_front_drop_m")
 
 
-def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None) -> dict:
+def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None,
+                    detached=False) -> dict:
     """The summary of many runs as columns (one entry per member; the engine passes one).
 
     ``geo``: the rows of :func:`end_geometry` per member; ``phase``: the final phase
     (:func:`runout.geometry.phase_at`); ``extra_max``: the rheology's tracked maxima
-    (:attr:`runout.rheology.Rheology.maxima`) as columns; ``code``: end codes (:data:`MESSAGES`).
+    (:attr:`runout.rheology.Rheology.maxima`) as columns; ``code``: end codes (:data:`MESSAGES`);
+    ``detached``: whether the centripetal load lifted the mass off the ground at some time.
     """
     n = np.size(x_end)
 
@@ -119,6 +122,8 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
     messages = np.array([MESSAGES[int(c)] for c in code], dtype=object)
     if details is not None:
         messages = np.array([m + d for m, d in zip(messages, details)], dtype=object)
+    detached = col(detached, bool)
+    messages = np.array([m + ("; " if m else "") + DETACHED_NOTE if d else m for m, d in zip(messages, detached)], dtype=object)
     return {
         "model": np.full(n, rh.label, dtype=object),
         "travel_m": col(x_end) - col(x0),
@@ -138,6 +143,7 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
         "front_z_m": geo[5],
         "crown_to_front_horizontal_m": geo[6],
         "crown_to_front_drop_m": geo[7],
+        "detached": detached,
         "Mbar_kg_per_m": col(Mbar, object),
         "Mbar_source": col(Mbar_source, object),
         "message": messages,

@@ -201,6 +201,24 @@ def granular_temperature_K(k, m0):
 # Pore pressure and friction, eqs. 40-45
 # --------------------------------------------------------------------------------------
 @jitable
+def normal_load_cosine(cos_zeta, kappa, u, g):
+    """The normal load per unit weight [-] with the centripetal term, and whether it was clipped.
+
+    The basal normal force is ``m (g cos(zeta) + kappa v^2)`` (both averaged over the block;
+    ``kappa`` [1/m] positive where the path is concave); divided by ``m g`` it replaces
+    ``cos(zeta)`` wherever the normal load enters: the friction (eq. 43-45), the pore
+    pressure of a fluid column under the same normal acceleration (eq. 40) and the block
+    thickness that dispersive pressure can carry (eq. 8, 10).  Where it would turn
+    negative (a convex crest taken fast) it is clipped at zero: the mass leaves the ground
+    and has no friction.  With ``kappa = 0`` it is ``cos(zeta)`` exactly (the paper).
+    Returns ``(max(cos(zeta) + kappa u^2 / g, 0), 1.0 if clipped else 0.0)``.
+    """
+    cn = cos_zeta + kappa * u * u / g
+    clipped = 1.0 * (cn < 0.0)
+    return cn * (1.0 - clipped), clipped
+
+
+@jitable
 def pore_pressure(gamma_w, H, d_w, cos_zeta):
     """Basal pore pressure ``p_w = gamma_w (H - d_w) cos(zeta)`` [Pa], eq. 40."""
     return gamma_w * (H - d_w) * cos_zeta

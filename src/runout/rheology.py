@@ -4,12 +4,13 @@ A :class:`Rheology` is one entry with
 
 * ``params``: the parameters of :data:`runout.params.SPECS` its kernel reads;
 * ``kernel``: its force kernel, a :func:`runout._jit.jitable` function
-  ``kernel(u, zbar, dzdx, cbar, dcbar, c)`` of the speed along the motion ``u`` [m/s],
+  ``kernel(u, zbar, dzdx, cbar, dcbar, kbar, c)`` of the speed along the motion ``u`` [m/s],
   the block averages of the path (:func:`runout.geometry.block_average`) and the member's
   constant vector ``c`` (layout :data:`CONSTANTS`, built by :func:`pack`).  It returns
   :data:`TERMS`: inertia [kg], driving force, friction and collisional (Voellmy:
   turbulent) resistance [N], potential and granular-temperature energies [J], block and
-  shear-zone thicknesses [m], load split ``r`` [-] and whether ``b`` is at its bound.  The
+  shear-zone thicknesses [m], load split ``r`` [-], whether ``b`` is at its bound and
+  whether the centripetal load has lifted the mass off the ground (1.0 or 0.0).  The
   single-run engine calls it on NumPy arrays (:func:`evaluate`); the compiled batch
   stepper (:mod:`runout.stepper`) calls the same function on scalars;
 * ``derive``: its derived constants (V-M's ``Mbar`` by eq. 45-47);
@@ -40,18 +41,19 @@ from .params import SI
 
 # -- the constant vector of a member ----------------------------------------------------
 CONSTANTS = ("l", "m0", "g", "H", "Omega", "rho_b", "rho_s_zone", "tan_phi_b", "gamma_w", "d_w", "K", "eta", "v_crit", "d_p",
-             "y_ref", "C_coll", "q1l2", "split", "s_s_frozen", "dilated", "Mbar", "v0", "t_max", "v_floor")
+             "y_ref", "C_coll", "q1l2", "split", "s_s_frozen", "dilated", "Mbar", "v0", "t_max", "v_floor", "curvature")
 (C_L, C_M0, C_G, C_H, C_OMEGA, C_RHO_B, C_RHO_SZ, C_TAN_PHI_B, C_GAMMA_W, C_D_W, C_K, C_ETA, C_V_CRIT, C_D_P,
- C_Y_REF, C_COLL, C_Q1L2, C_SPLIT, C_SS_FROZEN, C_DILATED, C_MBAR, C_V0, C_T_MAX, C_V_FLOOR) = range(len(CONSTANTS))
+ C_Y_REF, C_COLL, C_Q1L2, C_SPLIT, C_SS_FROZEN, C_DILATED, C_MBAR, C_V0, C_T_MAX, C_V_FLOOR, C_CURV) = range(len(CONSTANTS))
 N_CONSTANTS = len(CONSTANTS)
 
-TERMS = ("inertia", "F_drive", "F_fr", "F_coll", "Ep", "Egt", "s_b", "s_s", "r", "at_bound")
-T_INERTIA, T_F_DRIVE, T_F_FR, T_F_COLL, T_EP, T_EGT, T_S_B, T_S_S, T_R, T_AT_BOUND = range(len(TERMS))
+TERMS = ("inertia", "F_drive", "F_fr", "F_coll", "Ep", "Egt", "s_b", "s_s", "r", "at_bound", "detached")
+T_INERTIA, T_F_DRIVE, T_F_FR, T_F_COLL, T_EP, T_EGT, T_S_B, T_S_S, T_R, T_AT_BOUND, T_DETACHED = range(len(TERMS))
 
 
-def pack(p: SI, Mbar=0.0) -> np.ndarray:
+def pack(p: SI, Mbar=0.0, curvature=False) -> np.ndarray:
     """Member constants as an ``(N, N_CONSTANTS)`` array (one row per member) from SI values
-    (floats, or arrays over ``N`` members) and the V-M coefficient ``Mbar`` [kg/m]."""
+    (floats, or arrays over ``N`` members), the V-M coefficient ``Mbar`` [kg/m] and whether
+    the path's curvature loads the base (the centripetal term, docs/paths.md)."""
     n_shape = np.broadcast(*(np.asarray(getattr(p, f)) for f in ("l", "H", "phi_b", "e", "d_p", "rho_b"))).shape
     n = int(np.prod(n_shape)) if n_shape else 1
     q1l2 = physics.dispersive_coefficient(p.a_i, p.rho_s, p.d_p, p.phi, p.rho_b, p.g, 1.0) * p.lam**2  # eq. 10 at cos = 1
@@ -61,7 +63,7 @@ def pack(p: SI, Mbar=0.0) -> np.ndarray:
         "tan_phi_b": p.tan_phi_b, "gamma_w": p.gamma_w, "d_w": p.d_w, "K": p.K, "eta": p.eta, "v_crit": p.v_crit,
         "d_p": p.d_p, "y_ref": p.y_ref, "C_coll": p.C_coll, "q1l2": q1l2, "split": 1.0 if p.split else 0.0,
         "s_s_frozen": -1.0 if p.s_s_frozen is None else p.s_s_frozen, "dilated": 1.0 * dilated, "Mbar": Mbar,
-        "v0": p.v0, "t_max": p.t_max, "v_floor": np.where(dilated, p.v_eps, 0.0),
+        "v0": p.v0, "t_max": p.t_max, "v_floor": np.where(dilated, p.v_eps, 0.0), "curvature": 1.0 * np.asarray(curvature),
     }
     P = np.empty((n, N_CONSTANTS))
     for k, name in enumerate(CONSTANTS):
@@ -71,7 +73,7 @@ def pack(p: SI, Mbar=0.0) -> np.ndarray:
 
 # -- the kernels --------------------------------------------------------------------------
 @jitable
-def general_kernel(u, zbar, dzdx, cbar, dcbar, c):
+def general_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
     """General Model (G-M) at speed ``u`` [m/s] on the path averages: eqs. 6-10, 15-27, 34-44.
 
     Forces [N]: gravity ``-m0 g dzbar/dx`` (eq. 27 weighting), friction of the block (eq.
@@ -87,9 +89,10 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, c):
     """
     m0, g, H, Omega, rho_b, rho_sz = c[C_M0], c[C_G], c[C_H], c[C_OMEGA], c[C_RHO_B], c[C_RHO_SZ]
     eta, v_crit, d_p, y_ref, C, K = c[C_ETA], c[C_V_CRIT], c[C_D_P], c[C_Y_REF], c[C_COLL], c[C_K]
+    cn, detached = physics.normal_load_cosine(cbar, kbar * c[C_CURV], u, g)
     r = np.copysign(physics.splitting_r(u, eta, v_crit), u) * c[C_SPLIT]
     b_max = H - (rho_sz / rho_b) * d_p  # modelling choice 4: at least r d_p of shear zone
-    b, db_dv, capped = physics.dispersive_thickness(u, c[C_Q1L2] / cbar, y_ref, b_max)  # Q1 ~ 1/cos(zeta), eq. 10
+    b, db_dv, capped = physics.dispersive_thickness(u, c[C_Q1L2] / cn, y_ref, b_max)  # Q1 ~ 1/(normal load), eq. 10
     s_b, s_s = physics.thicknesses(r, b, H, rho_b, rho_sz)
     if c[C_SS_FROZEN] >= 0.0:
         F_coll = physics.collision_M(C, c[C_SS_FROZEN]) * u * u
@@ -97,8 +100,8 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, c):
         # v / s_s = (rho_sz/rho_b) / ((r/v) (H - b)), finite as v -> 0
         v_over_ss = (rho_sz / rho_b) / (physics.splitting_r_over_v(u, eta, v_crit) * (H - b))
         F_coll = C * v_over_ss * v_over_ss
-    p_w = physics.pore_pressure(c[C_GAMMA_W], H, c[C_D_W], cbar)
-    F_fr = physics.friction_general(rho_b, g, s_b, Omega, cbar, 1.0 - r, p_w, c[C_TAN_PHI_B])
+    p_w = physics.pore_pressure(c[C_GAMMA_W], H, c[C_D_W], cn)
+    F_fr = physics.friction_general(rho_b, g, s_b, Omega, cn, 1.0 - r, p_w, c[C_TAN_PHI_B])
     F_drive = -m0 * g * dzdx
     inertia = m0 + K + 0.0 * u
     Ep = m0 * g * zbar + 0.0 * u
@@ -112,11 +115,11 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, c):
         inertia = inertia + cbar * P_sb * dsb_dv / u
         F_drive = F_drive - (dcbar * (P - P0) + cbar * P_sb * dsb_dx)
         Ep = Ep + cbar * (P - P0)
-    return inertia, F_drive, F_fr, F_coll, Ep, 0.5 * K * u * u, s_b, s_s, r, 1.0 * capped
+    return inertia, F_drive, F_fr, F_coll, Ep, 0.5 * K * u * u, s_b, s_s, r, 1.0 * capped, detached
 
 
 @jitable
-def voellmy_kernel(u, zbar, dzdx, cbar, dcbar, c):
+def voellmy_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
     """Voellmy (V-M) and Coulomb (C-M, ``Mbar = 0``) models, eq. 45.
 
     ``m a = W sin(zeta) - (W cos(zeta) - U) tan(phi_b) - Mbar v^2`` with ``U = p_w Omega``
@@ -124,9 +127,10 @@ def voellmy_kernel(u, zbar, dzdx, cbar, dcbar, c):
     """
     m0, g, H = c[C_M0], c[C_G], c[C_H]
     zero = 0.0 * u
-    p_w = physics.pore_pressure(c[C_GAMMA_W], H, c[C_D_W], cbar)
-    F_fr = physics.friction_coulomb(m0, g, cbar, p_w, c[C_OMEGA], c[C_TAN_PHI_B]) + zero
-    return (m0 + zero, -m0 * g * dzdx + zero, F_fr, c[C_MBAR] * u * u, m0 * g * zbar + zero, zero, H + zero, zero, zero, zero)
+    cn, detached = physics.normal_load_cosine(cbar, kbar * c[C_CURV], u, g)
+    p_w = physics.pore_pressure(c[C_GAMMA_W], H, c[C_D_W], cn)
+    F_fr = physics.friction_coulomb(m0, g, cn, p_w, c[C_OMEGA], c[C_TAN_PHI_B]) + zero
+    return (m0 + zero, -m0 * g * dzdx + zero, F_fr, c[C_MBAR] * u * u, m0 * g * zbar + zero, zero, H + zero, zero, zero, zero, detached + zero)
 
 
 # -- derived constants --------------------------------------------------------------------
@@ -256,6 +260,7 @@ class Terms:
     s_s: np.ndarray
     r: np.ndarray
     at_bound: np.ndarray
+    detached: np.ndarray
 
     @property
     def height(self):
@@ -270,9 +275,10 @@ def evaluate(rh: Rheology, x, u, c: np.ndarray, table: np.ndarray) -> Terms:
 
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float) + 0.0 * x
-    zbar, dzdx, cbar, dcbar, _h = block_average(x + 0.0 * u, c[C_L], table)
+    zbar, dzdx, cbar, dcbar, _h, kbar = block_average(x + 0.0 * u, c[C_L], table)
     with np.errstate(divide="ignore", invalid="ignore"):
-        out = rh.kernel(u, zbar, dzdx, cbar, dcbar, c)
+        out = rh.kernel(u, zbar, dzdx, cbar, dcbar, kbar, c)
     out = [np.asarray(o, dtype=float) for o in out]
     out[T_AT_BOUND] = out[T_AT_BOUND] > 0.5
+    out[T_DETACHED] = out[T_DETACHED] > 0.5
     return Terms(*out)

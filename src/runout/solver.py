@@ -102,7 +102,7 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
     p = si or scenario.si()
     profile = scenario.profile()
     T = profile.table
-    c = rheo.pack(p, extra.get("Mbar", 0.0))[0]
+    c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature)[0]
     boundaries = list(profile.boundaries(p.l))
     x0 = profile.start
     zbar0 = float(profile.block(x0, p.l)[0])
@@ -207,7 +207,7 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
     geo = outcome.end_geometry(x0, float(y[0]), p.l, p.H, profile.toe, T)
     phase = phase_at(float(y[0]), p.l, T)
     cols = outcome.summary_columns(rh, x0, float(y[0]), t, vmax, maxima, code, n_reversals, residual, geo, phase, Mbar,
-                                   extra.get("Mbar_source"), details=[detail])
+                                   extra.get("Mbar_source"), details=[detail], detached=bool(np.any(series["detached"])))
     summary = outcome.row(cols)
     summary["shear_zone_bound_reached"] = bool(np.any(series["at_bound"]))
     summary["energies_at_end_J"] = {k: float(series[k][-1]) for k in ("Ep", "Ek", "Egt", "Ecoll", "Efr")}
@@ -251,6 +251,7 @@ def _sample(terms, p, profile, pieces, y_end):
         "r": np.asarray(T.r, float),
         "phase": profile.phase(x, p.l).astype(int),
         "at_bound": np.asarray(T.at_bound, bool) & (np.asarray(T.r, float) > 0),
+        "detached": np.asarray(T.detached, bool),
         "Ep": np.asarray(T.Ep, float),
         "Ek": Ek,
         "Egt": np.asarray(T.Egt, float),

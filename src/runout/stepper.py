@@ -54,26 +54,26 @@ STIFF_HRHO = 1.5
 RESTART_TIGHTEN = 0.1
 
 # outputs per member
-F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID = range(8)
-F_GEO = 8  # then the rows of outcome.end_geometry
+F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID, F_DETACHED = range(9)
+F_GEO = 9  # then the rows of outcome.end_geometry
 N_F = F_GEO + outcome.N_GEOMETRY
 I_CODE, I_REV, I_HANDOFF, I_STEPS, I_REJECTED, I_PHASE = range(6)
 N_I = 6
 
 
-def call_kernel(kid, u, zbar, dzdx, cbar, dcbar, c):
+def call_kernel(kid, u, zbar, dzdx, cbar, dcbar, kbar, c):
     """The kernel of the rheology with dispatch id ``kid`` (compiled: chosen at compile time)."""
-    return rheo.kernel_by_id(kid)(u, zbar, dzdx, cbar, dcbar, c)
+    return rheo.kernel_by_id(kid)(u, zbar, dzdx, cbar, dcbar, kbar, c)
 
 
 @overload(call_kernel, jit_options={"error_model": "numpy"}, inline="always")
-def _call_kernel_overload(kid, u, zbar, dzdx, cbar, dcbar, c):
+def _call_kernel_overload(kid, u, zbar, dzdx, cbar, dcbar, kbar, c):
     if not isinstance(kid, types.IntegerLiteral):
         return None
     fn = rheo.kernel_by_id(kid.literal_value)
 
-    def impl(kid, u, zbar, dzdx, cbar, dcbar, c):
-        return fn(u, zbar, dzdx, cbar, dcbar, c)
+    def impl(kid, u, zbar, dzdx, cbar, dcbar, kbar, c):
+        return fn(u, zbar, dzdx, cbar, dcbar, kbar, c)
 
     return impl
 
@@ -85,16 +85,16 @@ _NJ = dict(cache=True, error_model="numpy")
 def _terms(kid, x, u, c, T):
     """:data:`runout.rheology.TERMS` of the rheology ``kid`` at ``(x, u)``."""
     numba.literally(kid)
-    zbar, dzdx, cbar, dcbar, _h = block_average(x, c[rheo.C_L], T)
-    return call_kernel(kid, u, zbar, dzdx, cbar, dcbar, c)
+    zbar, dzdx, cbar, dcbar, _h, kbar = block_average(x, c[rheo.C_L], T)
+    return call_kernel(kid, u, zbar, dzdx, cbar, dcbar, kbar, c)
 
 
 @numba.njit(inline="always", **_NJ)
 def _motion(tm, s, u, track):
-    """``(dv/dt, F_coll u, F_fr u, Ep + E_gt, tracked term)`` from the terms ``tm`` moving in direction ``s``."""
+    """``(dv/dt, F_coll u, F_fr u, Ep + E_gt, tracked term, detached)`` from the terms ``tm`` moving in direction ``s``."""
     a = (tm[rheo.T_F_DRIVE] - s * (tm[rheo.T_F_FR] + tm[rheo.T_F_COLL])) / tm[rheo.T_INERTIA]
     tr = tm[track] if track >= 0 else 0.0
-    return a, tm[rheo.T_F_COLL] * u, tm[rheo.T_F_FR] * u, tm[rheo.T_EP] + tm[rheo.T_EGT], tr
+    return a, tm[rheo.T_F_COLL] * u, tm[rheo.T_F_FR] * u, tm[rheo.T_EP] + tm[rheo.T_EGT], tr, tm[rheo.T_DETACHED]
 
 
 @numba.njit(inline="always", **_NJ)
@@ -102,8 +102,8 @@ def _deriv_inline(kid, track, x, v, s, c, T):
     """:func:`_motion` at ``(x, v)`` (``u = s v``, the speed along the motion, negative only past a
     stop inside a trial step), geometry and kernel inlined: the stepper's hot path."""
     u = s * v
-    zbar, dzdx, cbar, dcbar, _h = block_average(x, c[rheo.C_L], T)
-    return _motion(call_kernel(kid, u, zbar, dzdx, cbar, dcbar, c), s, u, track)
+    zbar, dzdx, cbar, dcbar, _h, kbar = block_average(x, c[rheo.C_L], T)
+    return _motion(call_kernel(kid, u, zbar, dzdx, cbar, dcbar, kbar, c), s, u, track)
 
 
 @numba.njit(**_NJ)
@@ -220,10 +220,10 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
     trmax = max(trmax, tr_start)
     py0, pk0, py1, pk1 = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
     ph, have_prev, rising = 0.0, False, True
-    e_new, tr_new = 0.0, 0.0
+    e_new, tr_new, det_new, detached = 0.0, 0.0, 0.0, 0.0
     if code == outcome.RUNNING:
         K[0, 0] = y[1]
-        K[0, 1], K[0, 2], K[0, 3], _e, _tr = _deriv(kid, track, y[0], y[1], s, c, T)
+        K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt = _deriv(kid, track, y[0], y[1], s, c, T)
     while code == outcome.RUNNING:
         if steps >= step_budget:
             handoff = 1
@@ -239,7 +239,7 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
                 vs = y[1] + hh * av
             xs, vst = y[0] + hh * ax, y[1] + hh * av
             K[st, 0] = vst
-            K[st, 1], K[st, 2], K[st, 3], e_new, tr_new = _deriv_inline(kid, track, xs, vst, s, c, T)
+            K[st, 1], K[st, 2], K[st, 3], e_new, tr_new, det_new = _deriv_inline(kid, track, xs, vst, s, c, T)
         for cc in range(4):
             acc = 0.0
             for j in range(6):
@@ -338,6 +338,7 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
             K[0, cc] = K[6, cc]
         t = t + hh
         max_dev = max(max_dev, abs(e_new + 0.5 * m0 * y[1] * y[1] + y[2] + y[3] - E0))
+        detached = max(detached, det_new)
         on_b = b_aims > 0
         b_aims = 0
         if landed:
@@ -358,7 +359,7 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
                 for cc in range(4):
                     atol[cc] *= RESTART_TIGHTEN
             K[0, 0] = y[1]
-            K[0, 1], K[0, 2], K[0, 3], _e, _tr = _deriv(kid, track, y[0], y[1], s, c, T)
+            K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt = _deriv(kid, track, y[0], y[1], s, c, T)
             continue
         if t >= t_max * (1 - 1e-12):
             code = outcome.T_MAX
@@ -369,6 +370,7 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
             h_resume = 0.0
     res_f[i, F_T], res_f[i, F_X], res_f[i, F_V], res_f[i, F_ECOLL], res_f[i, F_EFR] = t, y[0], y[1], y[2], y[3]
     res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0)
+    res_f[i, F_DETACHED] = detached
     geo = end_geometry(x0, y[0], l, H, toe, T)
     for k in range(outcome.N_GEOMETRY):
         res_f[i, F_GEO + k] = geo[k]
