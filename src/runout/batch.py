@@ -123,6 +123,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     rf, ri = stepper.integrate(rh, P, profiles, index, rtol, step_budget)
     source = derived.get("Mbar_source")
     x0 = np.array([pr.start for pr in profiles], dtype=float)[index]
+    rf[:, stepper.F_GEO + 5] += np.array([pr.z_datum for pr in profiles], dtype=float)[index]  # front elevation in the profile's datum
     out = rheology_summary(rh, x0, rf, ri, Mbar if source is not None else None, source)
     out["handed_off"] = ri[:, stepper.I_HANDOFF] == 1
     if out["handed_off"].any():

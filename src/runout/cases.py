@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any, Mapping
 
+import numpy as np
+
 from .geometry import Profile, planes
 from .params import PLANES_SPECS, ParameterError, Params, check_planes
 
@@ -48,6 +50,42 @@ class Planes:
 
 
 @dataclass(frozen=True)
+class ProfilePath:
+    """A path given as a terrain profile: points ``(x, z)`` [m] (horizontal distance,
+    elevation), the initial centroid at path coordinate ``start`` [m] (arc length from the
+    first point), the centripetal load at bends on or off, the toe (where
+    ``front_beyond_toe_m`` is measured; default the lowest point)."""
+
+    x: tuple
+    z: tuple
+    start: float
+    curvature: bool = True
+    toe: float | None = None
+    source: str = ""
+    kind = "profile"
+
+    def values(self) -> dict:
+        return {}
+
+    def profile(self, l: float) -> Profile:
+        return Profile.from_points(np.array(self.x), np.array(self.z), toe=self.toe, start=self.start,
+                                   description=f"profile {self.source}" if self.source else "profile", curvature=self.curvature)
+
+    def check(self, l: float) -> None:
+        """The block must lie on the profile at the start."""
+        prof = self.profile(l)
+        where = f" of {self.source!r}" if self.source else ""
+        s_end = float(prof.s[-1])
+        if l > s_end:
+            raise ParameterError(f"the block (l = {l:g} m) is longer than the path{where} ({s_end:.6g} m along the profile)")
+        if not (0.5 * l <= self.start <= s_end - 0.5 * l):
+            raise ParameterError(f"[path] start = {self.start:g} m is outside the path{where}: with l = {l:g} m it must lie in "
+                                 f"[{0.5 * l:g}, {s_end - 0.5 * l:.6g}] m (arc length from the first point)")
+        if self.toe is not None and not (0.0 <= self.toe <= s_end):
+            raise ParameterError(f"[path] toe = {self.toe:g} m is outside the path{where}: [0, {s_end:.6g}] m")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """What one run needs: a path and the material, block and run parameters.
 
@@ -62,6 +100,8 @@ class Scenario:
         if isinstance(self.path, Planes):
             v = check_planes(self.path.values(), self.params.l)
             object.__setattr__(self, "path", Planes(**v))
+        elif isinstance(self.path, ProfilePath):
+            self.path.check(self.params.l)
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any] | None = None, base: "Scenario | None" = None) -> "Scenario":
@@ -77,7 +117,7 @@ class Scenario:
                 raise ParameterError(f"parameters {', '.join(map(repr, path_changes))} belong to a two-plane path; this case runs on another path")
             path = Planes(**check_planes({**path.values(), **path_changes}, 0.0))
         mat = {k: v for k, v in changes.items() if k not in PLANES_SPECS}
-        return Scenario(path, self.params.replace(**mat) if mat else self.params)
+        return type(self)(path, self.params.replace(**mat) if mat else self.params)
 
     @property
     def values(self) -> dict[str, Any]:
@@ -252,14 +292,42 @@ def load_toml(path: str | FsPath) -> Scenario:
     if path_table is not None:
         if not isinstance(path_table, dict):
             raise ParameterError(f"{str(path)!r}: 'path' must be a table, [path]")
-        kind = path_table.get("kind", "planes")
+        kind = path_table.get("kind", "profile" if "profile" in path_table else "planes")
+        if kind == "profile":
+            return Scenario(_profile_path(path, path_table), base.params.replace(**overrides))
         if kind != "planes":
-            raise ParameterError(f"{str(path)!r}: [path] kind = {kind!r}; the known kinds: 'planes'")
+            raise ParameterError(f"{str(path)!r}: [path] kind = {kind!r}; the known kinds: 'planes', 'profile'")
         extra = set(path_table) - {"kind", *PLANES_SPECS}
         if extra:
             raise ParameterError(f"{str(path)!r}: unknown key(s) in [path]: {', '.join(sorted(extra))}; a 'planes' path takes theta, alpha, L")
         overrides.update({k: v for k, v in path_table.items() if k != "kind"})
     return base.replace(**overrides)
+
+
+def _profile_path(case_file: FsPath, table: dict) -> ProfilePath:
+    """A ``[path]`` table of kind ``profile``: ``profile`` (a CSV file, relative to the case
+    file), ``start`` [m], optional ``curvature`` (default true) and ``toe`` [m]."""
+    from .io import read_profile_csv
+
+    where = f"{str(case_file)!r} [path]"
+    extra = set(table) - {"kind", "profile", "start", "curvature", "toe"}
+    if extra:
+        raise ParameterError(f"{where}: unknown key(s) {', '.join(sorted(extra))}; a 'profile' path takes profile, start, curvature, toe")
+    if not isinstance(table.get("profile"), str):
+        raise ParameterError(f"{where}: profile must be the name of a CSV file with the header x,z")
+    for key in ("start", "toe"):
+        v = table.get(key)
+        if key == "start" and v is None:
+            raise ParameterError(f"{where}: start is required: the path coordinate (arc length from the first point) of the initial centroid [m]")
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
+            raise ParameterError(f"{where}: {key} must be a finite number in m; got {v!r}")
+    curvature = table.get("curvature", True)
+    if not isinstance(curvature, bool):
+        raise ParameterError(f"{where}: curvature must be true or false; got {curvature!r}")
+    csv_path = (case_file.parent / table["profile"]).resolve()
+    x, z = read_profile_csv(csv_path)
+    toe = table.get("toe")
+    return ProfilePath(tuple(x), tuple(z), float(table["start"]), curvature, None if toe is None else float(toe), str(csv_path))
 
 
 def resolve(case_or_scenario: Any = DEFAULT_CASE, overrides: Mapping[str, Any] | None = None) -> Scenario:

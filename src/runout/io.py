@@ -31,6 +31,51 @@ def read_toml(path, what: str = "case file") -> dict:
         raise ParameterError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
+def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
+    """A terrain profile from a CSV file with the header ``x,z``: horizontal distance and
+    elevation [m], ``x`` strictly increasing, at least two points, every value finite."""
+    path = FsPath(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise ParameterError(f"profile file {str(path)!r} not found") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"profile file {str(path)!r} cannot be read: {exc}") from None
+    rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+    if not rows or [c.strip().lower() for c in rows[0]] != ["x", "z"]:
+        raise ParameterError(f"profile file {str(path)!r}: the first line must be the header 'x,z' (horizontal distance, elevation in m)")
+    x, z = [], []
+    for k, r in enumerate(rows[1:], start=2):
+        if len(r) != 2:
+            raise ParameterError(f"profile file {str(path)!r}, line {k}: expected two values x,z; got {len(r)}")
+        try:
+            xv, zv = float(r[0]), float(r[1])
+        except ValueError:
+            raise ParameterError(f"profile file {str(path)!r}, line {k}: {','.join(r)!r} is not two numbers") from None
+        if not (np.isfinite(xv) and np.isfinite(zv)):
+            raise ParameterError(f"profile file {str(path)!r}, line {k}: x and z must be finite; got {xv}, {zv}")
+        x.append(xv)
+        z.append(zv)
+    if len(x) < 2:
+        raise ParameterError(f"profile file {str(path)!r}: a profile needs at least two points; got {len(x)}")
+    x, z = np.array(x), np.array(z)
+    bad = np.flatnonzero(np.diff(x) <= 0)
+    if bad.size:
+        k = int(bad[0])
+        raise ParameterError(f"profile file {str(path)!r}: x must increase strictly; it goes from {x[k]:g} to {x[k + 1]:g} m at line {k + 3}")
+    return x, z
+
+
+def write_profile_csv(profile, path: FsPath) -> FsPath:
+    """The profile used by a run, as the CSV a case file reads back (``x,z``)."""
+    with FsPath(path).open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["x", "z"])
+        for h, z in zip(profile.h, profile.z):
+            w.writerow([f"{h:.6f}", f"{z:.6f}"])
+    return FsPath(path)
+
+
 def write_timeseries_csv(result, path: FsPath) -> FsPath:
     """A run's time series as CSV, units in the header."""
     with FsPath(path).open("w", newline="") as fh:

@@ -204,7 +204,8 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
         maxima[key] = _refined_max(pieces, lambda Y, term=term: np.asarray(getattr(rheo.evaluate(rh, Y[0], np.abs(Y[1]), c, T), rheo.TERMS[term]), float)) if pieces else 0.0
     vmax = float(max(_refined_max(pieces, lambda Y: np.abs(Y[1])) if pieces else 0.0, max(vmax_points)))
     Mbar = extra.get("Mbar") if extra.get("Mbar_source") else None
-    geo = outcome.end_geometry(x0, float(y[0]), p.l, p.H, profile.toe, T)
+    geo = list(outcome.end_geometry(x0, float(y[0]), p.l, p.H, profile.toe, T))
+    geo[5] += profile.z_datum  # the front's elevation, in the profile's own datum
     phase = phase_at(float(y[0]), p.l, T)
     cols = outcome.summary_columns(rh, x0, float(y[0]), t, vmax, maxima, code, n_reversals, residual, geo, phase, Mbar,
                                    extra.get("Mbar_source"), details=[detail], detached=bool(np.any(series["detached"])))

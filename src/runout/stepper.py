@@ -216,6 +216,7 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
     y_new = np.empty(4)
     h, aiming, steps = 1e-2, False, 0
     tol_b, b_aims, h_resume = 1e-9 * L_scale, 0, 0.0
+    x_clamp, b_side, b_target = 0.0, 1.0, 0.0
     tr_start = tm0[track] if track >= 0 else 0.0
     trmax = max(trmax, tr_start)
     py0, pk0, py1, pk1 = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
@@ -238,6 +239,11 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
             if st < 6:
                 vs = y[1] + hh * av
             xs, vst = y[0] + hh * ax, y[1] + hh * av
+            if b_aims > 0:
+                # a step aimed at a boundary sees the forces of the near side only (the engine
+                # restarts there): the forces may jump at a boundary (the curvature under the
+                # block), and the stages at t + h may fall a hair beyond it
+                xs = min(xs, x_clamp) if b_side > 0 else max(xs, x_clamp)
             K[st, 0] = vst
             K[st, 1], K[st, 2], K[st, 3], e_new, tr_new, det_new = _deriv_inline(kid, track, xs, vst, s, c, T)
         for cc in range(4):
@@ -274,6 +280,8 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
                 bk = B[kb] if kb >= 0 else -np.inf
                 hit = bk > y_new[0] + tol_b
             if hit:
+                b_side = 1.0 if y_new[0] > y[0] else -1.0
+                b_target, x_clamp = bk, bk - b_side * tol_b
                 d0, d1 = y[0] - bk, y_new[0] - bk
                 sg = 1.0 if d1 > 0.0 else -1.0
                 th = _first_root(-sg * d0, -sg * K[0, 0], -sg * d1, -sg * K[6, 0], hh)
@@ -341,6 +349,9 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
         detached = max(detached, det_new)
         on_b = b_aims > 0
         b_aims = 0
+        if on_b and abs(y[0] - b_target) <= 2.0 * tol_b:
+            # on the boundary: the forces of the far side start the next step
+            K[0, 1], K[0, 2], K[0, 3], e_new, _tr, det_new = _deriv(kid, track, b_target + b_side * tol_b, y[1], s, c, T)
         if landed:
             y[1] = 0.0
             aiming = False

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import qmc
 
-from ..cases import get_case
+from ..cases import Planes, get_case
 from ..params import MemberParameterError, ParameterError, validate_columns
 from .spec import Spec
 
@@ -99,7 +99,7 @@ def members_for(spec: Spec, unit: np.ndarray, offset: int = 0) -> tuple[dict[str
     base = base.replace(**fixed) if fixed else base
     sampled = {d.name: d.ppf(unit[:, j]) for j, d in enumerate(spec.sampled)}
     try:
-        cols = validate_columns({**base.values, **sampled})
+        cols = validate_columns({**base.values, **sampled}, planes=isinstance(base.path, Planes))
     except MemberParameterError as exc:
         i = exc.member
         raise ParameterError(f"ensemble member {offset + i} ({', '.join(f'{k}={v[i]:.6g}' for k, v in sampled.items())}): {exc.detail}") from None

@@ -92,6 +92,14 @@ class Spec:
         text = json.dumps(self.raw, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:12]
 
+    def shared_path(self):
+        """The members' common path (a Profile) when the case is not two planes; None for
+        two planes (each member then gets its own, so theta, alpha, L may be sampled)."""
+        from ..cases import Planes
+
+        sc = get_case(self.case).scenario()
+        return None if isinstance(sc.path, Planes) else sc.profile()
+
     @property
     def n_chunks(self) -> int:
         return math.ceil(self.n / self.chunk)

@@ -1,0 +1,215 @@
+"""Real terrain: profiles from CSV, the centripetal load at bends, exact solutions on curved paths."""
+
+import math
+
+import numpy as np
+import pytest
+
+from runout import simulate
+from runout.batch import run_columns
+from runout.cases import ProfilePath, Scenario, get_case, load_toml
+from runout.params import ParameterError
+
+DRY = {"d_w": 25.0}
+
+
+def _write(tmp_path, x, z, start, extra="", name="slope"):
+    csv = tmp_path / f"{name}.csv"
+    csv.write_text("x,z\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(x, z)))
+    case = tmp_path / f"{name}.toml"
+    case.write_text(f'case = "paper-fig8"\n[path]\nprofile = "{name}.csv"\nstart = {start!r}\n{extra}')
+    return case
+
+
+def _on_profile(x, z, start, curvature, base="paper-fig8", toe=None, **materials):
+    sc = get_case(base).scenario().replace(**materials)
+    return Scenario(ProfilePath(tuple(x), tuple(z), start, curvature, toe), sc.params)
+
+
+def test_a_profile_that_is_two_planes_gives_the_two_plane_result(tmp_path):
+    """Curvature off, the fig8 planes drawn as a CSV profile (with collinear extra points): the same run to 1e-9."""
+    th = math.radians(30.0)
+    up = 300.0  # the profile starts 300 m up-slope of the initial centroid
+    s1 = np.linspace(0.0, 1000.0 + up, 14)
+    x = np.concatenate([(s1 - up) * math.cos(th), 1000.0 * math.cos(th) + np.array([500.0, 4000.0])])
+    z = np.concatenate([(1000.0 - (s1 - up)) * math.sin(th), [0.0, 0.0]])
+    case = _write(tmp_path, x, z, up, "curvature = false\n")
+    sc = load_toml(case)
+    for model in ("general", "coulomb", "voellmy"):
+        a = simulate(sc, model).summary
+        b = simulate("paper-fig8", model).summary
+        for key in ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s"):
+            assert a[key] == pytest.approx(b[key], rel=1e-9, abs=1e-9), (model, key)
+        assert a["front_z_m"] == pytest.approx(0.0, abs=1e-6) and not a["detached"]
+
+
+def _random_profile(seed):
+    rng = np.random.default_rng(seed)
+    dx = rng.uniform(20.0, 120.0, 30)
+    slope = np.concatenate([rng.uniform(25, 45, 10), rng.uniform(-5, 25, 12), rng.uniform(-20, 5, 8)])
+    x = np.concatenate([[0.0], np.cumsum(dx)])
+    z = 2000.0 - np.concatenate([[0.0], np.cumsum(dx * np.tan(np.radians(slope)))])
+    return x, z
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("d_w", [25.0, 10.0])
+def test_coulomb_energy_line_on_arbitrary_profiles_without_curvature(seed, d_w):
+    """drop of the base centroid = mu_eff x horizontal path travelled, on any polyline (curvature off)."""
+    x, z = _random_profile(seed)
+    sc = _on_profile(x, z, 150.0, False, d_w=d_w)
+    res = simulate(sc, "coulomb")
+    s = res.summary
+    assert s["stopped"], s["message"]
+    p = sc.si()
+    mu_eff = p.tan_phi_b * (1 - p.gamma_w * (p.H - p.d_w) / (p.rho_b * p.g * p.H))
+    h = res.profile.block(res.x, p.l)[4]
+    horizontal = float(np.sum(np.abs(np.diff(h))))
+    assert s["drop_m"] == pytest.approx(mu_eff * horizontal, rel=1e-7)
+    assert s["energy_residual"] < 1e-8
+
+
+def _bend(theta_deg, alpha_deg, L=800.0):
+    th, al = math.radians(theta_deg), math.radians(alpha_deg)
+    x = np.array([0.0, L * math.cos(th), L * math.cos(th) + 3000.0 * math.cos(al)])
+    z = np.array([L * math.sin(th), 0.0, 3000.0 * math.sin(al)])
+    return x, z
+
+
+def test_sharp_bend_limit_of_the_centripetal_load():
+    """A point-like block crossing a sharp concave bend of turning psi with Coulomb friction mu:
+    d(ln v)/ds = -mu kbar while it straddles the kink, so v_after = v_before exp(-mu psi) as l -> 0
+    (gravity does O(l) work meanwhile).  Without curvature the speed passes unchanged."""
+    theta, alpha = 35.0, 10.0
+    x, z = _bend(theta, alpha)
+    mu = math.tan(math.radians(18.0))
+    psi = math.radians(theta + alpha)
+    for l, tol in ((1.0, 2e-2), (0.01, 2e-4)):
+        ratios = {}
+        for curv in (True, False):
+            sc = _on_profile(x, z, 400.0, curv, l=l, H=1.0, Omega=1.0, d_w=1.0, d_p=0.01)
+            res = simulate(sc, "coulomb")
+            s_toe = res.profile.kinks()[0]
+            i0 = int(np.argmin(np.abs(res.x - (s_toe - l / 2))))
+            i1 = int(np.argmin(np.abs(res.x - (s_toe + l / 2))))
+            assert abs(res.x[i0] - (s_toe - l / 2)) < 1e-9 and abs(res.x[i1] - (s_toe + l / 2)) < 1e-9
+            ratios[curv] = res.v[i1] / res.v[i0]
+        assert ratios[True] == pytest.approx(math.exp(-mu * psi), rel=tol)
+        assert ratios[False] == pytest.approx(1.0, rel=tol)
+
+
+def _arc(R, psi0_deg, psi1_deg, n, entry=400.0, exit_len=2000.0):
+    """A straight entry at psi0, a concave circular arc of radius R drawn with n chords, a straight exit at psi1."""
+    psi0, psi1 = math.radians(psi0_deg), math.radians(psi1_deg)
+    ang = np.linspace(psi0, psi1, n + 1)
+    # the arc: tangent angle psi (positive descending), ds = -R dpsi, so dh = cos(psi) ds and
+    # dz = -sin(psi) ds integrate to the points below (chords between them)
+    hx = np.concatenate([[0.0], np.cumsum(R * (np.sin(ang[:-1]) - np.sin(ang[1:])))])
+    hz = np.concatenate([[0.0], np.cumsum(-R * (np.cos(ang[1:]) - np.cos(ang[:-1])))])
+    x = np.concatenate([[-entry * math.cos(psi0)], hx, [hx[-1] + exit_len * math.cos(psi1)]])
+    z = np.concatenate([[entry * math.sin(psi0)], hz, [hz[-1] - exit_len * math.sin(psi1)]])
+    z = z - z.min() + 100.0
+    return x, z
+
+
+def _w_exact(psi, psi_in, w_in, R, mu, g):
+    """v^2 on a concave arc with Coulomb friction and the centripetal load, as a function of the slope angle psi:
+    dw/dpsi - 2 mu w = -2 g R (sin psi - mu cos psi), so
+    w = C e^(2 mu psi) + 2 g R / (1 + 4 mu^2) (3 mu sin psi + (1 - 2 mu^2) cos psi)."""
+
+    def part(p):
+        return 2 * g * R / (1 + 4 * mu * mu) * (3 * mu * math.sin(p) + (1 - 2 * mu * mu) * math.cos(p))
+
+    C = (w_in - part(psi_in)) * math.exp(-2 * mu * psi_in)
+    return C * math.exp(2 * mu * psi) + part(psi)
+
+
+def _arc_run(n, l=2.0, R=300.0):
+    """The lumped block (length l) through the arc; v^2 where its rear leaves the arc, and the
+    point-mass solution between the same two centroid positions: l/2 of straight entry, the
+    arc (closed form), l/2 of straight exit (on a straight slope v^2 changes by 2 g (sin - mu cos) ds)."""
+    psi0, psi1, g = math.radians(35.0), math.radians(-10.0), 9.81
+    x, z = _arc(R, 35.0, -10.0, n)
+    sc = _on_profile(x, z, 100.0, True, l=l, H=1.0, Omega=2.0, d_w=1.0, d_p=0.01, phi_b=20.0)
+    res = simulate(sc, "coulomb")
+    k = res.profile.kinks()
+    s_in, s_out = k[0] - l / 2, k[-1] + l / 2  # block wholly on the entry, then wholly on the exit
+    i0, i1 = int(np.argmin(np.abs(res.x - s_in))), int(np.argmin(np.abs(res.x - s_out)))
+    assert abs(res.x[i0] - s_in) < 1e-9 and abs(res.x[i1] - s_out) < 1e-9
+    mu = math.tan(math.radians(20.0))
+    w = res.v[i0] ** 2 + 2 * g * (math.sin(psi0) - mu * math.cos(psi0)) * l / 2
+    w = _w_exact(psi1, psi0, w, R, mu, g)
+    w += 2 * g * (math.sin(psi1) - mu * math.cos(psi1)) * l / 2
+    return res, res.v[i1] ** 2, w
+
+
+def test_point_block_on_a_concave_circular_arc_matches_the_closed_form_and_converges():
+    """The classical rough circular track: v^2 where the block leaves the arc against the closed
+    form, the error falling as the arc is drawn with more chords and as the block shrinks."""
+    errs = []
+    for n in (25, 50, 100, 200):
+        res, w_num, w_ex = _arc_run(n, l=0.5)
+        errs.append(abs(w_num - w_ex) / w_ex)
+        assert res.summary["energy_residual"] < 1e-6  # the centripetal load does no work
+    assert errs[0] > errs[1] > errs[2] > errs[3]
+    assert errs[-1] < 5e-5 and errs[0] > 4 * errs[-1]
+    coarse = [abs(w - we) / we for _, w, we in (_arc_run(100, l=ll) for ll in (10.0, 2.0))]
+    assert coarse[0] > coarse[1] > errs[2]  # and the finite block converges to the point as l -> 0
+
+
+def test_the_batch_follows_the_engine_on_a_curved_profile():
+    x, z = _random_profile(4)
+    sc = _on_profile(x, z, 150.0, True)
+    prof = sc.profile()
+    cols = {k: v for k, v in sc.values.items()}
+    cols["phi_b"] = np.array([14.0, 18.0, 22.0])
+    for model in ("general", "coulomb", "voellmy"):
+        b = run_columns(cols, model, path=prof)
+        for i, phi in enumerate(cols["phi_b"]):
+            e = simulate(sc.replace(phi_b=float(phi)), model).summary
+            assert bool(b["stopped"][i]) == e["stopped"]
+            assert b["travel_m"][i] == pytest.approx(e["travel_m"], rel=1e-4)
+            assert b["duration_s"][i] == pytest.approx(e["duration_s"], rel=1e-3)
+            assert b["energy_residual"][i] < 1e-4
+
+
+def test_a_fast_mass_over_a_convex_crest_leaves_the_ground_and_says_so():
+    """A convex bend taken fast: the normal load would be negative, it is clipped to zero (no friction)."""
+    x = np.array([0.0, 800.0, 1600.0, 4000.0])
+    z = np.array([1500.0, 1000.0, 400.0, 300.0])  # 32 deg, then 37 deg (convex at x = 800), then gentle
+    sc = _on_profile(x, z, 100.0, True, l=5.0)
+    s = simulate(sc, "coulomb").summary
+    assert s["detached"] and "left the ground" in s["message"]
+    off = simulate(_on_profile(x, z, 100.0, False, l=5.0), "coulomb").summary
+    assert not off["detached"]
+
+
+@pytest.mark.parametrize(
+    "rows, fragment",
+    [
+        ("x,z\n0,100\n10,90\n10,80\n", "x must increase strictly"),
+        ("x,z\n0,100\nnan,90\n", "must be finite"),
+        ("x,z\n0,100\n", "at least two points"),
+        ("h,z\n0,100\n10,90\n", "header 'x,z'"),
+        ("x,z\n0,100\n10,abc\n", "is not two numbers"),
+    ],
+)
+def test_bad_profiles_are_refused_naming_the_file(tmp_path, rows, fragment):
+    (tmp_path / "bad.csv").write_text(rows)
+    case = tmp_path / "c.toml"
+    case.write_text('[path]\nprofile = "bad.csv"\nstart = 5.0\n')
+    with pytest.raises(ParameterError, match=fragment) as err:
+        load_toml(case)
+    assert "bad.csv" in str(err.value)
+
+
+def test_block_and_start_must_lie_on_the_profile(tmp_path):
+    case = _write(tmp_path, [0.0, 100.0, 200.0], [100.0, 50.0, 40.0], 50.0)
+    with pytest.raises(ParameterError, match="longer than the path"):
+        load_toml(case).replace(l=500.0)
+    case = _write(tmp_path, [0.0, 100.0, 200.0], [100.0, 50.0, 40.0], 10.0, name="s2")
+    with pytest.raises(ParameterError, match="start = 10 m is outside the path"):
+        load_toml(case)
+    case = _write(tmp_path, [0.0, 1000.0, 2000.0], [800.0, 50.0, 40.0], 100.0, name="s3")
+    with pytest.raises(ParameterError, match="belong to a two-plane path"):
+        load_toml(case).replace(theta=20.0)
