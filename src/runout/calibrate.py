@@ -20,7 +20,8 @@ from .params import ALL_SPECS as SPECS
 from .params import ParameterError
 from .solver import simulate
 
-OBSERVABLES = ("reach_angle_deg", "horizontal_m", "front_beyond_toe_m", "travel_m", "duration_s", "vmax_ms")
+OBSERVABLES = ("reach_angle_deg", "horizontal_m", "front_beyond_toe_m", "travel_m", "duration_s", "vmax_ms", "crown_to_front_horizontal_m",
+               "crown_to_front_drop_m")
 FITTABLE_DEFAULT_BOUNDS = {
     "phi_b": (5.0, 40.0),
     "Mbar": (1e2, 1e9),

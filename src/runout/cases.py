@@ -17,6 +17,7 @@ key is an error::
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
@@ -86,6 +87,20 @@ class ProfilePath:
 
 
 @dataclass(frozen=True)
+class DemPath(ProfilePath):
+    """A profile cut from a DEM along a plan path (:mod:`runout.terrain`): the plan
+    coordinates ``E, N`` [m] of its vertices and the files it came from, for the map and the
+    vector outputs."""
+
+    E: tuple = ()
+    N: tuple = ()
+    dem: str = ""
+    release: str = ""
+    crs: str | None = None
+    kind = "dem"
+
+
+@dataclass(frozen=True)
 class Scenario:
     """What one run needs: a path and the material, block and run parameters.
 
@@ -148,9 +163,24 @@ class Case:
     description: str
     values: dict[str, tuple[Any, str]]  # name -> (value, origin); the two planes' theta, alpha, L among them
     observed: dict[str, tuple[float, str]] = field(default_factory=dict)
+    dem_table: dict | None = None  # a [path] table of kind "dem", files in the package's data folder
 
     def scenario(self) -> Scenario:
+        if self.dem_table is not None:
+            return _dem_case_scenario(self.name)
         return Scenario.from_values({k: v for k, (v, _) in self.values.items()})
+
+
+DATA = FsPath(__file__).resolve().parent / "data"
+
+
+@functools.lru_cache(maxsize=None)
+def _dem_case_scenario(name: str) -> Scenario:
+    """A built-in DEM case's scenario (the path traced once per process)."""
+    case = CASES[name]
+    path, block = dem_path_from_table(DATA / "case.toml", case.dem_table)
+    mat = {k: v for k, (v, _) in case.values.items() if k not in ("H", "Omega", "l")}
+    return Scenario(path, Params.from_mapping({**mat, **block}))
 
 
 _FIG8 = {
@@ -254,6 +284,23 @@ def _frank() -> Case:
     )
 
 
+def _frank_dem() -> Case:
+    """The 1903 Frank slide on its DEM and release raster (data/frank-dem/SOURCE.md)."""
+    two = _frank()
+    values = {k: v for k, v in two.values.items() if k not in ("theta", "alpha", "L", "l", "Omega", "H")}
+    src = "from the release raster (data/frank-dem, tilupy, CeCILL-C), see docs/cases.md"
+    values.update({"H": (None, src), "Omega": (None, src), "l": (None, src)})
+    observed = {
+        "crown_to_front_horizontal_m": (3080.0, "Mitchell et al. 2019 compilation"),
+        "fall_height_m": (760.0, "Mitchell et al. 2019 compilation"),
+        "duration_s": (100.0, "about 100 s (Cruden & Hungr 1986, as compiled)"),
+        "runup_m": (120.0, "about 120 m up the opposite valley side"),
+    }
+    table = {"kind": "dem", "dem": "frank-dem/Frankslide_topography.asc", "release": "frank-dem/Frankslide_pile.asc", "curvature": True}
+    return Case("frank-1903-dem", "Frank slide 1903 on its DEM: path traced from the release mass down the valley and up the opposite side", values,
+                observed, table)
+
+
 CASES: dict[str, Case] = {
     c.name: c
     for c in [
@@ -261,6 +308,7 @@ CASES: dict[str, Case] = {
         Case("paper-param", "Parametric study of the paper, Table 1 and Figs. 2-7 (base: e = 0.3, beta = 1.75, d_p = 0.1 m)", _PARAM),
         Case("paper-volume", "Volume study of the paper, Fig. 11 (base volume; H, Omega, l our choice)", _VOLUME),
         _frank(),
+        _frank_dem(),
     ]
 }
 
@@ -295,13 +343,132 @@ def load_toml(path: str | FsPath) -> Scenario:
         kind = path_table.get("kind", "profile" if "profile" in path_table else "planes")
         if kind == "profile":
             return Scenario(_profile_path(path, path_table), base.params.replace(**overrides))
+        if kind == "dem":
+            dem_path, block = dem_path_from_table(path, path_table)
+            return Scenario(dem_path, base.params.replace(**{**block, **overrides}))
         if kind != "planes":
-            raise ParameterError(f"{str(path)!r}: [path] kind = {kind!r}; the known kinds: 'planes', 'profile'")
+            raise ParameterError(f"{str(path)!r}: [path] kind = {kind!r}; the known kinds: 'planes', 'profile', 'dem'")
         extra = set(path_table) - {"kind", *PLANES_SPECS}
         if extra:
             raise ParameterError(f"{str(path)!r}: unknown key(s) in [path]: {', '.join(sorted(extra))}; a 'planes' path takes theta, alpha, L")
         overrides.update({k: v for k, v in path_table.items() if k != "kind"})
     return base.replace(**overrides)
+
+
+DEM_KEYS = {"kind", "dem", "release", "start", "polyline", "spacing", "smooth", "curvature", "runup_length", "runup_height", "toe"}
+
+
+def dem_path_from_table(case_file: FsPath | None, table: dict) -> tuple[DemPath, dict]:
+    """A ``[path]`` table of kind ``dem``: ``dem`` (a raster), and ``release`` (a thickness
+    raster on the same grid) or ``start = [E, N]``; optional ``polyline`` (a CSV of ``E,N``),
+    ``spacing`` [m] (default twice the cell size, never finer than it), ``smooth`` (points
+    of the moving average, default 5), ``curvature`` (default true), ``runup_length`` and
+    ``runup_height`` [m] (how far the traced path goes on up the opposite side, default 5000
+    and 300), ``toe`` [m].  Returns the path and the block parameters a release raster gives
+    (``H``, ``Omega``, ``l``)."""
+    from . import terrain
+
+    where = f"{str(case_file)!r} [path]" if case_file else "[path]"
+    extra = set(table) - DEM_KEYS
+    if extra:
+        raise ParameterError(f"{where}: unknown key(s) {', '.join(sorted(extra))}; a 'dem' path takes {', '.join(sorted(DEM_KEYS - {'kind'}))}")
+    root = case_file.parent if case_file else FsPath(".")
+
+    def file_of(key):
+        v = table.get(key)
+        if v is None:
+            return None
+        if not isinstance(v, str):
+            raise ParameterError(f"{where}: {key} must be a file name; got {v!r}")
+        return (root / v).resolve()
+
+    def number(key, default, lo=None):
+        v = table.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or (lo is not None and v < lo):
+            raise ParameterError(f"{where}: {key} must be a finite number{'' if lo is None else f' >= {lo:g}'}; got {v!r}")
+        return float(v)
+
+    if file_of("dem") is None:
+        raise ParameterError(f"{where}: dem (a raster file) is required")
+    dem = terrain.read_grid(file_of("dem"), "DEM")
+    release = terrain.read_grid(file_of("release"), "release raster") if file_of("release") else None
+    if release is not None and not release.same_grid(dem):
+        raise ParameterError(f"{release.source} is on another grid than {dem.source}: shape {release.values.shape} against {dem.values.shape}, "
+                             f"origin ({release.x0:g}, {release.y0:g}) against ({dem.x0:g}, {dem.y0:g}), cell {release.dx:g} against {dem.dx:g} m")
+    curvature = table.get("curvature", True)
+    if not isinstance(curvature, bool):
+        raise ParameterError(f"{where}: curvature must be true or false; got {curvature!r}")
+    spacing = number("spacing", 2.0 * dem.cell, 0.0)
+    smooth = int(number("smooth", 5, 1))
+    if file_of("polyline") is not None:
+        E, N = read_polyline(file_of("polyline"))
+    else:
+        st = table.get("start")
+        if st is not None:
+            if not (isinstance(st, list) and len(st) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in st)):
+                raise ParameterError(f"{where}: start must be [E, N] in m; got {st!r}")
+            E0, N0 = float(st[0]), float(st[1])
+        elif release is not None:
+            t = np.nan_to_num(release.values, nan=0.0)
+            Ec, Nc = release.centres()
+            if not (t > 0).any():
+                raise ParameterError(f"{release.source}: no cell with a positive thickness")
+            E0, N0 = float((Ec * t).sum() / t.sum()), float((Nc * t).sum() / t.sum())
+        else:
+            raise ParameterError(f"{where}: give release (a thickness raster), start = [E, N] or polyline")
+        E, N = terrain.trace(dem, E0, N0, release, number("runup_length", 5000.0, 0.0), number("runup_height", 300.0, 0.0))
+    tr = terrain.transect(dem, E, N, spacing, smooth)
+    prof = Profile.from_points(tr.h, tr.z)
+    block = {}
+    if release is not None:
+        rb = terrain.release_block(release, dem, tr, lambda h: np.interp(h, prof.h, prof.s))
+        block = {"H": rb.H, "Omega": rb.Omega, "l": rb.l}
+        start = rb.start
+    else:
+        start = None
+    if start is None:
+        st = table.get("start")
+        start = 0.0 if not isinstance(st, (int, float)) else float(st)
+    toe = table.get("toe")
+    path = DemPath(tuple(tr.h), tuple(tr.z), float(start), curvature, None if toe is None else number("toe", 0.0), str(file_of("dem")),
+                   E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
+                   crs=None if dem.crs is None else dem.crs.to_string())
+    return path, block
+
+
+def read_polyline(path: FsPath) -> tuple[np.ndarray, np.ndarray]:
+    """A plan polyline: a CSV with the header ``E,N`` [m], or a GeoJSON / GeoPackage line."""
+    import csv as _csv
+
+    name = f"polyline {str(path)!r}"
+    if path.suffix.lower() in (".geojson", ".json", ".gpkg"):
+        import pyogrio
+
+        try:
+            info = pyogrio.raw.read(path)  # (meta, fids, geometry as WKB, fields)
+        except Exception as exc:  # pyogrio raises its own error types for unreadable files
+            raise ParameterError(f"{name} cannot be read: {exc}") from None
+        import shapely
+
+        geoms = shapely.from_wkb(info[2])
+        lines = [g for g in geoms if g is not None and g.geom_type == "LineString"]
+        if not lines:
+            raise ParameterError(f"{name}: no LineString in the file")
+        xy = np.asarray(lines[0].coords)[:, :2]
+        return xy[:, 0], xy[:, 1]
+    try:
+        rows = [r for r in _csv.reader(path.read_text(encoding="utf-8-sig").splitlines()) if r]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{name} cannot be read: {exc}") from None
+    if not rows or [c.strip().upper() for c in rows[0]] != ["E", "N"]:
+        raise ParameterError(f"{name}: the first line must be the header 'E,N'")
+    try:
+        a = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
+    except ValueError:
+        raise ParameterError(f"{name}: every line after the header must be two numbers E,N") from None
+    if a.ndim != 2 or a.shape[0] < 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name}: a polyline needs at least two finite points E,N")
+    return a[:, 0], a[:, 1]
 
 
 def _profile_path(case_file: FsPath, table: dict) -> ProfilePath:

@@ -72,6 +72,14 @@ def _write_outputs(results, out: FsPath, case_label: str):
         if "s_s_max_m" in MODELS[r.model].maxima:
             written.append(plots.plot_thickness(r, out / f"thickness_{r.model}.png", f"{case_label}: {r.label} thicknesses"))
     written.append(plots.plot_motion(results, out / "motion.png", case_label))
+    scenario = results[0].scenario
+    if scenario.path.kind in ("profile", "dem"):
+        prof = scenario.profile()
+        written.append(io.write_profile_csv(prof, out / "profile.csv"))
+        written.append(plots.plot_profile(results, prof, out / "profile.png", case_label))
+    if scenario.path.kind == "dem":
+        written.append(plots.plot_map(results, scenario, out / "map.png", case_label))
+        written += io.write_path_vectors(scenario, results, out)
     written.append(io.write_json([dict(r.summary) for r in results], out / "summary.json"))
     return written
 
@@ -117,7 +125,9 @@ def cmd_cases(args):
         print(f"{name}{' (default)' if name == DEFAULT_CASE else ''}: {case.description}")
         if args.verbose:
             for k, (v, origin) in case.values.items():
-                print(f"    {k} = {v:.6g}    [{origin}]")
+                print(f"    {k} = {'(from the path)' if v is None else format(v, '.6g')}    [{origin}]")
+            if case.dem_table:
+                print(f"    path: {', '.join(f'{k} = {v}' for k, v in case.dem_table.items())}")
             for k, (v, origin) in case.observed.items():
                 print(f"    observed {k} = {v:.6g}    [{origin}]")
     return 0

@@ -76,6 +76,58 @@ def write_profile_csv(profile, path: FsPath) -> FsPath:
     return FsPath(path)
 
 
+def write_path_vectors(scenario, results, out: FsPath) -> list[FsPath]:
+    """The path line and its start and stop points as a GeoPackage in the DEM's CRS (layers
+    ``path`` and ``points``), and as GeoJSON in WGS84 longitude and latitude (RFC 7946) when
+    the CRS is known."""
+    import shapely
+
+    path = scenario.path
+    E, N = np.asarray(path.E, float), np.asarray(path.N, float)
+    prof = scenario.profile()
+    line = shapely.LineString(np.stack([E, N], axis=1))
+
+    def at(s):
+        hh = prof.point(np.array([s]))[0][0]
+        return shapely.Point(float(np.interp(hh, prof.h, E)), float(np.interp(hh, prof.h, N)))
+
+    pts = [at(prof.start)] + [at(r.x[-1]) for r in results]
+    names = np.array(["start (initial centroid)"] + [f"stop of {r.label} (final centroid)" for r in results], dtype=object)
+    written = []
+    gpkg = FsPath(out) / "path.gpkg"
+    if gpkg.exists():
+        gpkg.unlink()
+    crs = path.crs
+    from pyogrio.raw import write
+
+    import warnings
+
+    with warnings.catch_warnings():  # a DEM without a CRS gives a GeoPackage without one (said in docs/paths.md)
+        warnings.filterwarnings("ignore", message="'crs' was not provided")
+        _write_layers(write, gpkg, shapely, line, pts, names, crs)
+    written.append(gpkg)
+    if crs:
+        from pyproj import Transformer
+
+        tf = Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+        lon, lat = tf.transform(E, N)
+        feats = [{"type": "Feature", "properties": {"name": "path"}, "geometry": {"type": "LineString", "coordinates": [[a, b] for a, b in zip(lon, lat)]}}]
+        for p_, nm in zip(pts, names):
+            a, b = tf.transform(p_.x, p_.y)
+            feats.append({"type": "Feature", "properties": {"name": nm}, "geometry": {"type": "Point", "coordinates": [a, b]}})
+        gj = FsPath(out) / "path.geojson"
+        gj.write_text(json.dumps({"type": "FeatureCollection", "features": feats}, indent=1))
+        written.append(gj)
+    return written
+
+
+def _write_layers(write, gpkg, shapely, line, pts, names, crs):
+    write(gpkg, shapely.to_wkb(np.array([line], dtype=object)), [np.array(["path"], dtype=object)], ["name"], geometry_type="LineString",
+          crs=crs, layer="path", driver="GPKG")
+    write(gpkg, shapely.to_wkb(np.array(pts, dtype=object)), [names], ["name"], geometry_type="Point", crs=crs, layer="points", driver="GPKG",
+          append=True)
+
+
 def write_timeseries_csv(result, path: FsPath) -> FsPath:
     """A run's time series as CSV, units in the header."""
     with FsPath(path).open("w", newline="") as fh:

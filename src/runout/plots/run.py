@@ -79,3 +79,96 @@ def plot_energies(res, path: FsPath, title: str) -> FsPath:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_profile(results: Sequence, profile, path: FsPath, title: str) -> FsPath:
+    """The terrain with the initial and final block of every model, the speed along the path
+    and the centroid's position over time."""
+    import numpy as np
+
+    fig, axes = plt.subplots(3, 1, figsize=(10, 10), gridspec_kw={"height_ratios": [2.2, 1, 1]})
+    ax = axes[0]
+    first = results[0]
+    l0 = first.params.l
+    s_all = np.concatenate([np.linspace(profile.s[0], profile.s[-1], 2000), [r.x[-1] + 0.5 * r.params.l for r in results]])
+    s_lo, s_hi = profile.s[0], max(profile.s[-1], float(np.max(s_all)))
+    u = np.linspace(s_lo, s_hi, 3000)
+    h, z = profile.point(u)
+    ax.fill_between(h, z + profile.z_datum, np.min(z) + profile.z_datum - 50.0, color="0.85", label="terrain")
+    ax.plot(h, z + profile.z_datum, "k-", lw=1)
+    ax.plot(*_block_outline(profile, first.x[0], l0, first.params.H), color="0.3", lw=2, label="initial block")
+    for r in results:
+        ax.plot(*_block_outline(profile, r.x[-1], r.params.l, r.params.H), color=COLORS.get(r.model), lw=2, label=f"{_label(r)}: final block")
+    hv, zv = profile.point(np.array([profile.toe]))
+    ax.plot(hv, zv + profile.z_datum, "v", color="k", label="toe")
+    _style(ax, "horizontal distance [m]", "elevation [m]", title)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=7)
+    for r in results:
+        hx = profile.block(r.x, r.params.l)[4]
+        axes[1].plot(hx, np.abs(r.v), color=COLORS.get(r.model), label=_label(r))
+        axes[2].plot(r.t, hx, color=COLORS.get(r.model), label=_label(r))
+    _style(axes[1], "horizontal position of the centroid [m]", "speed [m/s]")
+    _style(axes[2], "time t [s]", "horizontal position of the centroid [m]")
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _block_outline(profile, x, l, H):
+    """The outline of a block of length l and height H draped on the profile around centroid x."""
+    import numpy as np
+
+    u = np.linspace(x - 0.5 * l, x + 0.5 * l, 60)
+    h, z = profile.point(u)
+    du = 1e-3 * max(l, 1.0)
+    h2, z2 = profile.point(u + du)
+    th, tz = (h2 - h) / du, (z2 - z) / du
+    hn, zn = h - H * tz, z + H * th  # the normal, up
+    hh = np.concatenate([h, hn[::-1], h[:1]])
+    zz = np.concatenate([z, zn[::-1], z[:1]]) + profile.z_datum
+    return hh, zz
+
+
+def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
+    """Hillshade of the DEM with the path, the release and the final deposit (the block's extent along the path)."""
+    import numpy as np
+
+    from ..terrain import read_grid
+
+    dem = read_grid(scenario.path.dem, "DEM")
+    Z = dem.values
+    gy, gx = np.gradient(np.nan_to_num(Z, nan=np.nanmean(Z)), dem.dy, dem.dx)
+    az, alt = np.radians(315.0), np.radians(45.0)
+    slope = np.arctan(np.hypot(gx, gy))
+    aspect = np.arctan2(-gx, gy)
+    shade = np.sin(alt) * np.cos(slope) + np.cos(alt) * np.sin(slope) * np.cos(az - aspect)
+    extent = (dem.x0, dem.x0 + dem.dx * Z.shape[1], dem.y0 - dem.dy * Z.shape[0], dem.y0)
+    fig, ax = plt.subplots(figsize=(8, 8))
+    ax.imshow(shade, cmap="gray", extent=extent, origin="upper")
+    ax.contour(np.linspace(extent[0], extent[1], Z.shape[1]), np.linspace(extent[3], extent[2], Z.shape[0]), Z, levels=15, colors="0.5",
+               linewidths=0.4)
+    if scenario.path.release:
+        rel = read_grid(scenario.path.release, "release raster").values
+        ax.imshow(np.ma.masked_less_equal(np.nan_to_num(rel), 0.0), cmap="Oranges", alpha=0.6, extent=extent, origin="upper")
+    E, N = np.array(scenario.path.E), np.array(scenario.path.N)
+    ax.plot(E, N, "k-", lw=1.5, label="path")
+    prof = scenario.profile()
+    for k, r in enumerate(results):
+        hx = np.array([r.x[-1] - 0.5 * r.params.l, r.x[-1] + 0.5 * r.params.l])
+        hh = np.linspace(*prof.point(hx)[0], 50)
+        Ed, Nd = np.interp(hh, prof.h, E), np.interp(hh, prof.h, N)
+        tE, tN = np.gradient(Ed), np.gradient(Nd)
+        nrm = np.hypot(tE, tN) + 1e-12
+        off = (k - 0.5 * (len(results) - 1)) * 60.0  # side by side across the path, 60 m apart
+        ax.plot(Ed - off * tN / nrm, Nd + off * tE / nrm, color=COLORS.get(r.model), lw=5, alpha=0.9, solid_capstyle="butt",
+                label=f"{_label(r)}: final block")
+        ax.plot(Ed[-1] - off * tN[-1] / nrm[-1], Nd[-1] + off * tE[-1] / nrm[-1], "o", color=COLORS.get(r.model), ms=7)
+    ax.set_xlabel("E [m]"), ax.set_ylabel("N [m]"), ax.set_title(f"{title}: path, release (orange), final blocks (dot: front)", fontsize=9)
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

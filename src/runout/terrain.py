@@ -1,0 +1,274 @@
+"""Paths from terrain: DEM transects, the path of steepest descent, the block from a release raster.
+
+A DEM (GeoTIFF, ESRI ASCII or any grid GDAL reads, through rasterio) is sampled
+bilinearly between cell centres.  The path in plan is a polyline given by the user, or
+traced from a start point (or the centroid of a release-thickness raster): up the
+steepest ascent to the top of the release, down the steepest descent to the valley floor,
+then on in the direction of the last descent up the opposite side.  It is smoothed
+(moving average) and resampled at a stated spacing, never finer than the cell size; the
+profile is the DEM along it, by horizontal distance.  The lumped mass moves along the
+profile's arc length: turns of the path in plan are not modelled.
+
+With a release raster on the DEM's grid, the block comes from it: volume ``V`` = the sum
+of the thicknesses times the cell area, basal area ``Omega`` = the released cells' plan
+area divided by the cosine of the slope at the start, ``H = V / Omega``, length ``l`` = the
+extent of the released cells along the path, and the initial centroid the thickness-weighted
+mean of their positions along the path.
+
+Every fault (a file that cannot be read, a path that leaves the DEM or crosses nodata, a
+release raster on another grid, a start outside the DEM) is a
+:class:`runout.params.ParameterError` naming the file and the fault.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from .params import ParameterError
+
+
+@dataclass(frozen=True, eq=False)
+class Grid:
+    """A raster: values (NaN where nodata), the affine transform's terms and the CRS (or None)."""
+
+    values: np.ndarray
+    x0: float  # west edge [m]
+    y0: float  # north edge [m]
+    dx: float  # cell width [m]
+    dy: float  # cell height [m] (positive; rows go south)
+    crs: object
+    source: str
+
+    @property
+    def cell(self) -> float:
+        return min(self.dx, self.dy)
+
+    def same_grid(self, other: "Grid") -> bool:
+        return self.values.shape == other.values.shape and np.allclose([self.x0, self.y0, self.dx, self.dy], [other.x0, other.y0, other.dx, other.dy])
+
+    def centres(self):
+        """Easting and northing of every cell centre, shaped like :attr:`values`."""
+        ny, nx = self.values.shape
+        E = self.x0 + (np.arange(nx) + 0.5) * self.dx
+        N = self.y0 - (np.arange(ny) + 0.5) * self.dy
+        return np.meshgrid(E, N)
+
+    def sample(self, E, N, what: str = "the path"):
+        """Bilinear values at points ``(E, N)``; refuses points outside the grid or next to nodata."""
+        E, N = np.asarray(E, dtype=float), np.asarray(N, dtype=float)
+        c = (E - self.x0) / self.dx - 0.5
+        r = (self.y0 - N) / self.dy - 0.5
+        ny, nx = self.values.shape
+        outside = (c < 0) | (r < 0) | (c > nx - 1) | (r > ny - 1) | ~np.isfinite(c) | ~np.isfinite(r)
+        if np.any(outside):
+            k = int(np.flatnonzero(outside.reshape(-1))[0])
+            raise ParameterError(f"{self.source}: {what} leaves the grid at E = {E.reshape(-1)[k]:.1f}, N = {N.reshape(-1)[k]:.1f} m "
+                                 f"(grid E {self.x0 + 0.5 * self.dx:g} to {self.x0 + (nx - 0.5) * self.dx:g}, N {self.y0 - (ny - 0.5) * self.dy:g} to {self.y0 - 0.5 * self.dy:g} m)")
+        c0, r0 = np.minimum(np.floor(c).astype(int), nx - 2), np.minimum(np.floor(r).astype(int), ny - 2)
+        fc, fr = c - c0, r - r0
+        v = self.values
+        out = (v[r0, c0] * (1 - fc) * (1 - fr) + v[r0, c0 + 1] * fc * (1 - fr) + v[r0 + 1, c0] * (1 - fc) * fr + v[r0 + 1, c0 + 1] * fc * fr)
+        if np.any(~np.isfinite(out)):
+            k = int(np.flatnonzero(~np.isfinite(out).reshape(-1))[0])
+            raise ParameterError(f"{self.source}: {what} crosses nodata at E = {E.reshape(-1)[k]:.1f}, N = {N.reshape(-1)[k]:.1f} m")
+        return out
+
+    def gradient(self, E, N):
+        """``(dz/dE, dz/dN)`` of the bilinear surface by central differences over half a cell."""
+        d = 0.5 * self.cell
+        gE = (self.sample(E + d, N) - self.sample(E - d, N)) / (2 * d)
+        gN = (self.sample(E, N + d) - self.sample(E, N - d)) / (2 * d)
+        return gE, gN
+
+
+def read_grid(path, what: str = "DEM") -> Grid:
+    """A raster read with rasterio (GeoTIFF, ESRI ASCII, ...), nodata as NaN."""
+    import rasterio
+
+    path = FsPath(path)
+    name = f"{what} {str(path)!r}"
+    if not path.is_file():
+        raise ParameterError(f"{name} not found" if not path.exists() else f"{name} is not a file")
+    try:
+        with rasterio.open(path) as ds:
+            a = ds.read(1, masked=True).astype(float).filled(np.nan)
+            t = ds.transform
+            crs = ds.crs
+    except rasterio.errors.RasterioError as exc:
+        raise ParameterError(f"{name} cannot be read as a raster: {exc}") from None
+    if abs(t.b) > 0 or abs(t.d) > 0:
+        raise ParameterError(f"{name}: rotated grids are not supported")
+    if min(a.shape) < 2:
+        raise ParameterError(f"{name}: a grid needs at least 2 x 2 cells")
+    return Grid(a, float(t.c), float(t.f), float(t.a), float(-t.e), crs, name)
+
+
+@dataclass(frozen=True, eq=False)
+class Transect:
+    """A path in plan (``E, N`` [m]) with the DEM along it: the profile by horizontal distance."""
+
+    E: np.ndarray
+    N: np.ndarray
+    h: np.ndarray  # horizontal distance along the path [m]
+    z: np.ndarray  # elevation [m]
+    spacing: float
+    crs: object = None
+    notes: list = field(default_factory=list)
+
+
+def _unit(vE, vN):
+    n = math.hypot(vE, vN)
+    return (vE / n, vN / n) if n > 0 else (0.0, 0.0)
+
+
+def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_length: float = 5000.0, runup_height: float = 300.0,
+          max_length: float = 50_000.0) -> tuple[np.ndarray, np.ndarray]:
+    """The plan path through ``(E0, N0)``: straight up-path, against the first descent, to the
+    top of the release (or ``runup_length / 10`` without one); the steepest descent (with some
+    inertia of direction, so it does not zigzag) to the valley floor; then on in the
+    direction of the last descent until the terrain has risen ``runup_height`` [m] above the
+    floor, ``runup_length`` [m] has been covered, or the grid ends."""
+    step = dem.cell
+    dem.sample(E0, N0, "the start point")
+
+    def walk(E, N, sign, stop):
+        pts = []
+        d_old = (0.0, 0.0)
+        for _ in range(int(max_length / step)):
+            gE, gN = dem.gradient(E, N)
+            d = _unit(sign * float(gE), sign * float(gN))
+            d = _unit(0.5 * d[0] + 0.5 * d_old[0], 0.5 * d[1] + 0.5 * d_old[1]) if d_old != (0.0, 0.0) else d
+            if d == (0.0, 0.0):
+                break
+            En, Nn = E + step * d[0], N + step * d[1]
+            try:
+                zn = float(dem.sample(En, Nn))
+            except ParameterError:
+                break
+            if stop(En, Nn, zn, float(dem.sample(E, N))):
+                break
+            pts.append((En, Nn))
+            E, N, d_old = En, Nn, d
+        return pts
+
+    down = walk(E0, N0, -1.0, lambda E, N, z, z_old: z >= z_old - 1e-9)
+    if not down:
+        raise ParameterError(f"{dem.source}: no path of steepest descent from E = {E0:.1f}, N = {N0:.1f} m (flat terrain?)")
+    # up-path: straight on, against the first descent, to the top of the release (plus two
+    # cells, so the block's rear lies on the path) or, without a release, for runup_length / 10
+    k = min(5, len(down))
+    dE, dN = _unit(E0 - down[k - 1][0], N0 - down[k - 1][1])
+    up = []
+    E, N = E0, N0
+    for _ in range(int(max_length / step)):
+        E, N = E + step * dE, N + step * dN
+        try:
+            dem.sample(E, N)
+            inside = release is not None and float(release.sample(E, N)) > 0.0
+        except ParameterError:
+            break
+        up.append((E, N))
+        if release is None and len(up) * step >= runup_length / 10:
+            break
+        if release is not None and not inside:
+            up += [(E + j * step * dE, N + j * step * dN) for j in (1, 2)]
+            break
+    pts = up[::-1] + [(E0, N0)] + down
+    if len(pts) < 3:
+        raise ParameterError(f"{dem.source}: no path of steepest descent from E = {E0:.1f}, N = {N0:.1f} m (flat terrain?)")
+    # on across the valley floor, up the opposite side
+    k = min(5, len(down))
+    (Ea, Na), (Eb, Nb) = pts[-1 - k], pts[-1]
+    dE, dN = _unit(Eb - Ea, Nb - Na)
+    z_floor = float(dem.sample(Eb, Nb))
+    E, N = Eb, Nb
+    for _ in range(int(runup_length / step)):
+        E, N = E + step * dE, N + step * dN
+        try:
+            z = float(dem.sample(E, N))
+        except ParameterError:
+            break
+        pts.append((E, N))
+        if z - z_floor >= runup_height:
+            break
+    a = np.array(pts)
+    return a[:, 0], a[:, 1]
+
+
+def resample(E, N, spacing: float, smooth: int = 5) -> tuple[np.ndarray, np.ndarray]:
+    """A plan polyline smoothed by a moving average over ``smooth`` points (ends kept) and
+    resampled at equal horizontal ``spacing`` [m]."""
+    E, N = np.asarray(E, float), np.asarray(N, float)
+    if smooth > 1 and E.size > smooth:
+        w = np.ones(smooth) / smooth
+        Es, Ns = np.convolve(E, w, mode="same"), np.convolve(N, w, mode="same")
+        half = smooth // 2
+        Es[:half], Ns[:half], Es[-half:], Ns[-half:] = E[:half], N[:half], E[-half:], N[-half:]
+        E, N = Es, Ns
+    d = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(E), np.diff(N)))])
+    keep = np.concatenate([[True], np.diff(d) > 0])
+    E, N, d = E[keep], N[keep], d[keep]
+    n = max(2, int(round(d[-1] / spacing)) + 1)
+    u = np.linspace(0.0, d[-1], n)
+    return np.interp(u, d, E), np.interp(u, d, N)
+
+
+def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5) -> Transect:
+    """The DEM along a plan polyline, smoothed and resampled (``spacing`` >= the cell size; default twice it)."""
+    spacing = 2.0 * dem.cell if spacing is None else float(spacing)
+    if not spacing >= dem.cell:
+        raise ParameterError(f"{dem.source}: spacing = {spacing:g} m is finer than the cell size {dem.cell:g} m")
+    Er, Nr = resample(E, N, spacing, smooth)
+    z = dem.sample(Er, Nr)
+    h = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(Er), np.diff(Nr)))])
+    return Transect(Er, Nr, h, z, spacing, dem.crs)
+
+
+@dataclass(frozen=True)
+class ReleaseBlock:
+    """The block from a release raster: volume [m3], basal area [m2], height, length, width [m] and start [m]."""
+
+    V: float
+    Omega: float
+    H: float
+    l: float
+    width: float
+    start: float
+    centroid_EN: tuple
+
+
+def release_block(release: Grid, dem: Grid, tr: Transect, s_of_h) -> ReleaseBlock:
+    """The block of a release raster on the path ``tr`` (``s_of_h`` maps horizontal distance to arc length)."""
+    if not release.same_grid(dem):
+        raise ParameterError(f"{release.source} is on another grid than {dem.source}: shape {release.values.shape} and "
+                             f"origin/cell ({release.x0:g}, {release.y0:g}, {release.dx:g}) against {dem.values.shape} and ({dem.x0:g}, {dem.y0:g}, {dem.dx:g})")
+    t = np.nan_to_num(release.values, nan=0.0)
+    if np.any(t < 0):
+        raise ParameterError(f"{release.source}: negative thicknesses")
+    mask = t > 0
+    if not mask.any():
+        raise ParameterError(f"{release.source}: no cell with a positive thickness")
+    Ec, Nc = release.centres()
+    Ec, Nc, w = Ec[mask], Nc[mask], t[mask]
+    A = release.dx * release.dy
+    V = float(w.sum() * A)
+    # each released cell's position along the path: the horizontal distance of its projection
+    P = np.stack([tr.E, tr.N], axis=1)
+    seg, d = P[1:] - P[:-1], np.diff(tr.h)
+    q = np.stack([Ec, Nc], axis=1)[:, None, :] - P[None, :-1, :]
+    f = np.clip(np.einsum("csk,sk->cs", q, seg) / np.maximum(d * d, 1e-30), 0.0, 1.0)
+    dist = np.linalg.norm(q - f[..., None] * seg[None], axis=2)
+    k = np.argmin(dist, axis=1)
+    hc = tr.h[k] + f[np.arange(k.size), k] * d[k]
+    sc = s_of_h(hc)
+    start = float(np.sum(sc * w) / w.sum())
+    l = float(sc.max() - sc.min() + release.cell)
+    # basal area on the slope at the start
+    i = int(np.clip(np.searchsorted(tr.h, float(np.sum(hc * w) / w.sum())), 1, tr.h.size - 1))
+    cos_start = (tr.h[i] - tr.h[i - 1]) / math.hypot(tr.h[i] - tr.h[i - 1], tr.z[i] - tr.z[i - 1])
+    Omega = float(mask.sum() * A / cos_start)
+    return ReleaseBlock(V, Omega, V / Omega, l, Omega / l, start, (float(np.sum(Ec * w) / w.sum()), float(np.sum(Nc * w) / w.sum())))
