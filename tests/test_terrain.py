@@ -213,3 +213,109 @@ def test_block_and_start_must_lie_on_the_profile(tmp_path):
     case = _write(tmp_path, [0.0, 1000.0, 2000.0], [800.0, 50.0, 40.0], 100.0, name="s3")
     with pytest.raises(ParameterError, match="belong to a two-plane path"):
         load_toml(case).replace(theta=20.0)
+
+
+# -- DEM transects ----------------------------------------------------------------------------
+def _asc(path, z, cell=20.0, x0=0.0, y0=0.0, nodata=-9999.0):
+    ny, nx = z.shape
+    head = f"ncols {nx}\nnrows {ny}\nxllcorner {x0}\nyllcorner {y0}\ncellsize {cell}\nNODATA_value {nodata}\n"
+    path.write_text(head + "\n".join(" ".join(f"{v:.4f}" for v in row) for row in z) + "\n")
+    return path
+
+
+def _valley(nx=120, ny=40, cell=20.0):
+    """A V-shaped valley along E: slopes of 30 deg down to E = 1400 m, 10 deg up beyond; flat in N."""
+    E = (np.arange(nx) + 0.5) * cell
+    z = np.where(E < 1400.0, (1400.0 - E) * math.tan(math.radians(30)), (E - 1400.0) * math.tan(math.radians(10))) + 500.0
+    return np.tile(z, (ny, 1))
+
+
+def test_dem_path_of_steepest_descent_runs_down_the_valley_and_up_the_other_side(tmp_path):
+    from runout import simulate
+
+    _asc(tmp_path / "dem.asc", _valley())
+    rel = np.zeros((40, 120))
+    rel[15:25, 20:30] = 20.0  # a 200 m x 200 m x 20 m release around E = 500 m
+    _asc(tmp_path / "rel.asc", rel)
+    case = tmp_path / "c.toml"
+    case.write_text('case = "paper-fig8"\n[path]\nkind = "dem"\ndem = "dem.asc"\nrelease = "rel.asc"\ncurvature = false\n')
+    sc = load_toml(case)
+    p = sc.params
+    assert p.H * p.Omega == pytest.approx(100 * 400.0 * 20.0, rel=1e-9)  # the released volume
+    assert p.l == pytest.approx(200.0 / math.cos(math.radians(30.0)), rel=1e-5)  # the release's extent along the 30 deg slope (grid written to 4 decimals)
+    assert p.Omega == pytest.approx(200.0 * 200.0 / math.cos(math.radians(30.0)), rel=1e-5)  # its area on the slope
+    E = np.array(sc.path.E)
+    assert np.all(np.diff(E) > 0) and np.ptp(np.array(sc.path.N)) < 1.0  # straight down the fall line, along E
+    prof = sc.profile()
+    assert prof.h[0] <= 500.0 - 100.0 + 1e-6  # the path begins above the release's top
+    # the profile is the V: 30 deg down to the floor at E = 1400 m, 10 deg up beyond (the
+    # grid's 4-decimal rounding and the smoothing round it off by less than a cell)
+    psi = np.degrees(np.arctan2(-np.diff(prof.z), np.diff(prof.h)))
+    assert np.allclose(psi[:5], 30.0, atol=0.05) and np.allclose(psi[-5:], -10.0, atol=0.05)
+    assert float(np.interp(prof.toe, prof.s, E)) == pytest.approx(1400.0, abs=40.0)
+    s = simulate(sc, "coulomb").summary
+    assert s["stopped"]
+    # the two planes of the same geometry give nearly the same run
+    L = (1400.0 - float(np.interp(prof.start, prof.s, E))) / math.cos(math.radians(30.0))  # the exact V
+    s2 = simulate("paper-fig8", "coulomb", theta=30.0, alpha=10.0, L=L, H=p.H, Omega=p.Omega, l=p.l).summary
+    assert s["travel_m"] == pytest.approx(s2["travel_m"], rel=1e-2)
+
+
+@pytest.mark.parametrize("fault, fragment", [
+    ("offgrid", "on another grid"),
+    ("nodata", "crosses nodata"),
+    ("outside", "leaves the grid"),
+    ("fine", "finer than the cell size"),
+])
+def test_dem_faults_are_refused_naming_the_file(tmp_path, fault, fragment):
+    z = _valley()
+    rel = np.zeros((40, 120))
+    rel[15:25, 20:30] = 20.0
+    extra = ""
+    if fault == "nodata":
+        z[:, 60:62] = -9999.0
+    _asc(tmp_path / "dem.asc", z)
+    _asc(tmp_path / "rel.asc", rel, cell=10.0 if fault == "offgrid" else 20.0)
+    if fault == "outside":
+        extra = "start = [-500.0, 400.0]\n"
+        table = 'dem = "dem.asc"\n' + extra
+    elif fault == "fine":
+        table = 'dem = "dem.asc"\nrelease = "rel.asc"\nspacing = 5.0\n'
+    else:
+        table = 'dem = "dem.asc"\nrelease = "rel.asc"\n'
+    case = tmp_path / "c.toml"
+    case.write_text('case = "paper-fig8"\n[path]\nkind = "dem"\n' + table)
+    with pytest.raises(ParameterError, match=fragment) as err:
+        load_toml(case)
+    assert "dem.asc" in str(err.value) or "rel.asc" in str(err.value)
+
+
+def test_frank_on_its_dem_runs_and_writes_its_map_and_vectors(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "runout.cli", "run", "frank-1903-dem", "--model", "coulomb", "--out", str(tmp_path), "--json"],
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    import json
+
+    s = json.loads(out.stdout)
+    assert s["stopped"] and 2000.0 < s["crown_to_front_horizontal_m"] < 6000.0
+    for f in ("profile.png", "map.png", "profile.csv", "path.gpkg"):
+        assert (tmp_path / f).stat().st_size > 0
+    import pyogrio
+
+    layers = {name for name, _ in pyogrio.list_layers(tmp_path / "path.gpkg")}
+    assert layers == {"path", "points"}
+    assert not (tmp_path / "path.geojson").exists()  # the Frank grids carry no CRS: no WGS84 output
+
+
+def test_an_ensemble_on_the_dem_case_shares_the_path(tmp_path):
+    from runout.ensemble import parse_spec, run_ensemble
+
+    spec = parse_spec({"case": "frank-1903-dem", "models": ["coulomb"], "n": 6, "params": {"phi_b": {"dist": "uniform", "low": 16.0, "high": 20.0}}})
+    res = run_ensemble(spec, tmp_path, progress=False, plots=False)
+    sc = get_case("frank-1903-dem").scenario()
+    lo, hi = (simulate(sc, "coulomb", phi_b=phi).summary["travel_m"] for phi in (20.0, 16.0))
+    p10, p90 = res["models"]["C-M"]["travel_m"]["P10"], res["models"]["C-M"]["travel_m"]["P90"]
+    assert lo * (1 - 1e-4) <= p10 <= p90 <= hi * (1 + 1e-4)

@@ -340,6 +340,13 @@ def load_toml(path: str | FsPath) -> Scenario:
     if path_table is not None:
         if not isinstance(path_table, dict):
             raise ParameterError(f"{str(path)!r}: 'path' must be a table, [path]")
+        if set(path_table) == {"curvature"} and isinstance(base.path, ProfilePath):
+            # the base case's own profile, with the centripetal load switched
+            if not isinstance(path_table["curvature"], bool):
+                raise ParameterError(f"{str(path)!r} [path]: curvature must be true or false; got {path_table['curvature']!r}")
+            import dataclasses
+
+            return Scenario(dataclasses.replace(base.path, curvature=path_table["curvature"]), base.params.replace(**overrides))
         kind = path_table.get("kind", "profile" if "profile" in path_table else "planes")
         if kind == "profile":
             return Scenario(_profile_path(path, path_table), base.params.replace(**overrides))

@@ -12,7 +12,7 @@ profile's arc length: turns of the path in plan are not modelled.
 With a release raster on the DEM's grid, the block comes from it: volume ``V`` = the sum
 of the thicknesses times the cell area, basal area ``Omega`` = the released cells' plan
 area divided by the cosine of the slope at the start, ``H = V / Omega``, length ``l`` = the
-extent of the released cells along the path, and the initial centroid the thickness-weighted
+extent of the released cells along the path (centre to centre, plus one cell), and the initial centroid the thickness-weighted
 mean of their positions along the path.
 
 Every fault (a file that cannot be read, a path that leaves the DEM or crosses nodata, a
@@ -266,9 +266,9 @@ def release_block(release: Grid, dem: Grid, tr: Transect, s_of_h) -> ReleaseBloc
     hc = tr.h[k] + f[np.arange(k.size), k] * d[k]
     sc = s_of_h(hc)
     start = float(np.sum(sc * w) / w.sum())
-    l = float(sc.max() - sc.min() + release.cell)
     # basal area on the slope at the start
     i = int(np.clip(np.searchsorted(tr.h, float(np.sum(hc * w) / w.sum())), 1, tr.h.size - 1))
     cos_start = (tr.h[i] - tr.h[i - 1]) / math.hypot(tr.h[i] - tr.h[i - 1], tr.z[i] - tr.z[i - 1])
+    l = float(sc.max() - sc.min() + release.cell / cos_start)  # centre to centre, plus one cell along the slope
     Omega = float(mask.sum() * A / cos_start)
     return ReleaseBlock(V, Omega, V / Omega, l, Omega / l, start, (float(np.sum(Ec * w) / w.sum()), float(np.sum(Nc * w) / w.sum())))
