@@ -183,15 +183,20 @@ class Profile:
         """Horizontal position and elevation above the toe [m] of the path at path coordinate ``u``."""
         return profile_point(self.table, np.asarray(u, dtype=float))
 
-    def kinks(self) -> np.ndarray:
-        """Path coordinates of the interior vertices where the slope changes [m]."""
+    def kinks(self, min_turn: float = 0.0) -> np.ndarray:
+        """Path coordinates of the interior vertices where the slope changes [m] (by more than
+        ``min_turn`` [rad], if given)."""
         T = self.table
         d = np.abs(np.diff(T[ROW_DZ, :-1])) + np.abs(np.diff(T[ROW_DH, :-1]))
-        return T[ROW_S, 1:-1][d > KINK_TOL]
+        keep = d > KINK_TOL
+        if min_turn > 0.0:
+            keep &= np.abs(np.diff(T[ROW_PSI, :-1])) >= min_turn
+        return T[ROW_S, 1:-1][keep]
 
-    def boundaries(self, l: float) -> np.ndarray:
-        """Centroid positions [m] where the front or the rear of a block of length ``l`` is on a kink, sorted."""
-        k = self.kinks()
+    def boundaries(self, l: float, min_turn: float = 0.0) -> np.ndarray:
+        """Centroid positions [m] where the front or the rear of a block of length ``l`` is on a
+        kink (turning by ``min_turn`` [rad] or more), sorted."""
+        k = self.kinks(min_turn)
         return np.unique(np.concatenate([k - 0.5 * l, k + 0.5 * l]))
 
     def phase(self, x, l):

@@ -52,6 +52,10 @@ STIFF_HRHO = 1.5
 # fraction of rtol (measured: without it, members that stop a hundred times close their
 # energy budget only to ~2e-4 at rtol 1e-6).
 RESTART_TIGHTEN = 0.1
+# The stepper lands on the boundaries of kinks that turn the path by at least this angle
+# [rad]; the error control steps through smaller ones (a profile drawn finely from a smooth
+# curve has thousands, each a kink of well below a degree).  The engine restarts at all.
+LAND_TURN = 0.01
 
 # outputs per member
 F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID, F_DETACHED = range(9)
@@ -175,13 +179,12 @@ def _never_stops(kid, x_on_last, v_entry, c, T):
 
 
 @numba.njit(**_NJ)
-def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
+def _member(kid, track, c, T, B, last_b, x0, toe, rtol, step_budget, res_f, res_i, i):
     """Dormand-Prince 5(4) for one member with the batch rules (module docstring)."""
     numba.literally(kid)
     l, H, g, m0 = c[rheo.C_L], c[rheo.C_H], c[rheo.C_G], c[rheo.C_M0]
     t_max, v0 = c[rheo.C_T_MAX], c[rheo.C_V0]
-    nb = B.shape[0]
-    last_b = B[nb - 1] if nb > 0 else -np.inf
+    nb = B.shape[0]  # the boundaries to land on; last_b: the last of all (the block wholly on the last segment)
     descends = T[ROW_DZ, T.shape[1] - 1] < 0.0
     L_scale = max(abs(toe - x0), l)
     tm0 = _terms(kid, x0, abs(v0), c, T)
@@ -390,12 +393,12 @@ def _member(kid, track, c, T, B, x0, toe, rtol, step_budget, res_f, res_i, i):
 
 
 @numba.njit(parallel=True, **_NJ)
-def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, X0, TOE, rtol, step_budget, res_f, res_i):
+def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, LASTB, X0, TOE, rtol, step_budget, res_f, res_i):
     numba.literally(kid)
     for i in numba.prange(P.shape[0]):
         T = TAB[:, TOFF[i]:TOFF[i] + TNV[i]]
         B = BND[BOFF[i]:BOFF[i] + BNB[i]]
-        _member(kid, track, P[i], T, B, X0[i], TOE[i], rtol, step_budget, res_f, res_i, i)
+        _member(kid, track, P[i], T, B, LASTB[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i)
 
 
 _ENTRY: dict = {}
@@ -435,7 +438,8 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     l = P[:, rheo.C_L]
     keys = np.stack([index.astype(float), l], axis=1)
     uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
-    lists = [profiles[int(k)].boundaries(float(lk)) for k, lk in uniq]
+    lists = [profiles[int(k)].boundaries(float(lk), LAND_TURN) for k, lk in uniq]
+    last = np.array([(b[-1] if b.size else -np.inf) for b in (profiles[int(k)].boundaries(float(lk)) for k, lk in uniq)], dtype=float)
     sizes = np.array([b.size for b in lists], dtype=np.int64)
     offs = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     BND = np.concatenate(lists) if lists else np.zeros(0)
@@ -448,7 +452,8 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
         raise NotImplementedError("the batch stepper tracks one extra maximum per rheology")
     track = next(iter(rh.maxima.values())) if rh.maxima else -1
     _run_members(rh.dispatch_id, track, np.ascontiguousarray(P, dtype=float), TAB, np.ascontiguousarray(toff[index]), np.ascontiguousarray(nv[index]),
-                 np.ascontiguousarray(BND, dtype=float), np.ascontiguousarray(offs[inverse]), np.ascontiguousarray(sizes[inverse]), X0, TOE,
+                 np.ascontiguousarray(BND, dtype=float), np.ascontiguousarray(offs[inverse]), np.ascontiguousarray(sizes[inverse]),
+                 np.ascontiguousarray(last[inverse]), X0, TOE,
                  float(rtol), int(step_budget), res_f, res_i)
     return res_f, res_i
 
