@@ -113,8 +113,11 @@ def test_toml_case_file(tmp_path):
     f.write_text("theta = 20.0\n")
     with pytest.raises(ParameterError, match=r"'theta' is a parameter of the path: give it in the \[path\] table"):
         load_toml(f)
+    f.write_text('[path]\nkind = "lidar"\n')
+    with pytest.raises(ParameterError, match="kind = 'lidar'; the known kinds: 'planes', 'profile', 'dem'"):
+        load_toml(f)
     f.write_text('[path]\nkind = "dem"\n')
-    with pytest.raises(ParameterError, match="kind = 'dem'"):
+    with pytest.raises(ParameterError, match="dem .a raster file. is required"):
         load_toml(f)
     f.write_text('[path]\nbeta = 1.0\n')
     with pytest.raises(ParameterError, match=r"unknown key\(s\) in \[path\]: beta"):
