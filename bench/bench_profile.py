@@ -16,9 +16,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import time
 
 import numpy as np
+from bench_batch import best_rate  # noqa: E402  (bench/ is the script's folder)
 
 from runout import simulate
 from runout.batch import run_columns
@@ -37,15 +37,6 @@ def columns(n, seed=0):
     base = get_case("paper-fig8").scenario()
     rng = np.random.default_rng(seed)
     return {**base.params.values, "e": rng.uniform(0.1, 0.9, n), "d_p": rng.uniform(0.02, 0.15, n), "phi_b": rng.uniform(12, 24, n)}
-
-
-def best_rate(fn, n, repeat):
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return n / best
 
 
 def main():

@@ -319,3 +319,47 @@ def test_an_ensemble_on_the_dem_case_shares_the_path(tmp_path):
     lo, hi = (simulate(sc, "coulomb", phi_b=phi).summary["travel_m"] for phi in (20.0, 16.0))
     p10, p90 = res["models"]["C-M"]["travel_m"]["P10"], res["models"]["C-M"]["travel_m"]["P90"]
     assert lo * (1 - 1e-4) <= p10 <= p90 <= hi * (1 + 1e-4)
+
+
+def _geotiff(path, z, crs="EPSG:32611", x0=600000.0, y0=5500000.0, cell=20.0):
+    import rasterio
+    from affine import Affine
+
+    with rasterio.open(path, "w", driver="GTiff", height=z.shape[0], width=z.shape[1], count=1, dtype="float64", crs=crs,
+                       transform=Affine(cell, 0.0, x0, 0.0, -cell, y0), nodata=-9999.0) as ds:
+        ds.write(z, 1)
+    return path
+
+
+@pytest.mark.parametrize("fmt", ["csv", "geojson", "gpkg"])
+def test_a_given_polyline_in_a_projected_crs_gives_the_same_profile_and_wgs84_output(tmp_path, fmt):
+    """A polyline along the fall line of a GeoTIFF in UTM (CSV, GeoJSON or GeoPackage), the run
+    written out: GeoPackage in the DEM's CRS and GeoJSON in WGS84 longitude/latitude."""
+    import json
+    import subprocess
+    import sys
+
+    import shapely
+
+    _geotiff(tmp_path / "dem.tif", _valley())
+    E = 600000.0 + np.array([100.0, 1300.0, 2300.0])
+    N = np.full(3, 5500000.0 - 400.0)
+    if fmt == "csv":
+        (tmp_path / "line.csv").write_text("E,N\n" + "".join(f"{a},{b}\n" for a, b in zip(E, N)))
+    else:
+        from pyogrio.raw import write
+
+        write(tmp_path / f"line.{fmt}", shapely.to_wkb(np.array([shapely.LineString(np.stack([E, N], 1))], dtype=object)),
+              [np.array(["p"], dtype=object)], ["name"], geometry_type="LineString", crs="EPSG:32611", driver="GeoJSON" if fmt == "geojson" else "GPKG")
+    case = tmp_path / "c.toml"
+    case.write_text(f'case = "paper-fig8"\n[path]\nkind = "dem"\ndem = "dem.tif"\npolyline = "line.{fmt}"\nstart = 300.0\n')
+    sc = load_toml(case)
+    assert sc.path.crs and "32611" in sc.path.crs
+    np.testing.assert_allclose(sc.path.E[0], E[0]) and np.testing.assert_allclose(sc.path.E[-1], E[-1])
+    out = subprocess.run([sys.executable, "-m", "runout.cli", "run", str(case), "--model", "coulomb", "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    gj = json.loads((tmp_path / "o" / "path.geojson").read_text())
+    lon, lat = np.array(gj["features"][0]["geometry"]["coordinates"]).T
+    assert np.all((-116.0 < lon) & (lon < -115.0)) and np.all((49.0 < lat) & (lat < 50.0))  # UTM 11N (central meridian -117), 600 km E, 5500 km N
+    assert [f["properties"]["name"] for f in gj["features"][1:]] == ["start (initial centroid)", "stop of C-M (final centroid)"]

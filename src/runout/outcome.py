@@ -18,8 +18,6 @@ same functions on scalars that the engine calls on NumPy values.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ._jit import jitable
@@ -98,11 +96,6 @@ def energy_residual(max_deviation, Ep0):
     return max_deviation / abs(Ep0) if Ep0 != 0.0 else max_deviation
 
 
-SUMMARY_KEYS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s", "stopped",
-                "never_stops", "energy_residual", "final_phase", "reversals", "s_s_max_m", "front_x_m", "front_z_m",
-                "crown_to_front_horizontal_m", "crown_to_front_drop_m")
-
-
 def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None,
                     detached=False) -> dict:
     """The summary of many runs as columns (one entry per member; the engine passes one).
@@ -160,8 +153,3 @@ def row(columns: dict, i: int = 0) -> dict:
             x = x.item()
         out[k] = x
     return out
-
-
-def reach_angle_deg(drop: float, horizontal: float) -> float:
-    """Reach (travel) angle [deg] of a drop over a horizontal distance [m]."""
-    return math.degrees(math.atan2(drop, horizontal))

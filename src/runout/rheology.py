@@ -196,13 +196,14 @@ _COMMON = ("l", "H", "Omega", "rho_b", "phi_b", "d_w", "gamma_w", "g", "v0", "t_
 
 def _dispatch_id(name: str, kernel: Callable) -> int:
     """A 62-bit integer from the rheology's name, its kernel's name and the source of the
-    modules it is built from (its own, runout.physics, runout.geometry, runout.rheology)."""
+    modules it is built from (its own, runout.physics, runout.geometry, runout.outcome,
+    runout.rheology)."""
     h = hashlib.sha256(name.encode())
     h.update(getattr(kernel, "__qualname__", repr(kernel)).encode())
     files = {getattr(sys.modules.get(kernel.__module__), "__file__", None), physics.__file__, __file__}
-    from . import geometry
+    from . import geometry, outcome
 
-    files.add(geometry.__file__)
+    files.update((geometry.__file__, outcome.__file__))  # the stepper's compiled callees (Numba's cache watches only the caller's file)
     for f in sorted(f for f in files if f):
         with open(f, "rb") as fh:
             h.update(fh.read())
