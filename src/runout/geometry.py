@@ -40,8 +40,12 @@ import numpy as np
 from ._jit import jitable
 
 # rows of the table of a profile (Profile.table), one column per vertex
-ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH, ROW_PSI = range(8)
-N_ROWS = 8
+ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH, ROW_PSI, ROW_LUT, ROW_META = range(10)
+N_ROWS = 10
+# Segment lookup: a profile of at least LUT_MIN vertices whose equal buckets (as many as
+# vertices) each hold at most LUT_STEPS of them finds a segment in O(1) (ROW_LUT: the
+# segment at each bucket's start; ROW_META: flag, first s, buckets per m); else bisection.
+LUT_MIN, LUT_STEPS = 8, 2
 KINK_TOL = 1e-12  # a vertex is a kink where the sine or cosine of the slope changes by more (collinear vertices carry round-off)
 
 
@@ -63,7 +67,13 @@ def phase_at(x, l, T):
 def _segment(T, s):
     """Index of the segment that holds path coordinate ``s`` (the end segments extend without end)."""
     n_seg = T.shape[1] - 1
-    i = np.searchsorted(T[ROW_S], s, side="right") - 1
+    if T[ROW_META, 0] > 0.5:  # a constant of the table: the same branch for every element
+        b = np.minimum(np.maximum(np.floor((s - T[ROW_META, 1]) * T[ROW_META, 2]), 0.0), n_seg)
+        i0 = np.int64(T[ROW_LUT, np.int64(b)])
+        i1 = i0 + 1 * (T[ROW_S, np.minimum(i0 + 1, n_seg)] <= s)  # LUT_STEPS = 2 steps on
+        i = i1 + 1 * (T[ROW_S, np.minimum(i1 + 1, n_seg)] <= s)
+    else:
+        i = np.searchsorted(T[ROW_S], s, side="right") - 1
     return np.minimum(np.maximum(i, 0), n_seg - 1)
 
 
@@ -159,6 +169,13 @@ class Profile:
         T[ROW_DZ, :-1], T[ROW_DH, :-1] = dz, dh
         T[ROW_DZ, -1], T[ROW_DH, -1] = dz[-1], dh[-1]
         T[ROW_PSI] = np.arctan2(-T[ROW_DZ], T[ROW_DH])  # slope angle of each segment, positive descending
+        if s.size >= LUT_MIN:
+            width = (s[-1] - s[0]) / s.size
+            lut = np.clip(np.searchsorted(s, s[0] + width * np.arange(s.size), side="right") - 1, 0, s.size - 2)
+            per_bucket = np.diff(np.concatenate([lut, [s.size - 2]]))
+            if per_bucket.max() <= LUT_STEPS:
+                T[ROW_LUT] = lut
+                T[ROW_META, :3] = 1.0, s[0], 1.0 / width
         for name, v in (("s", s), ("h", h), ("z", z)):
             v.setflags(write=False)
             object.__setattr__(self, name, v)

@@ -22,6 +22,8 @@ lives here are the step rules, each found by measurement (docs/batch.md):
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from . import _jit
@@ -43,6 +45,10 @@ from .outcome import end_geometry, energy_residual, grid_speed, keeps_moving, re
 # The GNU OpenMP layer aborts a process that forks after using it (multiprocessing's
 # default on Linux); Numba's own work-queue layer does not.
 numba.config.THREADING_LAYER = "workqueue"
+# Inlining at the IR level trips a pedantic internal check of Numba's ("variable ... is not
+# in scope", about a value defined in both arms of a branch) that its message itself calls
+# harmless; the results are tested against the engine.
+warnings.filterwarnings("ignore", category=numba.core.errors.NumbaIRAssumptionWarning)
 
 # stiffness limit: the next step is held to h |da/dv| <= STIFF_HRHO, and a step beyond twice
 # that (past the real stability limit of Dormand-Prince 5(4), about 3.3) is rejected
