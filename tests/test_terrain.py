@@ -363,3 +363,25 @@ def test_a_given_polyline_in_a_projected_crs_gives_the_same_profile_and_wgs84_ou
     lon, lat = np.array(gj["features"][0]["geometry"]["coordinates"]).T
     assert np.all((-116.0 < lon) & (lon < -115.0)) and np.all((49.0 < lat) & (lat < 50.0))  # UTM 11N (central meridian -117), 600 km E, 5500 km N
     assert [f["properties"]["name"] for f in gj["features"][1:]] == ["start (initial centroid)", "stop of C-M (final centroid)"]
+
+
+def test_an_ensemble_on_a_profile_case_file(tmp_path):
+    """A spec naming a case file on a CSV profile: the members share the profile, the spec's
+    name follows the file's content."""
+    from runout.ensemble import load_spec, run_ensemble
+
+    x, z = _random_profile(2)
+    _write(tmp_path, x, z, 150.0)
+    spec_file = tmp_path / "spec.toml"
+    spec_file.write_text('case = "slope.toml"\nmodels = ["coulomb"]\nn = 4\n[params.phi_b]\ndist = "uniform"\nlow = 16.0\nhigh = 20.0\n')
+    spec = load_spec(spec_file)
+    res = run_ensemble(spec, tmp_path / "out", progress=False, plots=False)
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(res["table"]).to_pydict()
+    sc = load_toml(tmp_path / "slope.toml")
+    for phi, travel in zip(table["phi_b"], table["cm_travel_m"]):  # every member, against the engine on the same profile
+        assert travel == pytest.approx(simulate(sc, "coulomb", phi_b=phi).summary["travel_m"], rel=1e-4)
+    name = spec.name
+    (tmp_path / "slope.csv").write_text((tmp_path / "slope.csv").read_text().replace("x,z\n", "x,z\n-1.0,2500.0\n", 1))
+    assert load_spec(spec_file).name != name  # another profile, another ensemble

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import qmc
 
-from ..cases import Planes, get_case
+from ..cases import Planes
 from ..params import MemberParameterError, ParameterError, validate_columns
-from .spec import Spec
+from .spec import Spec, base_scenario
 
 
 # --------------------------------------------------------------------------------------
@@ -94,7 +94,7 @@ def members_for(spec: Spec, unit: np.ndarray, offset: int = 0) -> tuple[dict[str
     Every member is validated (:func:`runout.params.validate_columns`); an error names the
     member (``offset`` + its row) and its sampled values.
     """
-    base = get_case(spec.case).scenario()
+    base = base_scenario(spec.case)
     fixed = {d.name: d.args["value"] for d in spec.dists if d.kind == "fixed"}
     base = base.replace(**fixed) if fixed else base
     sampled = {d.name: d.ppf(unit[:, j]) for j, d in enumerate(spec.sampled)}

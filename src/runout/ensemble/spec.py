@@ -6,6 +6,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
@@ -97,7 +98,7 @@ class Spec:
         two planes (each member then gets its own, so theta, alpha, L may be sampled)."""
         from ..cases import Planes
 
-        sc = get_case(self.case).scenario()
+        sc = base_scenario(self.case)
         return None if isinstance(sc.path, Planes) else sc.profile()
 
     @property
@@ -115,14 +116,32 @@ def _range(name: str, base) -> tuple[float, float]:
     return (lo + eps if spec.lo_open else lo), (hi - eps if spec.hi_open else hi)
 
 
-def parse_spec(data: dict[str, Any]) -> Spec:
-    """Validate a spec mapping (from TOML); unknown keys and bad values are errors."""
+def base_scenario(case: str):
+    """The scenario an ensemble varies: a built-in case, or a case file (``*.toml``, with its
+    path: a profile or a DEM, whose members then share it)."""
+    from ..cases import resolve
+
+    if not isinstance(case, str):
+        raise ParameterError(f"ensemble 'case' must be a built-in case name or a .toml case file; got {case!r}")
+    return resolve(case) if case.endswith(".toml") else get_case(case).scenario()
+
+
+def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
+    """Validate a spec mapping (from TOML); unknown keys and bad values are errors.  A case
+    file named by ``case`` is relative to the spec file ``where``."""
     allowed = {"case", "model", "models", "n", "sampling", "seed", "chunk", "params", "sensitivity", "rtol"}
     for key in data:
         if key not in allowed:
             raise ParameterError(f"unknown ensemble key {key!r}; allowed: {', '.join(sorted(allowed))}")
     case = data.get("case", DEFAULT_CASE)
-    base = get_case(case).scenario()
+    case_digest = None
+    if isinstance(case, str) and case.endswith(".toml"):
+        case = str(((where.parent if where else FsPath(".")) / case).resolve())
+        base = base_scenario(case)
+        # the file's content (and the path it describes) is part of the ensemble's name
+        case_digest = hashlib.sha256(FsPath(case).read_bytes() + base.profile().table.tobytes()).hexdigest()[:16]
+    else:
+        base = base_scenario(case)
     models = data.get("models", [data["model"]] if "model" in data else ["general"])
     if isinstance(models, str):
         models = [models]
@@ -180,6 +199,8 @@ def parse_spec(data: dict[str, Any]) -> Spec:
     raw = {"case": case, "models": models, "n": ints["n"], "sampling": sampling, "seed": ints["seed"], "chunk": ints["chunk"],
            "params": {d.name: {"dist": d.kind, **d.args} for d in dists}, "sensitivity": sens, "rtol": float(rtol),
            "format": ENSEMBLE_FORMAT}
+    if case_digest:
+        raw["case_file_sha256"] = case_digest
     spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol))
     if sens is None and len(spec.sampled) == 0:
         raise ParameterError("the ensemble samples no parameter: give [params.NAME] with a distribution")
@@ -187,4 +208,4 @@ def parse_spec(data: dict[str, Any]) -> Spec:
 
 
 def load_spec(path) -> Spec:
-    return parse_spec(io.read_toml(path, "ensemble spec"))
+    return parse_spec(io.read_toml(path, "ensemble spec"), FsPath(path))
