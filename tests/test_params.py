@@ -143,3 +143,14 @@ def test_the_parameter_page_is_the_generated_table():
     assert params_markdown() in page
     for name in ALL_SPECS:
         assert f"| `{name}` |" in page
+
+
+def test_numpy_scalars_are_numbers_and_huge_integers_are_refused():
+    import numpy as np
+
+    p = Params.from_mapping({"phi_b": np.float32(20.0), "H": np.int64(30), "e": np.float64(0.4)})
+    assert p.phi_b == 20.0 and p.H == 30.0 and p.e == 0.4
+    with pytest.raises(ParameterError, match="'phi_b' .* too large for a float"):
+        Params.from_mapping({"phi_b": 10**400})
+    with pytest.raises(ParameterError, match="'phi_b' must be a number"):
+        Params.from_mapping({"phi_b": np.bool_(True)})

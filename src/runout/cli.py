@@ -240,7 +240,10 @@ def cmd_ensemble(args):
 
 
 def build_parser():
+    from . import __version__
+
     ap = argparse.ArgumentParser(prog="runout", description="Lumped-mass runout: General, Coulomb and Voellmy models.")
+    ap.add_argument("--version", action="version", version=f"runout {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate a case")
     run.add_argument("case", nargs="?", default=DEFAULT_CASE, help=f"built-in case or a .toml file (default {DEFAULT_CASE})")

@@ -9,6 +9,7 @@ parameter, the value and the allowed range.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -114,7 +115,7 @@ def _check_value(name: str, value: Any) -> float | None:
         if spec.optional:
             return None
         raise ParameterError(f"parameter {name!r} needs a number in {spec.unit}, allowed range {spec.range_text()}; got none")
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         if isinstance(value, str):
             try:
                 value = float(value)
@@ -126,7 +127,10 @@ def _check_value(name: str, value: Any) -> float | None:
             raise ParameterError(
                 f"parameter {name!r} must be a number in {spec.unit} (allowed range {spec.range_text()}); got {type(value).__name__} {value!r}"
             )
-    value = float(value)
+    try:
+        value = float(value)  # NumPy scalars (float32, int64, ...) too
+    except OverflowError:
+        raise ParameterError(f"parameter {name!r} = {value!r:.40} is too large for a float; allowed range {spec.range_text()} {spec.unit}") from None
     if not math.isfinite(value):
         raise ParameterError(f"parameter {name!r} = {value} is not finite; allowed range {spec.range_text()} {spec.unit}")
     bad_lo = spec.lo is not None and (value <= spec.lo if spec.lo_open else value < spec.lo)
