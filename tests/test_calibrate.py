@@ -33,7 +33,9 @@ def test_says_when_nothing_in_the_bounds_matches():
 def test_bad_calibration_input():
     with pytest.raises(ParameterError, match="observed quantity"):
         calibrate("paper-fig8", "runout", 1.0, "phi_b")
-    with pytest.raises(ParameterError, match="Mbar acts only"):
+    with pytest.raises(ParameterError, match="Mbar does not act in the G-M: use --model voellmy"):
         calibrate("paper-fig8", "travel_m", 1.0, "Mbar", "general")
+    with pytest.raises(ParameterError, match="e does not act in the C-M: use --model general"):  # the registry says who reads what
+        calibrate("paper-fig8", "travel_m", 1.0, "e", "coulomb")
     with pytest.raises(ParameterError, match="'phi_b' = 95"):
         calibrate("paper-fig8", "travel_m", 1.0, "phi_b", "coulomb", bounds=(10, 95))

@@ -20,14 +20,7 @@ import numpy as np
 from . import rheology
 from .cases import Planes, Scenario
 from .geometry import Profile
-from .params import (
-    PLANES_SPECS,
-    SI,
-    ParameterError,
-    member_values,
-    to_si,
-    validate_columns,
-)
+from .params import SI, ParameterError, check_member, member_values, to_si, validate_columns
 
 # Default relative tolerance, chosen by measurement (bench/accuracy_batch.py, docs/batch.md):
 # at 1e-6 the worst measured deviation from the engine is 3.8e-5 in travel and 3.2e-5 in
@@ -130,29 +123,13 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
         from .solver import integrate
 
         for i in np.flatnonzero(out["handed_off"]):
-            v = member_values(cols, i)
-            sc = Scenario(Planes(**{k: v[k] for k in PLANES_SPECS}), _params(v)) if path is None else _OnPath(path, _params(v))
+            params, planes = check_member(member_values(cols, i))
+            sc = Scenario(Planes(**planes) if path is None else path, params)
             res = integrate(rh, sc, {"Mbar": float(Mbar[i]), "Mbar_source": source if source is None or np.ndim(source) == 0 else source[i]})
             for k in out:
                 if k in res.summary:
                     out[k][i] = res.summary[k]
     return out
-
-
-def _params(v):
-    from .params import SPECS, Params
-
-    return Params({k: x for k, x in v.items() if k in SPECS})
-
-
-class _OnPath(Scenario):
-    """A scenario on a given :class:`Profile` (for the engine's hand-off)."""
-
-    def __post_init__(self):
-        pass
-
-    def profile(self) -> Profile:
-        return self.path
 
 
 def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source) -> dict:

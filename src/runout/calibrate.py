@@ -16,6 +16,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .cases import resolve
+from .params import PLANES_SPECS
+from .rheology import REGISTRY
+from .rheology import get as get_model
 from .params import ALL_SPECS as SPECS
 from .params import ParameterError
 from .solver import simulate
@@ -60,9 +63,11 @@ def calibrate(case, observed_name: str, observed: float, fit: str, model: str = 
     if not math.isfinite(observed):
         raise ParameterError(f"observed {observed_name} = {observed!r} is not finite")
     base = resolve(case)
-    if fit == "Mbar" and model != "voellmy":
-        raise ParameterError("Mbar acts only in the Voellmy model: use --model voellmy")
-    if fit in ("Mbar", "xi") and model == "voellmy":
+    rh = get_model(model)
+    if fit not in PLANES_SPECS and not rh.reads(fit):
+        users = [m for m, r in REGISTRY.items() if r.reads(fit)]
+        raise ParameterError(f"{fit} does not act in the {rh.label}: use --model {' or '.join(users) or '(none reads it)'}")
+    if fit in ("Mbar", "xi"):  # the two alternative inputs of one coefficient (eq. 46): the fitted one alone
         base = base.replace(Mbar=None, xi=None)
     if bounds is None:
         bounds = FITTABLE_DEFAULT_BOUNDS.get(fit)

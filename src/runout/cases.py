@@ -408,6 +408,8 @@ def dem_path_from_table(case_file: FsPath | None, table: dict) -> tuple[DemPath,
     spacing = number("spacing", 2.0 * dem.cell, 0.0)
     smooth = int(number("smooth", 5, 1))
     if file_of("polyline") is not None:
+        from .io import read_polyline
+
         E, N = read_polyline(file_of("polyline"))
     else:
         st = table.get("start")
@@ -441,41 +443,6 @@ def dem_path_from_table(case_file: FsPath | None, table: dict) -> tuple[DemPath,
                    E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
                    crs=None if dem.crs is None else dem.crs.to_string())
     return path, block
-
-
-def read_polyline(path: FsPath) -> tuple[np.ndarray, np.ndarray]:
-    """A plan polyline: a CSV with the header ``E,N`` [m], or a GeoJSON / GeoPackage line."""
-    import csv as _csv
-
-    name = f"polyline {str(path)!r}"
-    if path.suffix.lower() in (".geojson", ".json", ".gpkg"):
-        import pyogrio
-
-        try:
-            info = pyogrio.raw.read(path)  # (meta, fids, geometry as WKB, fields)
-        except Exception as exc:  # pyogrio raises its own error types for unreadable files
-            raise ParameterError(f"{name} cannot be read: {exc}") from None
-        import shapely
-
-        geoms = shapely.from_wkb(info[2])
-        lines = [g for g in geoms if g is not None and g.geom_type == "LineString"]
-        if not lines:
-            raise ParameterError(f"{name}: no LineString in the file")
-        xy = np.asarray(lines[0].coords)[:, :2]
-        return xy[:, 0], xy[:, 1]
-    try:
-        rows = [r for r in _csv.reader(path.read_text(encoding="utf-8-sig").splitlines()) if r]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{name} cannot be read: {exc}") from None
-    if not rows or [c.strip().upper() for c in rows[0]] != ["E", "N"]:
-        raise ParameterError(f"{name}: the first line must be the header 'E,N'")
-    try:
-        a = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
-    except ValueError:
-        raise ParameterError(f"{name}: every line after the header must be two numbers E,N") from None
-    if a.ndim != 2 or a.shape[0] < 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
-        raise ParameterError(f"{name}: a polyline needs at least two finite points E,N")
-    return a[:, 0], a[:, 1]
 
 
 def _profile_path(case_file: FsPath, table: dict) -> ProfilePath:

@@ -53,8 +53,8 @@ def _table(results, case_label):
     for key, label, fmt in SUMMARY_KEYS:
         lines.append(f"{label:26s}" + "".join(f"{fmt.format(r.summary[key]):>14s}" for r in results))
     for r in results:
-        if r.model == "voellmy":
-            lines.append(f"V-M Mbar = {r.summary['Mbar_kg_per_m']:.4g} kg/m ({r.summary['Mbar_source']})")
+        if MODELS[r.model].reads("Mbar"):
+            lines.append(f"{r.label} Mbar = {r.summary['Mbar_kg_per_m']:.4g} kg/m ({r.summary['Mbar_source']})")
     for r in results:
         if r.summary["message"] and not r.summary["stopped"]:
             lines.append(f"{r.label}: {r.summary['message']}")

@@ -66,6 +66,39 @@ def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
     return x, z
 
 
+def read_polyline(path: FsPath) -> tuple[np.ndarray, np.ndarray]:
+    """A plan polyline: a CSV with the header ``E,N`` [m], or a GeoJSON / GeoPackage line."""
+    name = f"polyline {str(path)!r}"
+    if path.suffix.lower() in (".geojson", ".json", ".gpkg"):
+        import pyogrio
+
+        try:
+            info = pyogrio.raw.read(path)  # (meta, fids, geometry as WKB, fields)
+        except Exception as exc:  # pyogrio raises its own error types for unreadable files
+            raise ParameterError(f"{name} cannot be read: {exc}") from None
+        import shapely
+
+        geoms = shapely.from_wkb(info[2])
+        lines = [g for g in geoms if g is not None and g.geom_type == "LineString"]
+        if not lines:
+            raise ParameterError(f"{name}: no LineString in the file")
+        xy = np.asarray(lines[0].coords)[:, :2]
+        return xy[:, 0], xy[:, 1]
+    try:
+        rows = [r for r in csv.reader(path.read_text(encoding="utf-8-sig").splitlines()) if r]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{name} cannot be read: {exc}") from None
+    if not rows or [c.strip().upper() for c in rows[0]] != ["E", "N"]:
+        raise ParameterError(f"{name}: the first line must be the header 'E,N'")
+    try:
+        a = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
+    except ValueError:
+        raise ParameterError(f"{name}: every line after the header must be two numbers E,N") from None
+    if a.ndim != 2 or a.shape[0] < 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name}: a polyline needs at least two finite points E,N")
+    return a[:, 0], a[:, 1]
+
+
 def write_profile_csv(profile, path: FsPath) -> FsPath:
     """The profile used by a run, as the CSV a case file reads back (``x,z``)."""
     with FsPath(path).open("w", newline="") as fh:

@@ -135,12 +135,13 @@ def voellmy_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
 
 # -- derived constants --------------------------------------------------------------------
 def no_derived(p: SI, run_general) -> dict:
-    """No derived constants (``Mbar = 0``, unused)."""
-    return {"Mbar": np.zeros(np.shape(p.l)), "Mbar_source": "C-M (Mbar = 0)"}
-
-
-def general_derived(p: SI, run_general) -> dict:
+    """No derived constants: ``Mbar`` unused (0) and not reported."""
     return {"Mbar": np.zeros(np.shape(p.l)), "Mbar_source": None}
+
+
+def coulomb_derived(p: SI, run_general) -> dict:
+    """The C-M is eq. 45 with ``Mbar = 0``."""
+    return {"Mbar": np.zeros(np.shape(p.l)), "Mbar_source": "C-M (Mbar = 0)"}
 
 
 def voellmy_derived(p: SI, run_general) -> dict:
@@ -181,6 +182,10 @@ class Rheology:
     derive: Callable = no_derived
     maxima: dict = field(default_factory=dict)  # summary key -> index into TERMS
     dispatch_id: int = 0
+
+    def reads(self, name: str) -> bool:
+        """Whether the kernel or the derived constants read parameter ``name``."""
+        return name in self.params
 
     @property
     def column_prefix(self) -> str:
@@ -240,8 +245,8 @@ def get(name: str) -> Rheology:
 
 register("general", "G-M", "General Model: Bagnold shear zone, collisions, granular temperature (eqs. 6-44)", general_kernel,
          _COMMON + ("e", "beta", "d_p", "rho_s", "nu_s", "nu_max", "a_i", "phi", "eta", "v_crit", "omega", "rho_s_zone", "y_ref", "v_eps"),
-         general_derived, {"s_s_max_m": T_S_S})
-register("coulomb", "C-M", "Coulomb model: eq. 45 with Mbar = 0", voellmy_kernel, _COMMON, no_derived)
+         no_derived, {"s_s_max_m": T_S_S})
+register("coulomb", "C-M", "Coulomb model: eq. 45 with Mbar = 0", voellmy_kernel, _COMMON, coulomb_derived)
 register("voellmy", "V-M", "Voellmy model: eq. 45 with Mbar from the input, from xi (eq. 46) or from a G-M run (eq. 47)", voellmy_kernel,
          _COMMON + ("Mbar", "xi"), voellmy_derived)
 

@@ -29,7 +29,9 @@ def _style(ax, xlabel, ylabel, title=None):
 
 
 def _label(res):
-    return res.label + (f" (Mbar = {res.summary['Mbar_kg_per_m']:.3g} kg/m)" if res.model == "voellmy" else "")
+    from ..rheology import get
+
+    return res.label + (f" (Mbar = {res.summary['Mbar_kg_per_m']:.3g} kg/m)" if get(res.model).reads("Mbar") else "")
 
 
 def plot_motion(results: Sequence, path: FsPath, title: str) -> FsPath:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import empirical
+from ..rheology import REGISTRY
 from ..cases import get_case
 from .studies import crown_and_front
 
@@ -177,7 +178,7 @@ def numbers(data: dict) -> dict:
         "dp": {key: [nums(r)[key] for _, r in data["dp"]] for key in ("travel", "vmax", "Egt", "ss_max", "Ecoll")},
         "k": {eb: nums(r) for eb, r in data["k"]},
     }
-    label = {"general": "G-M", "coulomb": "C-M", "voellmy": "V-M"}
+    label = {m: REGISTRY[m].label for m in ("general", "coulomb", "voellmy")}
     n["volume_dry"] = {label[m]: [row[m].summary["travel_m"] for row in data["volume_dry"]] for m in label}
     paper_runs = [r for row in data["volume_paper"] for r in row.values()]
     n["volume_paper"] = {"n_runs": len(paper_runs), "n_stopped": sum(r.summary["stopped"] for r in paper_runs)}

@@ -7,6 +7,8 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from ..rheology import REGISTRY
+
 
 @dataclass
 class Figure:
@@ -59,7 +61,7 @@ def calibration_table(cal) -> tuple[list[str], list[list[str]]]:
     for model, fit, c in cal:
         s = c.summary or {}
         rows.append([
-            {"general": "G-M", "coulomb": "C-M", "voellmy": "V-M"}[model], fit, _fmt(c.value) if c.value is not None else "none",
+            REGISTRY[model].label, fit, _fmt(c.value) if c.value is not None else "none",
             _fmt(s.get("front_beyond_toe_m", float("nan"))), _fmt(s.get("reach_angle_deg", float("nan"))),
             _fmt(s.get("vmax_ms", float("nan"))), _fmt(s.get("duration_s", float("nan"))), c.message,
         ])
