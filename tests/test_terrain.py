@@ -385,3 +385,42 @@ def test_an_ensemble_on_a_profile_case_file(tmp_path):
     name = spec.name
     (tmp_path / "slope.csv").write_text((tmp_path / "slope.csv").read_text().replace("x,z\n", "x,z\n-1.0,2500.0\n", 1))
     assert load_spec(spec_file).name != name  # another profile, another ensemble
+
+
+def test_sharp_bend_with_pore_pressure_scales_the_effective_friction():
+    """Saturated: the pore-fluid column feels the same normal acceleration, so the bend's
+    impulse uses the effective friction mu (1 - gamma_w (H - d_w) / (rho_b g H)), not mu."""
+    theta, alpha = 35.0, 10.0
+    x, z = _bend(theta, alpha)
+    l = 0.01
+    sc = _on_profile(x, z, 400.0, True, l=l, H=1.0, Omega=1.0, d_w=0.0, d_p=0.01)
+    res = simulate(sc, "coulomb")
+    p = sc.si()
+    mu_eff = p.tan_phi_b * (1 - p.gamma_w * p.H / (p.rho_b * p.g * p.H))
+    s_toe = res.profile.kinks()[0]
+    i0, i1 = (int(np.argmin(np.abs(res.x - (s_toe + d)))) for d in (-l / 2, l / 2))
+    ratio = res.v[i1] / res.v[i0]
+    psi = math.radians(theta + alpha)
+    assert ratio == pytest.approx(math.exp(-mu_eff * psi), rel=2e-4)
+    assert abs(ratio - math.exp(-p.tan_phi_b * psi)) > 10 * abs(ratio - math.exp(-mu_eff * psi))
+
+
+def test_gm_dispersive_thickness_carries_the_centripetal_load():
+    """Eq. 8, 10: b balances dispersive pressure against the block's normal weight, which the
+    bend raises from g cbar to g cbar + kbar v^2: b shrinks by cbar / (cbar + kbar v^2 / g)."""
+    from runout import rheology as rheo
+
+    x, z = _bend(35.0, 10.0)
+    out = {}
+    for curv in (True, False):
+        sc = _on_profile(x, z, 400.0, curv, l=100.0, H=25.0, Omega=750.0)
+        prof, p = sc.profile(), sc.si()
+        c = rheo.pack(p, 0.0, curv)[0]
+        xk = prof.kinks()[0]  # the block straddles the bend
+        out[curv] = rheo.evaluate(rheo.get("general"), xk, 30.0, c, prof.table)
+        zbar, slope, cbar, dcbar, hbar, kbar = prof.block(xk, p.l)
+    r = float(out[False].r)
+    b_flat = (float(out[False].s_b) - (1 - r) * p.H) / r
+    b_curv = (float(out[True].s_b) - (1 - r) * p.H) / r
+    assert b_curv == pytest.approx(b_flat * cbar / (cbar + kbar * 30.0**2 / p.g), rel=1e-12)
+    assert float(out[True].F_fr) > float(out[False].F_fr)  # and more friction on the concave bend
