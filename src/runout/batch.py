@@ -60,11 +60,16 @@ def columns_si(cols: dict[str, np.ndarray]) -> SI:
     return p
 
 
-def _paths(cols, path: Profile | None):
+def _paths(cols, path, path_index):
     """The distinct paths and the path of each member."""
     n = cols["l"].shape[0]
-    if path is not None:
+    if isinstance(path, Profile):
         return [path], np.zeros(n, dtype=np.int64)
+    if path is not None:
+        index = np.asarray(path_index, dtype=np.int64).reshape(-1)
+        if index.shape != (n,) or (n and not (0 <= index.min() and index.max() < len(path))):
+            raise ValueError(f"path_index must give each of the {n} members a path in 0 .. {len(path) - 1}")
+        return list(path), index
     g = np.stack([cols["theta"], cols["alpha"], cols["L"]], axis=1)
     uniq, inverse = np.unique(g, axis=0, return_inverse=True)
     return [Planes(*map(float, row)).profile(0.0) for row in uniq], inverse.reshape(-1).astype(np.int64)
@@ -81,13 +86,16 @@ def simulate_batch(members: Sequence, model: str = "general", rtol: float | None
     return [dict(zip(keys, row)) for row in zip(*(cols[k].tolist() for k in keys))]
 
 
-def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int | None = None, path: Profile | None = None) -> dict[str, np.ndarray]:
+def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int | None = None, path=None,
+                path_index=None) -> dict[str, np.ndarray]:
     """Run ``model`` on many parameter sets given as columns; return the summaries as columns.
 
     ``values`` maps parameter names to arrays over members (or scalars shared by all), in
     user units as in :data:`runout.params.SPECS`; missing parameters take their defaults.
     Without ``path``, every member runs on two planes of its own (``theta, alpha, L``
-    columns, defaults from :data:`runout.params.PLANES_SPECS`); with ``path``, all share it.
+    columns, defaults from :data:`runout.params.PLANES_SPECS`); with ``path`` (a
+    :class:`runout.geometry.Profile`), all share it; with a sequence of profiles, member
+    ``i`` runs on ``path[path_index[i]]``.
     Every member is validated before anything runs.  Returns one array per summary key
     (those of ``runout run --json`` except the time-series ones), ``end_code`` and
     ``handed_off``: a member that needs more than ``step_budget`` steps (by default
@@ -107,11 +115,12 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
 
     def run_general(mask):
         sub = _Validated({k: v[mask] for k, v in cols.items()})
-        return run_columns(sub, "general", rtol, step_budget, path)["s_s_max_m"]
+        sub_index = None if path_index is None else np.asarray(path_index)[mask]
+        return run_columns(sub, "general", rtol, step_budget, path, sub_index)["s_s_max_m"]
 
     derived = rh.derive(p_all, run_general)
     Mbar = np.broadcast_to(np.asarray(derived["Mbar"], dtype=float), p_all.l.shape)
-    profiles, index = _paths(cols, path)
+    profiles, index = _paths(cols, path, path_index)
     P = rheology.pack(p_all, Mbar, np.array([pr.curvature for pr in profiles])[index])
     rf, ri = stepper.integrate(rh, P, profiles, index, rtol, step_budget)
     source = derived.get("Mbar_source")
@@ -124,7 +133,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
 
         for i in np.flatnonzero(out["handed_off"]):
             params, planes = check_member(member_values(cols, i))
-            sc = Scenario(Planes(**planes) if path is None else path, params)
+            sc = Scenario(Planes(**planes) if path is None else profiles[index[i]], params)
             res = integrate(rh, sc, {"Mbar": float(Mbar[i]), "Mbar_source": source if source is None or np.ndim(source) == 0 else source[i]})
             for k in out:
                 if k in res.summary:

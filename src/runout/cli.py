@@ -239,6 +239,159 @@ def cmd_ensemble(args):
     return 0
 
 
+def _catalogue(args):
+    from .events import EventRule, read_catalogue
+
+    cat = read_catalogue(args.catalogue)
+    rule = {}
+    for item in args.rule or []:
+        if "=" not in item:
+            raise ParameterError(f"--rule expects NAME=VALUE, got {item!r}")
+        k, v = (t.strip() for t in item.split("=", 1))
+        if k not in EventRule.__dataclass_fields__:
+            raise ParameterError(f"--rule {k!r}: unknown; the event rule takes {', '.join(EventRule.__dataclass_fields__)}")
+        try:
+            rule[k] = float(v)
+        except ValueError:
+            raise ParameterError(f"--rule {k}={v!r}: not a number") from None
+    return cat.with_rule(**rule)
+
+
+def _inference_request(args):
+    from .params import Params
+
+    fit = [f.strip() for f in args.fit.split(",") if f.strip()]
+    priors = {}
+    for item in args.prior or []:
+        if "=" not in item:
+            raise ParameterError(f"--prior expects NAME=KIND(a,b), got {item!r}")
+        k, v = item.split("=", 1)
+        if k.strip() in priors:
+            raise ParameterError(f"--prior {k.strip()!r} given twice")
+        priors[k.strip()] = v.strip()
+    base = Params.from_mapping({k: v for k, v in _parse_set(args.set).items()})
+    return fit, priors, base
+
+
+def _check_out_dir(out):
+    """The output folder must be creatable and writable before any computation."""
+    if out is None:
+        return
+    p = FsPath(out)
+    if p.exists() and not p.is_dir():
+        raise ParameterError(f"--out {out!r} exists and is not a directory")
+    q = p
+    while not q.exists():
+        q = q.parent
+    if not q.is_dir():
+        raise ParameterError(f"--out {out!r}: {str(q)!r} is not a directory")
+    import os
+
+    if not os.access(q, os.W_OK | os.X_OK):
+        raise ParameterError(f"--out {out!r}: {str(q)!r} is not writable")
+
+
+def cmd_backanalyze(args):
+    from .inference import make_problem
+    from .inference.workflow import run_backanalysis
+
+    _check_out_dir(args.out)
+    cat = _catalogue(args)
+    fit, priors, base = _inference_request(args)
+    prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable)
+    print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(prob.names)}; "
+          f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
+    res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    print(f"{res['model']} posterior ({len(cat)} events), acceptance {res['diagnostics']['acceptance']:.2f}, "
+          f"{res['diagnostics']['seconds']:.1f} s:")
+    print(f"{'':14s}{'mean':>10s}{'sd':>10s}{'hdi 3%':>10s}{'hdi 97%':>10s}{'ess_bulk':>10s}{'r_hat':>8s}")
+    for name, row in res["summary"].items():
+        print(f"{name:14s}{row['mean']:10.4g}{row['sd']:10.3g}{row['hdi_3%']:10.4g}{row['hdi_97%']:10.4g}{row['ess_bulk']:10.0f}{row['r_hat']:8.3f}")
+    print(f"80% predictive intervals cover {res['coverage_80']:.0%} of the events; outputs in {res['out']}")
+    return 0
+
+
+def cmd_crossvalidate(args):
+    from .inference.workflow import crossvalidate, crossvalidation_table, write_crossvalidation
+
+    _check_out_dir(args.out)
+    cat = _catalogue(args)
+    fit, priors, base = _inference_request(args)
+    print(f"runout: leave-one-out of {MODELS[args.model].label} on {len(cat)} events: {len(cat)} back-analyses of "
+          f"{args.walkers} walkers x {args.steps} steps", file=sys.stderr, flush=True)
+    res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
+    if args.out:
+        write_crossvalidation(res, args.out)
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(crossvalidation_table(res))
+        if args.out:
+            print(f"tables and plot in {args.out}")
+    return 0
+
+
+def _is_catalogue(source: str) -> bool:
+    from .events import BUILTIN
+
+    if source in BUILTIN or source.lower().endswith(".csv"):
+        return True
+    if source.lower().endswith(".toml") and FsPath(source).is_file():
+        from . import io
+
+        return "event" in io.read_toml(source, "case or catalogue")
+    return False
+
+
+def cmd_predict(args):
+    from .inference.outputs import load_posterior
+    from .inference.workflow import predict_case, predict_catalogue
+
+    _check_out_dir(args.out)
+    post = load_posterior(args.posterior)
+    if args.n < 1:
+        raise ParameterError(f"--n must be at least 1; got {args.n}")
+    if _is_catalogue(args.case):
+        from .events import read_catalogue
+
+        rows = predict_catalogue(post, read_catalogue(args.case), args.n, args.seed)
+        if args.json:
+            print(json.dumps(rows, indent=2))
+        else:
+            print(f"{'event':32s}{'L P10 [m]':>12s}{'L P50 [m]':>12s}{'L P90 [m]':>12s}")
+            for r in rows:
+                print(f"{r['name'][:32]:32s}" + "".join(f"{'-' if r[k] is None else format(r[k], '.0f'):>12s}" for k in ("L_p10_m", "L_p50_m", "L_p90_m")))
+        return 0
+    res = predict_case(args.case, args.posterior, args.n, args.seed, args.out or "runout-predict", progress=not args.quiet)
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(f"{res['case']} ({res['model']}, {res['n']} posterior-predictive members): horizontal runout, crown to front, "
+              f"P10 / P50 / P90 = {res['L_p10_m']:.0f} / {res['L_p50_m']:.0f} / {res['L_p90_m']:.0f} m; outputs in {res['ensemble']}")
+    return 0
+
+
+def _inference_options(p, steps, burn):
+    p.add_argument("catalogue", help="catalogue of events: a .csv or .toml file, or the built-in 'canada'")
+    p.add_argument("--model", default="general", choices=list(MODELS), help="the rheology to fit (default: general)")
+    p.add_argument("--fit", required=True, metavar="P1[,P2...]", help="material parameters to fit, e.g. phi_b or phi_b,xi")
+    p.add_argument("--prior", action="append", metavar="NAME=KIND(a,b)",
+                   help="prior of a fitted parameter or of sigma: uniform, loguniform, normal, lognormal (repeatable; defaults in docs/backanalysis.md)")
+    p.add_argument("--sigma", type=float, metavar="S", help="fixed observation error of log10 L (default: fitted)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a material parameter shared by all events (repeatable)")
+    p.add_argument("--rule", action="append", metavar="NAME=VALUE",
+                   help="event rule for H/L-only events: theta, alpha, length_ratio, thickness_ratio, d_w_ratio (repeatable)")
+    p.add_argument("--walkers", type=int, default=16, metavar="N", help="emcee walkers (even, default 16)")
+    p.add_argument("--steps", type=int, default=steps, metavar="N", help=f"steps per walker (default {steps})")
+    p.add_argument("--burn", type=int, default=burn, metavar="N", help=f"steps discarded as burn-in (default {burn})")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (the result is deterministic under it)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
 def build_parser():
     from . import __version__
 
@@ -285,6 +438,24 @@ def build_parser():
     en.add_argument("--scheduler", metavar="ADDRESS", help="submit the chunks to a running Dask scheduler")
     en.add_argument("--csv", action="store_true", help="also write members.csv")
     en.set_defaults(func=cmd_ensemble)
+    ba = sub.add_parser("backanalyze", help="Bayesian back-analysis of a catalogue of past events (emcee)")
+    _inference_options(ba, 1500, 500)
+    ba.add_argument("--observable", default="L", choices=["L", "reach"], help="likelihood on log10 L (default) or log10(H/L)")
+    ba.add_argument("--out", default="runout-backanalysis", metavar="DIR", help="folder of the samples, summary and plots")
+    ba.set_defaults(func=cmd_backanalyze)
+    cv = sub.add_parser("crossvalidate", help="leave-one-out skill of a model and of the empirical relations on a catalogue")
+    _inference_options(cv, 800, 300)
+    cv.add_argument("--out", metavar="DIR", help="write the tables and the plot")
+    cv.set_defaults(func=cmd_crossvalidate)
+    pr = sub.add_parser("predict", help="posterior-predictive runout on a new case, or on every event of a catalogue")
+    pr.add_argument("case", help="built-in case, .toml case file, or a catalogue (.csv, .toml with [[event]], 'canada')")
+    pr.add_argument("--posterior", required=True, metavar="DIR", help="folder written by runout backanalyze")
+    pr.add_argument("--n", type=int, default=2000, metavar="N", help="posterior-predictive members (default 2000; 400 per event for a catalogue)")
+    pr.add_argument("--seed", type=int, default=0, metavar="S", help="random seed")
+    pr.add_argument("--out", metavar="DIR", help="ensemble folder for a case (default runout-predict)")
+    pr.add_argument("--quiet", action="store_true", help="no progress bar")
+    pr.add_argument("--json", action="store_true", help="print JSON (a catalogue: one object per event)")
+    pr.set_defaults(func=cmd_predict)
     return ap
 
 

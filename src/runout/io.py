@@ -24,9 +24,15 @@ def read_toml(path, what: str = "case file") -> dict:
     """The mapping in a TOML file; ``what`` names the kind of file in the errors."""
     path = FsPath(path)
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except FileNotFoundError:
         raise ParameterError(f"{what} {str(path)!r} not found") from None
+    except IsADirectoryError:
+        raise ParameterError(f"{what} {str(path)!r} is a directory, not a file") from None
+    except PermissionError:
+        raise ParameterError(f"{what} {str(path)!r} cannot be read (permission denied)") from None
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{what} {str(path)!r} is not UTF-8 text (TOML files are UTF-8): byte {exc.start}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 

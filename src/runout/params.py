@@ -82,6 +82,7 @@ SPECS: dict[str, Spec] = {
         Spec("omega", "-", 1.0, 0.0, 10.0, "Zhang-Foda coefficient, eq. 38", lo_open=True),
         Spec("rho_s_zone", "kg/m^3", None, 100.0, 3500.0, "bulk density of the shear zone; none = rho_b (no dilation); at most rho_b", optional=True, range_note="[100, rho_b] or none"),
         Spec("y_ref", "m", 1.0, 0.0, 1000.0, "depth over which the speed v is sheared in eq. 1 (du/dy = v / y_ref)", lo_open=True),
+        Spec("shear_grains", "-", 0.0, 0.0, 100.0, "least shear-zone thickness in the collision law, in grain diameters: eq. 38 uses max(s_s, shear_grains d_p); 0 = the paper's form (collisional resistance finite at rest)"),
         # Coulomb / Voellmy
         Spec("Mbar", "kg/m", None, 0.0, 1e16, "Voellmy coefficient of eq. 45; none: from xi if given, else from a G-M run by eq. 47", optional=True),
         Spec("xi", "m/s^2", None, 0.0, 1e6, "Voellmy turbulence coefficient; gives Mbar = rho_b g Omega / xi (eq. 46)", lo_open=True, optional=True),
@@ -164,6 +165,7 @@ class SI:
     omega: float
     rho_s_zone: float
     y_ref: float
+    shear_grains: float
     Mbar: float | None
     xi: float | None
     g: float

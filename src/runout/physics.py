@@ -167,6 +167,20 @@ def collision_M(c_coll, s_s):
     return c_coll / (s_s * s_s)
 
 
+@jitable
+def floored_speed_ratio(v_over_ss, u, s_min):
+    """``v / max(s_s, s_min)`` [1/s] from ``v / s_s`` [1/s], the speed ``u`` [m/s] and a least
+    shear-zone thickness ``s_min`` [m] (> 0): ``min(v / s_s, |u| / s_min)``.
+
+    Not in the paper: an option (parameter ``shear_grains``, ``s_min = shear_grains d_p``)
+    for the low-speed limit of eq. 38.  With eqs. 6 and 9, ``s_s`` vanishes like ``v``, so
+    ``M v^2 = C (v / s_s)^2`` stays finite as ``v -> 0`` and acts as a static friction.  A
+    granular shear band is not thinner than a few grain diameters (GDR MiDi 2004, Eur. Phys.
+    J. E 14, 341-365), and with that floor ``M v^2`` falls like ``v^2`` at rest.
+    """
+    return np.minimum(v_over_ss, np.abs(u) / s_min)
+
+
 def mbar_eq47(c_coll, s_s_max):
     """Voellmy coefficient from the General Model, eq. 47: ``Mbar = C / (s_s,max/2)^2`` [kg/m]."""
     return c_coll / (0.5 * s_s_max) ** 2

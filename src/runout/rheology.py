@@ -41,9 +41,9 @@ from .params import SI
 
 # -- the constant vector of a member ----------------------------------------------------
 CONSTANTS = ("l", "m0", "g", "H", "Omega", "rho_b", "rho_s_zone", "tan_phi_b", "gamma_w", "d_w", "K", "eta", "v_crit", "d_p",
-             "y_ref", "C_coll", "q1l2", "split", "s_s_frozen", "dilated", "Mbar", "v0", "t_max", "v_floor", "curvature")
+             "y_ref", "C_coll", "q1l2", "split", "s_s_frozen", "dilated", "Mbar", "v0", "t_max", "v_floor", "curvature", "s_s_min")
 (C_L, C_M0, C_G, C_H, C_OMEGA, C_RHO_B, C_RHO_SZ, C_TAN_PHI_B, C_GAMMA_W, C_D_W, C_K, C_ETA, C_V_CRIT, C_D_P,
- C_Y_REF, C_COLL, C_Q1L2, C_SPLIT, C_SS_FROZEN, C_DILATED, C_MBAR, C_V0, C_T_MAX, C_V_FLOOR, C_CURV) = range(len(CONSTANTS))
+ C_Y_REF, C_COLL, C_Q1L2, C_SPLIT, C_SS_FROZEN, C_DILATED, C_MBAR, C_V0, C_T_MAX, C_V_FLOOR, C_CURV, C_SS_MIN) = range(len(CONSTANTS))
 N_CONSTANTS = len(CONSTANTS)
 
 TERMS = ("inertia", "F_drive", "F_fr", "F_coll", "Ep", "Egt", "s_b", "s_s", "r", "at_bound", "detached")
@@ -64,6 +64,7 @@ def pack(p: SI, Mbar=0.0, curvature=False) -> np.ndarray:
         "d_p": p.d_p, "y_ref": p.y_ref, "C_coll": p.C_coll, "q1l2": q1l2, "split": 1.0 if p.split else 0.0,
         "s_s_frozen": -1.0 if p.s_s_frozen is None else p.s_s_frozen, "dilated": 1.0 * dilated, "Mbar": Mbar,
         "v0": p.v0, "t_max": p.t_max, "v_floor": np.where(dilated, p.v_eps, 0.0), "curvature": 1.0 * np.asarray(curvature),
+        "s_s_min": np.asarray(p.shear_grains) * np.asarray(p.d_p),
     }
     P = np.empty((n, N_CONSTANTS))
     for k, name in enumerate(CONSTANTS):
@@ -99,6 +100,8 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
     else:
         # v / s_s = (rho_sz/rho_b) / ((r/v) (H - b)), finite as v -> 0
         v_over_ss = (rho_sz / rho_b) / (physics.splitting_r_over_v(u, eta, v_crit) * (H - b))
+        if c[C_SS_MIN] > 0.0:  # option: the shear zone of eq. 38 never thinner than shear_grains d_p
+            v_over_ss = physics.floored_speed_ratio(v_over_ss, u, c[C_SS_MIN])
         F_coll = C * v_over_ss * v_over_ss
     p_w = physics.pore_pressure(c[C_GAMMA_W], H, c[C_D_W], cn)
     F_fr = physics.friction_general(rho_b, g, s_b, Omega, cn, 1.0 - r, p_w, c[C_TAN_PHI_B])
@@ -244,7 +247,7 @@ def get(name: str) -> Rheology:
 
 
 register("general", "G-M", "General Model: Bagnold shear zone, collisions, granular temperature (eqs. 6-44)", general_kernel,
-         _COMMON + ("e", "beta", "d_p", "rho_s", "nu_s", "nu_max", "a_i", "phi", "eta", "v_crit", "omega", "rho_s_zone", "y_ref", "v_eps"),
+         _COMMON + ("e", "beta", "d_p", "rho_s", "nu_s", "nu_max", "a_i", "phi", "eta", "v_crit", "omega", "rho_s_zone", "y_ref", "shear_grains", "v_eps"),
          no_derived, {"s_s_max_m": T_S_S})
 register("coulomb", "C-M", "Coulomb model: eq. 45 with Mbar = 0", voellmy_kernel, _COMMON, coulomb_derived)
 register("voellmy", "V-M", "Voellmy model: eq. 45 with Mbar from the input, from xi (eq. 46) or from a G-M run (eq. 47)", voellmy_kernel,

@@ -7,7 +7,7 @@ from scipy.stats import qmc
 
 from ..cases import Planes
 from ..params import MemberParameterError, ParameterError, validate_columns
-from .spec import Spec, base_scenario
+from .spec import POSTERIOR_DRAW, Spec, base_scenario
 
 
 # --------------------------------------------------------------------------------------
@@ -98,8 +98,13 @@ def members_for(spec: Spec, unit: np.ndarray, offset: int = 0) -> tuple[dict[str
     fixed = {d.name: d.args["value"] for d in spec.dists if d.kind == "fixed"}
     base = base.replace(**fixed) if fixed else base
     sampled = {d.name: d.ppf(unit[:, j]) for j, d in enumerate(spec.sampled)}
+    inputs = {k: v for k, v in sampled.items() if k != POSTERIOR_DRAW}
+    if POSTERIOR_DRAW in sampled:  # the fitted parameters jointly, from the member's posterior sample
+        idx = sampled[POSTERIOR_DRAW].astype(np.int64)
+        for name in spec.posterior.fit:
+            sampled[name] = inputs[name] = spec.posterior.column(name)[idx]
     try:
-        cols = validate_columns({**base.values, **sampled}, planes=isinstance(base.path, Planes))
+        cols = validate_columns({**base.values, **inputs}, planes=isinstance(base.path, Planes))
     except MemberParameterError as exc:
         i = exc.member
         raise ParameterError(f"ensemble member {offset + i} ({', '.join(f'{k}={v[i]:.6g}' for k, v in sampled.items())}): {exc.detail}") from None

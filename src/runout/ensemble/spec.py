@@ -32,8 +32,11 @@ SAMPLINGS = ("mc", "lhs", "sobol")
 # Generation of the sampling and of the batch solver behind a table; part of every spec's
 # hash, so that a resumed ensemble never mixes chunks computed by two generations.
 # 2: keyed (Feistel) Latin-hypercube permutation, batch solver at rtol 1e-6.
-ENSEMBLE_FORMAT = 2
-SUMMARY_COLUMNS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s", "stopped", "never_stops", "energy_residual", "reversals", "s_s_max_m", "handed_off")
+# 3: the crown-to-front horizontal distance and the front's horizontal position in the table.
+ENSEMBLE_FORMAT = 3
+SUMMARY_COLUMNS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "reach_angle_deg", "vmax_ms", "duration_s", "stopped", "never_stops",
+                   "energy_residual", "reversals", "s_s_max_m", "handed_off", "crown_to_front_horizontal_m", "front_x_m", "end_code")
+POSTERIOR_DRAW = "posterior_draw"  # the column of a posterior-driven ensemble that names each member's posterior sample
 OUTPUTS = ("travel_m", "vmax_ms", "duration_s")
 
 
@@ -46,9 +49,12 @@ class Dist:
     hi: float
 
     def ppf(self, u: np.ndarray) -> np.ndarray:
-        """Inverse CDF of the distribution truncated to ``[lo, hi]`` (``u`` in [0, 1))."""
+        """Inverse CDF of the distribution truncated to ``[lo, hi]`` (``u`` in [0, 1)); for
+        ``posterior``, the index of a posterior sample, each equally likely."""
         if self.kind == "fixed":
             return np.full_like(u, self.args["value"], dtype=float)
+        if self.kind == "posterior":
+            return np.minimum(np.floor(np.asarray(u) * self.args["n"]), self.args["n"] - 1)
         d = self._frozen()
         c_lo, c_hi = d.cdf(self.lo), d.cdf(self.hi)
         if not c_hi > c_lo:
@@ -82,6 +88,7 @@ class Spec:
     sensitivity: dict | None = None
     raw: dict = field(default_factory=dict)
     rtol: float = DEFAULT_RTOL  # relative tolerance of the batch solver
+    posterior: Any = None  # a runout.inference.Posterior whose samples are the joint input of its fitted parameters
 
     @property
     def sampled(self) -> list[Dist]:
@@ -129,7 +136,7 @@ def base_scenario(case: str):
 def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
     """Validate a spec mapping (from TOML); unknown keys and bad values are errors.  A case
     file named by ``case`` is relative to the spec file ``where``."""
-    allowed = {"case", "model", "models", "n", "sampling", "seed", "chunk", "params", "sensitivity", "rtol"}
+    allowed = {"case", "model", "models", "n", "sampling", "seed", "chunk", "params", "sensitivity", "rtol", "posterior"}
     for key in data:
         if key not in allowed:
             raise ParameterError(f"unknown ensemble key {key!r}; allowed: {', '.join(sorted(allowed))}")
@@ -190,7 +197,26 @@ def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
         if kind == "fixed":
             base.replace(**{name: args["value"]})  # validates the value
         dists.append(Dist(name, kind, args, lo, hi))
+    posterior = None
+    if data.get("posterior") is not None:
+        from ..inference.outputs import SAMPLES, load_posterior
+
+        folder = data["posterior"]
+        if not isinstance(folder, str):
+            raise ParameterError(f"ensemble 'posterior' must be the folder of a back-analysis (a string); got {folder!r}")
+        folder = str(((where.parent if where else FsPath(".")) / folder).resolve())
+        posterior = load_posterior(folder)
+        clash = sorted(set(posterior.fit) & {d.name for d in dists})
+        if clash:
+            raise ParameterError(f"[params] {', '.join(clash)}: drawn from the posterior already; remove them from [params]")
+        for name in posterior.fit:
+            base.replace(**{name: float(np.median(posterior.column(name)))})  # the fitted values are valid for this case
+        dists.append(Dist(POSTERIOR_DRAW, "posterior", {"n": posterior.samples.shape[0]}, 0.0, posterior.samples.shape[0] - 1.0))
+        digest = hashlib.sha256((FsPath(folder) / SAMPLES).read_bytes()).hexdigest()[:16]
+        posterior_raw = {"folder": folder, "samples_sha256": digest}
     sens = data.get("sensitivity")
+    if sens is not None and posterior is not None:
+        raise ParameterError("an ensemble drawn from a posterior takes no [sensitivity] (its inputs are posterior samples, not independent factors)")
     if sens is not None:
         if set(sens) - {"method", "n"} or sens.get("method") not in ("sobol", "morris"):
             raise ParameterError("[sensitivity] takes method = 'sobol' or 'morris' and n (an integer)")
@@ -201,7 +227,10 @@ def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
            "format": ENSEMBLE_FORMAT}
     if case_digest:
         raw["case_file_sha256"] = case_digest
-    spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol))
+    if posterior is not None:
+        raw["posterior"] = posterior_raw
+        raw["params"].pop(POSTERIOR_DRAW)
+    spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol), posterior)
     if sens is None and len(spec.sampled) == 0:
         raise ParameterError("the ensemble samples no parameter: give [params.NAME] with a distribution")
     return spec

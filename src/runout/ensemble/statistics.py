@@ -29,7 +29,8 @@ def finalize(spec: Spec, root: FsPath, csv: bool = False, plots: bool = True) ->
         if plots:
             from ..plots import plot_ensemble
 
-            inputs = io.read_chunks(root, [d.name for d in spec.sampled]).to_pydict() if spec.sampled else {}
+            names = [d.name for d in spec.sampled if d.kind != "posterior"] + (spec.posterior.fit if spec.posterior is not None else [])
+            inputs = io.read_chunks(root, names).to_pydict() if names else {}
             plot_ensemble(root, lab, MODELS[model].label, spec.n, t, stopped, never, inputs)
     return result
 

@@ -1,0 +1,259 @@
+"""Catalogues of past events, and the rule that turns an event known only by its fall height,
+runout and volume into a two-plane case.
+
+An :class:`Event` has a name, a volume and the observed horizontal runout ``L`` from the
+crown to the distal end [m].  Its path is either a case file (two planes, profile or DEM:
+``case``) or built by :class:`EventRule` from the fall height ``H`` (crown to distal end)
+and the volume.
+
+Catalogue files (:func:`read_catalogue`):
+
+* CSV with a header.  Our columns: ``name, volume_m3, H_m, L_m`` and optional ``case``
+  (a ``.toml`` case file, relative to the catalogue).  The layout of the compilation of
+  Mitchell et al. (2019; header ``Event Name,H,L,Volume,...``, volume in 10^6 m3) is read
+  as it is, so ``runout/data/events/canada_calibration.csv`` ships unchanged.
+* TOML: ``[[event]]`` tables with the same keys, and an optional ``[rule]`` table (the
+  fields of :class:`EventRule`).
+
+The built-in catalogue ``canada`` is that file (24 Canadian rock avalanches; its
+``SOURCE.md`` is beside it).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import math
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path as FsPath
+from typing import Any
+
+from .cases import DATA, Planes, Scenario, resolve
+from .params import Params, ParameterError
+
+BUILTIN = {"canada": DATA / "events" / "canada_calibration.csv"}
+
+
+@dataclass(frozen=True)
+class EventRule:
+    """How an event given by fall height ``H`` [m] and volume ``V`` [m3] becomes two planes.
+
+    Assumptions, each a field (user units: degrees, metres):
+
+    * ``theta`` [deg]: the source slope (slope 1), from the crown down to the toe.
+    * ``alpha`` [deg]: the runout slope (slope 2); 0, the default, is flat.
+    * ``length_ratio`` and ``thickness_ratio``: the block's length and height as multiples
+      of ``V^(1/3)``: ``l = length_ratio V^(1/3)``, ``H_block = thickness_ratio V^(1/3)``,
+      basal area ``Omega = V / H_block``.  Defaults 3.2 and 0.125: the release block of the
+      Frank slide on its DEM (36.0e6 m3, l = 1043 m, H = 41.6 m; docs/cases.md).
+    * ``d_w_ratio``: water table depth over block height, ``d_w = d_w_ratio H_block``;
+      1 (default) is dry, 0 saturated (eq. 40).
+
+    Placement: the crown (the upper rear corner of the block, as in
+    :func:`runout.outcome.end_geometry`) lies ``H`` above the toe, so that on a flat runout
+    the fall height from the crown to a distal end on the runout plane is ``H`` exactly.
+    (On an inclined runout the fall height is taken as the crown's height above the toe.)
+    The rear of the block is then ``S = (H - H_block cos theta) / sin theta`` up the slope
+    from the toe.  A block longer than ``S`` is shortened to ``S`` (its front then starts at
+    the toe; the volume is kept by widening it): :attr:`ShapedEvent.shortened` says so.
+    """
+
+    theta: float = 35.0
+    alpha: float = 0.0
+    length_ratio: float = 3.2
+    thickness_ratio: float = 0.125
+    d_w_ratio: float = 1.0
+
+    def __post_init__(self):
+        checks = {
+            "theta": (0.0, 90.0), "alpha": (-self.theta, 90.0), "length_ratio": (0.0, 1e3), "thickness_ratio": (0.0, 1e2),
+        }
+        for name, (lo, hi) in checks.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo < v < hi):
+                raise ParameterError(f"event rule {name!r} = {v!r} is outside the allowed range ({lo:g}, {hi:g})")
+        v = self.d_w_ratio
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0.0 <= v <= 1.0):
+            raise ParameterError(f"event rule 'd_w_ratio' = {v!r} is outside the allowed range [0, 1]")
+
+    def block(self, V: float) -> tuple[float, float, float]:
+        """``(l, H_block, Omega)`` [m, m, m2] of volume ``V`` [m3], before any shortening."""
+        a = V ** (1.0 / 3.0)
+        h = self.thickness_ratio * a
+        return self.length_ratio * a, h, V / h
+
+    def scenario(self, name: str, H: float, V: float, base: Params) -> tuple[Scenario, bool]:
+        """The two-plane scenario of an event of fall height ``H`` [m] and volume ``V`` [m3] with
+        the materials of ``base``; and whether the block had to be shortened."""
+        l, hb, omega = self.block(V)
+        th = math.radians(self.theta)
+        S = (H - hb * math.cos(th)) / math.sin(th)  # rear of the block to the toe, along slope 1
+        if not S > 0.0:
+            raise ParameterError(f"event {name!r}: the block ({hb:.4g} m high from V = {V:.4g} m3) is higher than the fall height H = {H:g} m")
+        shortened = l > S
+        l = min(l, S)
+        params = base.replace(l=l, H=hb, Omega=V / hb, d_w=self.d_w_ratio * hb)
+        return Scenario(Planes(self.theta, self.alpha, S - 0.5 * l), params), shortened
+
+
+@dataclass(frozen=True)
+class Event:
+    """One past event: ``L`` observed horizontal runout, crown to distal end [m]; ``V`` volume
+    [m3]; ``H`` fall height, crown to distal end [m] (when known); ``case``: a case file."""
+
+    name: str
+    V: float
+    L: float | None
+    H: float | None = None
+    case: str | None = None
+
+
+@dataclass(frozen=True)
+class ShapedEvent:
+    """An event with the scenario it runs as."""
+
+    event: Event
+    scenario: Scenario
+    shortened: bool = False
+
+
+@dataclass(frozen=True)
+class Catalogue:
+    events: tuple[Event, ...]
+    rule: EventRule = field(default_factory=EventRule)
+    source: str = ""
+    digest: str = ""
+
+    def __len__(self):
+        return len(self.events)
+
+    @property
+    def names(self) -> list[str]:
+        return [e.name for e in self.events]
+
+    def subset(self, keep) -> "Catalogue":
+        """The catalogue of the events at indices ``keep``."""
+        return replace(self, events=tuple(self.events[i] for i in keep))
+
+    def with_rule(self, **changes) -> "Catalogue":
+        return replace(self, rule=replace(self.rule, **changes)) if changes else self
+
+    def shaped(self, base: Params | None = None) -> list[ShapedEvent]:
+        """Every event's scenario: from its case file, or by the rule with the materials ``base``."""
+        base = base or Params()
+        out = []
+        for e in self.events:
+            if e.case is not None:
+                sc = resolve(e.case)
+                v_case = sc.params.Omega * sc.params.H
+                if abs(v_case - e.V) > 0.01 * e.V:
+                    raise ParameterError(f"event {e.name!r}: the volume {e.V:.4g} m3 differs from its case file's block (Omega H = {v_case:.4g} m3)")
+                out.append(ShapedEvent(e, sc.replace(**{k: v for k, v in base.values.items() if k not in ("l", "H", "Omega", "d_w")})))
+            else:
+                sc, short = self.rule.scenario(e.name, e.H, e.V, base)
+                out.append(ShapedEvent(e, sc, short))
+        return out
+
+
+def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool = True) -> float | None:
+    if text is None or (isinstance(text, str) and not text.strip()):
+        if required:
+            raise ParameterError(f"{where}: {key} is missing")
+        return None
+    if isinstance(text, bool):
+        raise ParameterError(f"{where}: {key} must be a number; got {text!r}")
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{where}: {key} must be a number; got {text!r}") from None
+    if not (math.isfinite(v) and v > 0.0):
+        raise ParameterError(f"{where}: {key} must be a positive finite number; got {text!r}")
+    return v * scale
+
+
+# header names: ours, and those of the Mitchell et al. (2019) compilation (volume in 10^6 m3)
+_OURS = {"name": "name", "volume_m3": "V", "h_m": "H", "l_m": "L", "case": "case"}
+_MITCHELL = {"event name": "name", "volume": "V", "h": "H", "l": "L"}
+
+
+def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float) -> Event:
+    name = str(row.get("name") or "").strip()
+    if not name:
+        raise ParameterError(f"{where}: the event has no name")
+    case = row.get("case")
+    case = str(case).strip() if case not in (None, "") else None
+    if case is not None:
+        if not case.endswith(".toml"):
+            raise ParameterError(f"{where}: case = {case!r} must be a .toml case file")
+        case = str((base_dir / case).resolve())
+    V = _number(where, "the volume", row.get("V"), volume_scale)
+    L = _number(where, "the runout L", row.get("L"), required=False)
+    H = _number(where, "the fall height H", row.get("H"), required=case is None)
+    return Event(name, V, L, H, case)
+
+
+def read_catalogue(source: str | FsPath) -> Catalogue:
+    """A catalogue from a CSV or TOML file, or the built-in ``canada``; errors name the file and row."""
+    path = BUILTIN.get(str(source), FsPath(source))
+    where0 = f"catalogue {str(source)!r}"
+    if path.is_dir():
+        raise ParameterError(f"{where0} is a directory, not a file")
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ParameterError(f"{where0} not found (give a .csv or .toml file, or the built-in 'canada')") from None
+    except OSError as exc:
+        raise ParameterError(f"{where0} cannot be read: {exc.strerror}") from None
+    rule = EventRule()
+    if path.suffix.lower() == ".toml":
+        from . import io
+
+        data = io.read_toml(path, "catalogue")
+        unknown = set(data) - {"event", "rule"}
+        if unknown:
+            raise ParameterError(f"{where0}: unknown key(s) {', '.join(sorted(unknown))}; a catalogue has [[event]] tables and a [rule] table")
+        rows = data.get("event")
+        if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+            raise ParameterError(f"{where0}: give the events as [[event]] tables")
+        if "rule" in data:
+            known = {f.name for f in fields(EventRule)}
+            if not isinstance(data["rule"], dict) or set(data["rule"]) - known:
+                raise ParameterError(f"{where0}: [rule] takes {', '.join(sorted(known))}")
+            rule = EventRule(**data["rule"])
+        events = []
+        for k, r in enumerate(rows, start=1):
+            bad = set(r) - set(_OURS)
+            if bad:
+                raise ParameterError(f"{where0}, event {k}: unknown key(s) {', '.join(sorted(bad))}; allowed: {', '.join(_OURS)}")
+            events.append(_event(f"{where0}, event {k}", {_OURS[key]: v for key, v in r.items()}, path.parent, 1.0))
+    else:
+        try:
+            text = raw.decode("utf-8-sig")
+        except UnicodeDecodeError:
+            raise ParameterError(f"{where0} is not UTF-8 text") from None
+        reader = list(csv.reader(text.splitlines()))
+        if not reader:
+            raise ParameterError(f"{where0} is empty")
+        header = [h.strip().lower() for h in reader[0]]
+        names = _MITCHELL if "event name" in header else _OURS
+        scale = 1e6 if names is _MITCHELL else 1.0
+        missing = [h for h in names if h != "case" and h not in header]
+        if missing:
+            raise ParameterError(f"{where0}: the header lacks {', '.join(missing)} (columns: name, volume_m3, H_m, L_m and optional case; "
+                                 "or the layout of Mitchell et al. 2019: Event Name, H, L, Volume in 10^6 m3)")
+        events = []
+        for k, r in enumerate(reader[1:], start=2):
+            if not any(c.strip() for c in r):
+                continue
+            if len(r) != len(header):
+                raise ParameterError(f"{where0}, line {k}: {len(r)} values for {len(header)} columns")
+            row = {names[h]: v for h, v in zip(header, r) if h in names}
+            events.append(_event(f"{where0}, line {k}", row, path.parent, scale))
+    if not events:
+        raise ParameterError(f"{where0} holds no event")
+    seen = set()
+    for e in events:
+        if e.name in seen:
+            raise ParameterError(f"{where0}: event name {e.name!r} appears twice")
+        seen.add(e.name)
+    return Catalogue(tuple(events), rule, str(source), hashlib.sha256(raw).hexdigest()[:16])

@@ -1,0 +1,337 @@
+"""Bayesian back-analysis on a catalogue of past events (pooled), and the posterior predictive.
+
+Model of the observations (docs/backanalysis.md): for event ``i`` with observed horizontal
+runout ``L_i`` (crown to distal end) and the model's runout ``L(theta; event i)``,
+
+    log10 L_i = log10 L(theta; event i) + eps_i,   eps_i ~ Normal(0, sigma),
+
+independent across events, one parameter set ``theta`` for all (pooled).  ``sigma`` [log10
+units] is fitted (prior :data:`runout.inference.priors.DEFAULT_PRIORS`) or given.  With
+``observable = "reach"`` the observation is ``log10(H_i / L_i)`` instead (the tangent of
+the reach angle), compared with the model's crown-to-front drop over its runout.
+
+A member that does not come to rest (it never stops, or reaches ``t_max``) or that never
+starts gives the event likelihood zero: the observed event did move, and did stop.
+
+The posterior is sampled with emcee's ensemble sampler (Foreman-Mackey et al. 2013) and
+its differential-evolution moves (:func:`moves`) with ``vectorize=True``: each call evaluates the walkers
+it is given on every event as one :func:`runout.batch.run_columns` batch.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import outcome, rheology
+from ..batch import run_columns
+from ..events import Catalogue, ShapedEvent
+from ..params import SPECS, MemberParameterError, Params, ParameterError
+from .priors import Prior, priors_for
+
+OBSERVABLES = ("L", "reach")
+DEFAULT_WALKERS = 16
+DEFAULT_STEPS = 1500
+DEFAULT_BURN = 500
+LOG_2PI = math.log(2.0 * math.pi)
+
+
+@dataclass
+class Problem:
+    """What a back-analysis fits: a model, its fitted parameters and their priors, the
+    events (their scenarios) and their observations."""
+
+    model: str
+    fit: tuple[str, ...]
+    priors: dict[str, Prior]
+    sigma: float | None  # given observation error [log10]; None: fitted (last column of theta)
+    events: list[ShapedEvent]
+    base: Params
+    observable: str = "L"
+    rtol: float | None = None
+    rule: dict = field(default_factory=dict)  # the catalogue's event rule (runout.events.EventRule fields)
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.fit) + (["sigma"] if self.sigma is None else [])
+
+    @property
+    def ndim(self) -> int:
+        return len(self.names)
+
+    def observed(self) -> np.ndarray:
+        """log10 of the observations, one per event."""
+        ev = [s.event for s in self.events]
+        if any(e.L is None for e in ev):
+            raise ParameterError("every event of a back-analysis needs its observed runout L")
+        L = np.array([e.L for e in ev])
+        if self.observable == "L":
+            return np.log10(L)
+        H = np.array([np.nan if e.H is None else e.H for e in ev])
+        if np.isnan(H).any():
+            raise ParameterError("observable 'reach' needs the fall height H of every event")
+        return np.log10(H / L)
+
+    def _columns(self):
+        if "cols" not in self._cache:
+            rows = [s.scenario.params.values for s in self.events]
+            self._cache["cols"] = {k: np.array([np.nan if r[k] is None else r[k] for r in rows], dtype=float) for k in SPECS}
+            self._cache["profiles"] = [s.scenario.profile() for s in self.events]
+        return self._cache["cols"], self._cache["profiles"]
+
+    def run(self, values: np.ndarray) -> dict[str, np.ndarray]:
+        """Run the model for each row of ``values`` (fitted parameters, user units) on every
+        event: summary columns of shape ``(rows, events)``, with ``valid`` (False where a
+        member broke a rule across parameters, e.g. ``d_p`` above an event's block height)."""
+        base, profiles = self._columns()
+        m, ne = values.shape[0], len(self.events)
+        cols = {k: np.tile(v, m) for k, v in base.items()}
+        for j, name in enumerate(self.fit):
+            cols[name] = np.repeat(values[:, j], ne)
+        index = np.tile(np.arange(ne), m)
+        valid = np.ones(m * ne, dtype=bool)
+        keys = ("crown_to_front_horizontal_m", "crown_to_front_drop_m", "end_code", "stopped")
+        out = {k: np.full(m * ne, np.nan) for k in keys}
+        while valid.any():
+            sel = np.flatnonzero(valid)
+            try:
+                res = run_columns({k: v[sel] for k, v in cols.items()}, self.model, rtol=self.rtol, path=profiles, path_index=index[sel])
+            except MemberParameterError as exc:  # a draw breaks a rule for one event: drop that draw everywhere
+                row = sel[exc.member] // ne
+                valid[row * ne:(row + 1) * ne] = False
+                continue
+            for k in keys:
+                out[k][sel] = res[k]
+            break
+        out = {k: v.reshape(m, ne) for k, v in out.items()}
+        out["valid"] = valid.reshape(m, ne)
+        return out
+
+    def runout(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(log10 of the modelled observable, came to rest after moving)``, each ``(rows, events)``."""
+        r = self.run(values)
+        code = r["end_code"]
+        moved_and_stopped = r["valid"] & np.isin(code, (outcome.REST, outcome.REST_COLL))
+        L = r["crown_to_front_horizontal_m"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            y = np.log10(L) if self.observable == "L" else np.log10(r["crown_to_front_drop_m"] / L)
+        ok = moved_and_stopped & np.isfinite(y)
+        return y, ok
+
+    def log_prior(self, theta: np.ndarray) -> np.ndarray:
+        theta = np.atleast_2d(theta)
+        return sum(self.priors[n].logpdf(theta[:, j]) for j, n in enumerate(self.names))
+
+    def log_prob(self, theta: np.ndarray) -> np.ndarray:
+        """Log posterior (up to a constant) of each row of ``theta`` (fitted values, then ``sigma`` if fitted)."""
+        theta = np.atleast_2d(np.asarray(theta, dtype=float))
+        lp = self.log_prior(theta)
+        out = np.full(theta.shape[0], -np.inf)
+        live = np.flatnonzero(np.isfinite(lp))
+        if live.size == 0:
+            return out
+        y_obs = self._cache.setdefault("y_obs", self.observed())
+        y, ok = self.runout(theta[live, : len(self.fit)])
+        sigma = theta[live, -1] if self.sigma is None else np.full(live.size, self.sigma)
+        z = (y - y_obs[None, :]) / sigma[:, None]
+        ll = -0.5 * np.sum(z * z, axis=1) - y_obs.size * (np.log(sigma) + 0.5 * LOG_2PI)
+        ll = np.where(ok.all(axis=1), ll, -np.inf)
+        out[live] = lp[live] + ll
+        return out
+
+
+def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
+                 base: Params | None = None, observable: str = "L", rtol: float | None = None) -> Problem:
+    """Check the request and build the :class:`Problem` (errors name the option and what is allowed)."""
+    rh = rheology.get(model)
+    fit = tuple(fit)
+    if not fit:
+        raise ParameterError("--fit needs at least one parameter")
+    for name in fit:
+        if name not in SPECS:
+            raise ParameterError(f"--fit {name!r}: not a material parameter; fit one of {', '.join(n for n in SPECS if rh.reads(n))}")
+        if not rh.reads(name):
+            raise ParameterError(f"--fit {name!r}: the {rh.label} does not read it; it reads {', '.join(n for n in SPECS if rh.reads(n))}")
+        if name in ("l", "H", "Omega", "d_w"):
+            raise ParameterError(f"--fit {name!r}: the block and its water table come from each event (the event rule or its case file)")
+    if len(set(fit)) != len(fit):
+        raise ParameterError("--fit names a parameter twice")
+    if observable not in OBSERVABLES:
+        raise ParameterError(f"--observable {observable!r}: choose one of {', '.join(OBSERVABLES)}")
+    if sigma is not None and not (0.0 < sigma <= 2.0):
+        raise ParameterError(f"--sigma {sigma!r} is outside the allowed range (0, 2] (log10 units)")
+    names = list(fit) + (["sigma"] if sigma is None else [])
+    pri = priors_for(names, dict(priors or {}))
+    return Problem(model, fit, pri, sigma, catalogue.shaped(base), base or Params(), observable, rtol, dict(catalogue.rule.__dict__))
+
+
+@dataclass
+class Posterior:
+    """Samples of a back-analysis and what produced them."""
+
+    names: list[str]
+    chain: np.ndarray  # (steps, walkers, ndim), after burn-in
+    log_prob: np.ndarray  # (steps, walkers)
+    settings: dict
+    diagnostics: dict = field(default_factory=dict)
+
+    @property
+    def samples(self) -> np.ndarray:
+        """All kept samples, ``(steps * walkers, ndim)``, step-major."""
+        return self.chain.reshape(-1, self.chain.shape[-1])
+
+    def column(self, name: str) -> np.ndarray:
+        return self.samples[:, self.names.index(name)]
+
+    @property
+    def fit(self) -> list[str]:
+        return [n for n in self.names if n != "sigma"]
+
+    def sigma(self) -> np.ndarray:
+        """The observation error of every sample [log10]."""
+        if "sigma" in self.names:
+            return self.column("sigma")
+        return np.full(self.samples.shape[0], float(self.settings["sigma"]))
+
+
+class Bar:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, total: int, what: str, stream=sys.stderr, enabled: bool = True):
+        self.total, self.what, self.stream, self.enabled, self.done, self.t0 = total, what, stream, enabled, 0, time.perf_counter()
+        self.shown = -1.0
+
+    def update(self, n: int = 1):
+        self.done += n
+        el = time.perf_counter() - self.t0
+        if not self.enabled or (el - self.shown < 0.5 and self.done < self.total):
+            return
+        self.shown = el
+        left = el / self.done * (self.total - self.done) if self.done else float("inf")
+        bar = "#" * int(30 * self.done / self.total)
+        print(f"\r[{bar:30s}] {self.done}/{self.total} {self.what}, {el:,.0f} s, {left:,.0f} s left", end="", file=self.stream, flush=True)
+        if self.done >= self.total:
+            print(file=self.stream)
+
+
+def initial_walkers(problem: Problem, nwalkers: int, rng: np.random.Generator, rounds: int = 50) -> np.ndarray:
+    """Starting points drawn from the priors, each with a finite posterior (every event moves and stops)."""
+    keep = []
+    for _ in range(rounds):
+        draw = np.column_stack([problem.priors[n].sample(rng, nwalkers) for n in problem.names])
+        lp = problem.log_prob(draw)
+        keep.extend(draw[np.isfinite(lp)])
+        if len(keep) >= nwalkers:
+            return np.array(keep[:nwalkers])
+    raise ParameterError(f"of {rounds * nwalkers} draws from the priors, {len(keep)} let every event move and come to rest "
+                         f"(needed {nwalkers}); widen or move the priors ({', '.join(p.name + '=' + p.text for p in problem.priors.values())})")
+
+
+def moves():
+    """emcee's differential-evolution moves (ter Braak 2006) with 20% snooker updates (ter
+    Braak & Vrugt 2008).  On the Canadian catalogue (V-M, phi_b and xi, 16 walkers, 1000
+    steps) they gave about three times the bulk ESS of the default stretch move (288-345
+    against 104-140) and R-hat 1.04-1.05 against 1.08-1.12 (measured, docs/backanalysis.md)."""
+    import emcee
+
+    return [(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)]
+
+
+def backanalyze(problem: Problem, nwalkers: int = DEFAULT_WALKERS, nsteps: int = DEFAULT_STEPS, burn: int = DEFAULT_BURN, seed: int = 0,
+                progress: bool = True) -> Posterior:
+    """Sample the pooled posterior of ``problem`` with emcee; deterministic for a given ``seed``."""
+    import emcee
+
+    for name, v, lo in (("--walkers", nwalkers, 2 * problem.ndim), ("--steps", nsteps, 1), ("--burn", burn, 0)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ParameterError(f"{name} must be an integer >= {lo}; got {v!r}")
+    if nwalkers % 2:
+        raise ParameterError(f"--walkers must be even (emcee's stretch move updates two halves); got {nwalkers}")
+    if burn >= nsteps:
+        raise ParameterError(f"--burn ({burn}) must be below --steps ({nsteps})")
+    rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
+    p0 = initial_walkers(problem, nwalkers, rng)
+    sampler = emcee.EnsembleSampler(nwalkers, problem.ndim, problem.log_prob, vectorize=True, moves=moves())
+    sampler.random_state = np.random.RandomState(seed).get_state()
+    bar = Bar(nsteps, "steps", enabled=progress)
+    for _ in sampler.sample(p0, iterations=nsteps):
+        bar.update()
+    chain = sampler.get_chain()[burn:]
+    lp = sampler.get_log_prob()[burn:]
+    tau = _autocorr(sampler, burn, problem.ndim)
+    settings = {
+        "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.priors.items()},
+        "sigma": problem.sigma, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
+        "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
+        "rule": problem.rule,
+    }
+    diag = {"acceptance": float(np.mean(sampler.acceptance_fraction)), "autocorr_steps": [float(t) for t in tau],
+            "seconds": time.perf_counter() - t0, "model_runs": int(nsteps * nwalkers * len(problem.events))}
+    return Posterior(problem.names, chain, lp, settings, diag)
+
+
+def _autocorr(sampler, burn: int, ndim: int) -> np.ndarray:
+    """emcee's integrated autocorrelation time per parameter [steps] (its warning about short
+    chains is not printed: the summary reports ESS and R-hat)."""
+    import logging
+
+    if sampler.iteration - burn < 2:
+        return np.full(ndim, np.nan)
+    logging.disable(logging.WARNING)
+    try:
+        return sampler.get_autocorr_time(discard=burn, quiet=True)
+    finally:
+        logging.disable(logging.NOTSET)
+
+
+def arviz_summary(post: Posterior) -> dict:
+    """ArviZ's summary (mean, sd, 94% HDI, MCSE, bulk and tail ESS, R-hat) of every fitted
+    quantity; each walker is treated as a chain (walkers of an ensemble sampler are not
+    independent, so R-hat here is a check of mixing, not a proof of convergence)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import arviz as az
+
+        idata = az.from_dict(posterior={n: post.chain[:, :, j].T for j, n in enumerate(post.names)})
+        table = az.summary(idata, round_to="none")
+    return {name: {col: float(table.loc[name, col]) for col in table.columns} for name in post.names}
+
+
+def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -> dict[str, np.ndarray]:
+    """The posterior predictive of every event of ``problem``: ``n`` posterior samples
+    (evenly spaced through the kept chain), each run on every event, with the observation
+    error of the likelihood added: ``L~ = L 10^eps``, ``eps ~ Normal(0, sigma)``.
+
+    Returns ``L_model`` and ``L_pred`` [m] (observable ``L``; for ``reach`` the tangent of
+    the reach angle), shape ``(n, events)``; a member that does not come to rest counts as
+    ``inf`` (beyond every distance), one that does not start as its initial extent."""
+    S = post.samples
+    idx = np.linspace(0, S.shape[0] - 1, min(n, S.shape[0])).round().astype(int)
+    theta = S[idx]
+    r = problem.run(theta[:, : len(post.fit)])
+    L = r["crown_to_front_horizontal_m"]
+    if problem.observable == "reach":
+        L = r["crown_to_front_drop_m"] / L
+    stopped = r["stopped"].astype(bool) & r["valid"]
+    L = np.where(stopped, L, np.inf)
+    sigma = (post.sigma())[idx]
+    eps = np.random.default_rng([seed, 7]).standard_normal(L.shape) * sigma[:, None]
+    return {"L_model": L, "L_pred": observed_runout(L, eps), "draws": idx}
+
+
+def observed_runout(L_model: np.ndarray, eps: np.ndarray) -> np.ndarray:
+    """A modelled runout with the likelihood's observation error added: ``L 10^eps`` [m]."""
+    return L_model * 10.0 ** eps
+
+
+def intervals(L_pred: np.ndarray, q=(10, 50, 90)) -> np.ndarray:
+    """Percentiles over draws (axis 0), ``(len(q), events)``, not interpolated (``inf`` draws sort last)."""
+    return np.percentile(L_pred, q, axis=0, method="inverted_cdf")

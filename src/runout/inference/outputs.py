@@ -1,0 +1,75 @@
+"""What a back-analysis writes, and reading it back for ``runout predict``.
+
+A back-analysis folder holds ``posterior.parquet`` (the kept samples: fitted parameters,
+``sigma``, walker, step, log posterior), ``posterior.json`` (settings, diagnostics, the
+ArviZ summary, the events' predictions), ``predictions.csv``, ``corner.png`` and
+``observed_vs_predicted.png``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from ..params import ParameterError
+from .backanalysis import Posterior
+
+SAMPLES = "posterior.parquet"
+SETTINGS = "posterior.json"
+
+
+def write_posterior(out: FsPath, post: Posterior, summary: dict, events: list[dict]) -> list[FsPath]:
+    """Samples (Parquet), settings and summary (JSON), per-event predictions (CSV)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    out = FsPath(out)
+    out.mkdir(parents=True, exist_ok=True)
+    steps, walkers, _ = post.chain.shape
+    table = {n: post.samples[:, j] for j, n in enumerate(post.names)}
+    table["walker"] = np.tile(np.arange(walkers), steps)
+    table["step"] = np.repeat(np.arange(steps) + post.settings["burn"], walkers)
+    table["log_prob"] = post.log_prob.reshape(-1)
+    tmp = out / (SAMPLES + ".tmp")
+    pq.write_table(pa.table(table), tmp)
+    tmp.replace(out / SAMPLES)
+    doc = {"names": post.names, "settings": post.settings, "diagnostics": post.diagnostics, "summary": summary, "events": events}
+    (out / SETTINGS).write_text(json.dumps(doc, indent=2, default=_json_default))
+    with open(out / "predictions.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(events[0]))
+        w.writeheader()
+        w.writerows(events)
+    return [out / SAMPLES, out / SETTINGS, out / "predictions.csv"]
+
+
+def _json_default(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(type(x).__name__)
+
+
+def load_posterior(folder) -> Posterior:
+    """A :class:`Posterior` from a back-analysis folder; errors name the folder."""
+    import pyarrow.parquet as pq
+
+    folder = FsPath(folder)
+    if not (folder / SAMPLES).is_file() or not (folder / SETTINGS).is_file():
+        raise ParameterError(f"--posterior {str(folder)!r}: not a back-analysis folder (needs {SAMPLES} and {SETTINGS}; "
+                             "write one with runout backanalyze --out)")
+    try:
+        doc = json.loads((folder / SETTINGS).read_text())
+        t = pq.read_table(folder / SAMPLES).to_pydict()
+        names = list(doc["names"])
+        walkers, burn = int(doc["settings"]["walkers"]), int(doc["settings"]["burn"])
+        samples = np.column_stack([np.asarray(t[n], dtype=float) for n in names])
+        lp = np.asarray(t["log_prob"], dtype=float)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ParameterError(f"--posterior {str(folder)!r}: cannot read the back-analysis ({type(exc).__name__}: {exc})") from None
+    if samples.shape[0] == 0 or samples.shape[0] % walkers or not np.isfinite(samples).all():
+        raise ParameterError(f"--posterior {str(folder)!r}: the samples are incomplete or not finite")
+    steps = samples.shape[0] // walkers
+    del burn
+    return Posterior(names, samples.reshape(steps, walkers, -1), lp.reshape(steps, walkers), doc["settings"], doc.get("diagnostics", {}))

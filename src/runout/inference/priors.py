@@ -1,0 +1,144 @@
+"""Priors of a back-analysis: ``NAME=KIND(a,b)`` on the command line, log densities on arrays.
+
+Kinds (all from :mod:`scipy.stats`; every prior is truncated to the parameter's allowed
+range in :data:`runout.params.SPECS`):
+
+* ``uniform(low, high)``;
+* ``loguniform(low, high)``: uniform in ``log``, the usual choice for a scale over decades;
+* ``normal(mean, sd)``;
+* ``lognormal(median, sigma_log)``: ``log(x)`` normal with that median and natural-log sd.
+
+``sigma`` is the observation-error scale of the likelihood (log10 units), not a model
+parameter; its allowed range is ``(0, 2]``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from ..params import SPECS, ParameterError
+
+KINDS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "sd"), "lognormal": ("median", "sigma_log")}
+SIGMA_RANGE = (0.0, 2.0)
+
+# Defaults: sensible, stated ranges for the parameters one usually fits (docs/backanalysis.md);
+# a parameter not listed here needs --prior.
+DEFAULT_PRIORS = {
+    "phi_b": "uniform(2, 40)",
+    "xi": "loguniform(50, 5000)",
+    "Mbar": "loguniform(1e3, 1e9)",
+    "d_p": "loguniform(0.005, 1)",
+    "e": "uniform(0.05, 0.95)",
+    "eta": "uniform(0.005, 0.5)",
+    "v_crit": "uniform(1, 100)",
+    "y_ref": "loguniform(0.05, 50)",
+    "a_i": "loguniform(0.005, 0.5)",
+    "shear_grains": "uniform(0, 20)",
+    "sigma": "loguniform(0.01, 1)",
+}
+
+
+@dataclass(frozen=True)
+class Prior:
+    name: str
+    kind: str
+    args: tuple[float, float]
+    lo: float  # support, within the parameter's allowed range
+    hi: float
+
+    @property
+    def text(self) -> str:
+        return f"{self.kind}({self.args[0]:g}, {self.args[1]:g})"
+
+    def _dist(self):
+        a, b = self.args
+        if self.kind == "uniform":
+            return stats.uniform(a, b - a)
+        if self.kind == "loguniform":
+            return stats.loguniform(a, b)
+        if self.kind == "normal":
+            return stats.norm(a, b)
+        return stats.lognorm(b, scale=a)
+
+    def logpdf(self, x: np.ndarray) -> np.ndarray:
+        """Log density (up to the truncation constant, which the sampler does not need); ``-inf`` outside the support."""
+        x = np.asarray(x, dtype=float)
+        inside = (x >= self.lo) & (x <= self.hi)
+        out = np.full(x.shape, -np.inf)
+        with np.errstate(divide="ignore"):
+            out[inside] = self._dist().logpdf(x[inside])
+        return out
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` draws from the truncated prior (inverse CDF)."""
+        d = self._dist()
+        c_lo, c_hi = d.cdf(self.lo), d.cdf(self.hi)
+        return np.clip(d.ppf(c_lo + rng.random(n) * (c_hi - c_lo)), self.lo, self.hi)
+
+
+def allowed_range(name: str) -> tuple[float, float]:
+    """The closed interval a prior of ``name`` is truncated to."""
+    if name == "sigma":
+        lo, hi = SIGMA_RANGE
+        return math.nextafter(lo, 1.0), hi
+    spec = SPECS[name]
+    lo = -math.inf if spec.lo is None else spec.lo
+    hi = math.inf if spec.hi is None else spec.hi
+    if spec.lo_open:
+        lo = math.nextafter(lo, math.inf)
+    if spec.hi_open:
+        hi = math.nextafter(hi, -math.inf)
+    return lo, hi
+
+
+_FORM = re.compile(r"^\s*([a-z]+)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$")
+
+
+def parse_prior(name: str, text: str) -> Prior:
+    """A prior from ``KIND(a, b)``; errors name the parameter and what is allowed."""
+    m = _FORM.match(text)
+    if not m or m.group(1) not in KINDS:
+        raise ParameterError(f"--prior {name}={text!r}: expected KIND(a, b) with KIND one of "
+                             + ", ".join(f"{k}({', '.join(v)})" for k, v in KINDS.items()))
+    kind = m.group(1)
+    try:
+        a, b = float(m.group(2)), float(m.group(3))
+    except ValueError:
+        raise ParameterError(f"--prior {name}={text!r}: {', '.join(KINDS[kind])} must be numbers") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise ParameterError(f"--prior {name}={text!r}: {', '.join(KINDS[kind])} must be finite")
+    lo, hi = allowed_range(name)
+    if kind in ("uniform", "loguniform"):
+        if not a < b:
+            raise ParameterError(f"--prior {name}={text!r}: needs low < high")
+        if kind == "loguniform" and a <= 0:
+            raise ParameterError(f"--prior {name}={text!r}: loguniform needs low > 0")
+        if a < lo or b > hi:
+            raise ParameterError(f"--prior {name}={text!r}: [{a:g}, {b:g}] leaves the allowed range of {name!r}, [{lo:g}, {hi:g}]")
+        lo, hi = max(lo, a), min(hi, b)
+    elif b <= 0 or (kind == "lognormal" and a <= 0):
+        raise ParameterError(f"--prior {name}={text!r}: {kind} needs a positive {KINDS[kind][1]}" + (" and median" if kind == "lognormal" else ""))
+    prior = Prior(name, kind, (a, b), lo, hi)
+    d = prior._dist()
+    if not d.cdf(hi) - d.cdf(lo) > 1e-12:
+        raise ParameterError(f"--prior {name}={text!r} puts no probability inside the allowed range of {name!r}, [{lo:g}, {hi:g}]")
+    return prior
+
+
+def priors_for(names: list[str], given: dict[str, str]) -> dict[str, Prior]:
+    """A prior for each of ``names``: the given text, else :data:`DEFAULT_PRIORS`."""
+    for name in given:
+        if name not in names:
+            raise ParameterError(f"--prior {name}=...: {name!r} is not fitted (fitted: {', '.join(names)})")
+    out = {}
+    for name in names:
+        text = given.get(name, DEFAULT_PRIORS.get(name))
+        if text is None:
+            raise ParameterError(f"no default prior for {name!r}: give --prior {name}=KIND(a, b)")
+        out[name] = parse_prior(name, text)
+    return out

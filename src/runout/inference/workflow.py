@@ -1,0 +1,287 @@
+"""The three commands: ``runout backanalyze``, ``runout crossvalidate``, ``runout predict``."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import warnings
+from pathlib import Path as FsPath
+
+import numpy as np
+from scipy import stats
+
+from .. import empirical
+from ..events import Catalogue
+from ..params import ParameterError
+from ..rheology import REGISTRY as MODELS
+from .backanalysis import Bar, Posterior, Problem, arviz_summary, backanalyze, intervals, make_problem, predictive
+
+Z80 = stats.norm.ppf(0.9)  # half-width of a central 80% interval in standard deviations
+Z95 = stats.norm.ppf(0.975)
+
+
+def event_rows(problem: Problem, pred: dict) -> list[dict]:
+    """One row per event: observed runout and the predictive P10/P50/P90 [m]."""
+    q = intervals(pred["L_pred"])
+    rows = []
+    for i, s in enumerate(problem.events):
+        e = s.event
+        obs = e.L if problem.observable == "L" else (None if e.L is None or e.H is None else e.H / e.L)
+        row = {"name": e.name, "volume_m3": e.V, "H_m": e.H, "observed": obs,
+               "p10": _finite(q[0, i]), "p50": _finite(q[1, i]), "p90": _finite(q[2, i]),
+               "unfinished_fraction": float(np.mean(~np.isfinite(pred["L_model"][:, i]))), "block_shortened": s.shortened}
+        if obs is not None:
+            row["inside_80"] = bool(q[0, i] <= obs <= q[2, i])
+        rows.append(row)
+    return rows
+
+
+def _finite(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def run_backanalysis(problem: Problem, out: FsPath | None, walkers: int, steps: int, burn: int, seed: int, progress: bool = True,
+                     plots: bool = True) -> dict:
+    """Sample, summarise (ArviZ), predict the catalogue's events, write the folder and the plots."""
+    post = backanalyze(problem, walkers, steps, burn, seed, progress)
+    summary = arviz_summary(post)
+    pred = predictive(post, problem, seed=seed)
+    rows = event_rows(problem, pred)
+    result = {"model": MODELS[problem.model].label, "fit": post.names, "summary": summary, "diagnostics": post.diagnostics,
+              "coverage_80": float(np.mean([r["inside_80"] for r in rows]))}
+    if out is not None:
+        from .outputs import write_posterior
+
+        write_posterior(out, post, summary, rows)
+        if plots:
+            from ..plots.inference import plot_corner, plot_observed_vs_predicted
+
+            plot_corner(post, FsPath(out) / "corner.png")
+            what = "horizontal runout L [m]" if problem.observable == "L" else "H / L [-]"
+            plot_observed_vs_predicted([r["name"] for r in rows], [r["observed"] for r in rows], *_q(rows),
+                                       f"{result['model']}, pooled back-analysis ({', '.join(post.names)})", FsPath(out) / "observed_vs_predicted.png", what)
+        result["out"] = str(out)
+    result["events"] = rows
+    return result
+
+
+def _q(rows):
+    return [np.array([np.inf if r[k] is None else r[k] for r in rows]) for k in ("p10", "p50", "p90")]
+
+
+# -- cross-validation ---------------------------------------------------------------------
+def skill(log_ratio: np.ndarray, inside: np.ndarray | None) -> dict:
+    """Bias, rmse and median absolute error of ``log10(L_pred / L_obs)``; coverage of the 80% interval."""
+    r = np.asarray(log_ratio, float)
+    return {"bias": float(np.mean(r)), "rmse": float(np.sqrt(np.mean(r * r))), "median_abs_error": float(np.median(np.abs(r))),
+            "coverage_80": None if inside is None else float(np.mean(inside))}
+
+
+def empirical_predictions(train: Catalogue, test: Catalogue) -> dict[str, dict]:
+    """The empirical relations' predictions for the events of ``test`` (fitted on ``train``
+    where they are fitted at all): ``{method: {"p50": [...], "p10": [...] or None, "p90": ...}}``.
+
+    * Scheidegger (1973) ``H/L = 10^(C1 + C2 log10 V)`` with the paper's constants (eq. 49);
+    * Rickenmann (1999) ``L = 1.9 V^0.16 H^0.83`` (fitted to debris flows' total travel);
+    * every row of Corominas (1996), Table 1, with an 80% interval from its 95% limit
+      ``CL`` taken as normal: ``+/- (z80 / z95) CL`` in log10(H/L);
+    * ``log10(H/L) = a + b log10 V`` fitted by least squares on ``train``, with the
+      Student-t prediction interval of a new observation.
+    """
+    V = np.array([e.V for e in test.events])
+    H = np.array([e.H for e in test.events])
+    if np.isnan(H.astype(float)).any() or any(e.H is None for e in test.events):
+        raise ParameterError("the empirical relations need the fall height H of every event")
+    out = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", empirical.ExtrapolationWarning)
+        out["Scheidegger (1973), paper's constants"] = {"p50": H / np.array([empirical.scheidegger_f(v) for v in V])}
+        out["Rickenmann (1999) 1.9 V^0.16 H^0.83"] = {"p50": np.array([empirical.rickenmann_travel(v, h) for v, h in zip(V, H)])}
+        half = Z80 / Z95
+        for line in empirical.corominas_table():
+            logf = line.A + line.B * np.log10(V)
+            out[f"Corominas (1996) {line.name}"] = {"p50": H / 10**logf, "p10": H / 10 ** (logf + half * line.CL),
+                                                    "p90": H / 10 ** (logf - half * line.CL)}
+    xt = np.log10([e.V for e in train.events])
+    yt = np.log10([e.H / e.L for e in train.events])
+    n = xt.size
+    b, a = np.polyfit(xt, yt, 1)
+    s = math.sqrt(np.sum((yt - (a + b * xt)) ** 2) / (n - 2))
+    x0 = np.log10(V)
+    se = s * np.sqrt(1 + 1 / n + (x0 - xt.mean()) ** 2 / np.sum((xt - xt.mean()) ** 2))
+    tq = stats.t.ppf(0.9, n - 2)
+    mid = a + b * x0
+    out["least squares log(H/L) ~ log V on the fold"] = {"p50": H / 10**mid, "p10": H / 10 ** (mid + tq * se), "p90": H / 10 ** (mid - tq * se)}
+    return out
+
+
+def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=16, steps=800, burn=300, seed=0,
+                  n_pred: int = 400, progress: bool = True, rtol=None) -> dict:
+    """Leave-one-out: for each event, back-analyse on the others and predict it; the same
+    metrics on the same folds for the empirical relations."""
+    ne = len(catalogue)
+    if ne < 4:
+        raise ParameterError(f"leave-one-out needs at least 4 events; the catalogue has {ne}")
+    if any(e.L is None or e.H is None for e in catalogue.events):
+        raise ParameterError("cross-validation needs the observed runout L and the fall height H of every event")
+    bar = Bar(ne, "folds", enabled=progress)
+    obs = np.array([e.L for e in catalogue.events])
+    pred = {"model": np.full((3, ne), np.nan)}
+    emp: dict[str, np.ndarray] = {}
+    fold_info = []
+    for i in range(ne):
+        train = catalogue.subset([j for j in range(ne) if j != i])
+        test = catalogue.subset([i])
+        prob = make_problem(train, model, fit, priors, sigma, base, rtol=rtol)
+        post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
+        held = make_problem(test, model, fit, priors, sigma, base, rtol=rtol)
+        q = intervals(predictive(post, held, n_pred, seed=seed)["L_pred"])
+        pred["model"][:, i] = q[:, 0]
+        fold_info.append({"event": catalogue.events[i].name, **{n: float(np.median(post.column(n))) for n in post.names},
+                          "acceptance": post.diagnostics["acceptance"]})
+        for name, p in empirical_predictions(train, test).items():
+            arr = emp.setdefault(name, np.full((3, ne), np.nan))
+            arr[1, i] = p["p50"][0]
+            if "p10" in p:
+                arr[0, i], arr[2, i] = p["p10"][0], p["p90"][0]
+        bar.update()
+    label = f"{MODELS[model].label} ({', '.join(prob.names)})"
+    methods = {}
+    per_event = []
+    for name, q, kind in [(label, pred["model"], "model")] + [(k, v, "empirical") for k, v in emp.items()]:
+        with np.errstate(divide="ignore"):
+            r = np.log10(q[1] / obs)
+        inside = None if np.isnan(q[0]).all() else (q[0] <= obs) & (obs <= q[2])
+        methods[name] = {"kind": kind, **skill(r, inside)}
+        if kind == "model":
+            for i, e in enumerate(catalogue.events):
+                per_event.append({"name": e.name, "observed_m": e.L, "p10_m": _finite(q[0, i]), "p50_m": _finite(q[1, i]),
+                                  "p90_m": _finite(q[2, i]), "log10_ratio": float(r[i]), "inside_80": bool(inside[i]), **fold_info[i]})
+    best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
+    return {"model": label, "events": ne, "settings": {"walkers": walkers, "steps": steps, "burn": burn, "seed": seed, "n_pred": n_pred,
+            "rule": catalogue.rule.__dict__, "catalogue": catalogue.source}, "methods": methods, "best_empirical": best_emp,
+            "per_event": per_event}
+
+
+def crossvalidation_table(res: dict) -> str:
+    lines = [f"leave-one-out on {res['events']} events; log10(L_pred / L_obs) of the predictive median",
+             f"{'method':58s} {'bias':>7s} {'rmse':>7s} {'MedAE':>7s} {'cover80':>8s}"]
+    for name, m in sorted(res["methods"].items(), key=lambda kv: kv[1]["rmse"]):
+        cov = "-" if m["coverage_80"] is None else f"{m['coverage_80']:.2f}"
+        tag = " *" if m["kind"] == "model" else ""
+        lines.append(f"{(name + tag)[:58]:58s} {m['bias']:7.3f} {m['rmse']:7.3f} {m['median_abs_error']:7.3f} {cov:>8s}")
+    lines.append("* fitted on each fold's training events; '-': the relation gives no interval")
+    return "\n".join(lines)
+
+
+def write_crossvalidation(res: dict, out: FsPath) -> list[FsPath]:
+    import csv
+
+    from ..plots.inference import plot_crossvalidation
+
+    out = FsPath(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "crossvalidation.json").write_text(json.dumps(res, indent=2))
+    with open(out / "crossvalidation_events.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(res["per_event"][0]))
+        w.writeheader()
+        w.writerows(res["per_event"])
+    (out / "crossvalidation.txt").write_text(crossvalidation_table(res) + "\n")
+    plot_crossvalidation(res["methods"], out / "crossvalidation.png")
+    return [out / "crossvalidation.json", out / "crossvalidation_events.csv", out / "crossvalidation.png"]
+
+
+# -- prediction ---------------------------------------------------------------------------
+def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
+    """The catalogue's events run with the posterior's model, fitted parameters, materials and event rule."""
+    from ..params import Params
+
+    s = post.settings
+    rule = s.get("rule") or {}
+    cat = catalogue.with_rule(**rule) if rule else catalogue
+    return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"))
+
+
+def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0) -> list[dict]:
+    """``name, L_p10_m, L_p50_m, L_p90_m`` (crown to distal end, horizontal) of every event."""
+    prob = problem_from_posterior(post, catalogue)
+    prob.observable = "L"
+    q = intervals(predictive(post, prob, n, seed=seed)["L_pred"])
+    return [{"name": s.event.name, "L_p10_m": _finite(q[0, i]), "L_p50_m": _finite(q[1, i]), "L_p90_m": _finite(q[2, i])}
+            for i, s in enumerate(prob.events)]
+
+
+def say(msg: str) -> None:
+    print(f"runout: {msg}", file=sys.stderr, flush=True)
+
+
+def _path_coordinate(profile, h: np.ndarray) -> np.ndarray:
+    """Path coordinate [m] of horizontal positions ``h`` [m] on a profile (``h`` increases along
+    it), extended linearly beyond its ends along the first and last segments."""
+    s, hh = np.asarray(profile.s, float), np.asarray(profile.h, float)
+    out = np.interp(h, hh, s)
+    lo, hi = h < hh[0], h > hh[-1]
+    out[lo] = s[0] + (h[lo] - hh[0]) * (s[1] - s[0]) / (hh[1] - hh[0])
+    out[hi] = s[-1] + (h[hi] - hh[-1]) * (s[-1] - s[-2]) / (hh[-1] - hh[-2])
+    return out
+
+
+def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="runout-predict", progress: bool = True) -> dict:
+    """The posterior predictive on a new case through the ensemble machinery: the posterior
+    samples are the joint input of the fitted parameters (``posterior`` in an ensemble spec),
+    the case gives the path and every other parameter; the likelihood's observation error
+    is then added to each member's runout (:func:`observed_runout`).
+
+    Returns P10/P50/P90 of the horizontal runout, crown to front [m], and the exceedance
+    curve ``P[front beyond x]`` along the path (``x`` from the toe, path coordinate)."""
+    from .. import io
+    from ..ensemble import parse_spec, run_ensemble
+    from ..ensemble.spec import POSTERIOR_DRAW, base_scenario
+    from .backanalysis import observed_runout
+    from .outputs import load_posterior
+
+    post = load_posterior(posterior_dir)
+    model = post.settings["model"]
+    spec = parse_spec({"case": case, "models": [model], "n": n, "seed": seed, "chunk": min(n, 2000), "posterior": str(posterior_dir)})
+    run_ensemble(spec, out, progress=progress, plots=True)
+    root = FsPath(out) / spec.name
+    lab = MODELS[model].column_prefix
+    cols = ["member", POSTERIOR_DRAW] + [f"{lab}_{k}" for k in ("crown_to_front_horizontal_m", "front_x_m", "stopped", "end_code")]
+    t = io.read_chunks(root, cols).to_pydict()
+    order = np.argsort(t["member"])
+    draw = np.asarray(t[POSTERIOR_DRAW], dtype=np.int64)[order]
+    L = np.asarray(t[f"{lab}_crown_to_front_horizontal_m"], float)[order]
+    hf = np.asarray(t[f"{lab}_front_x_m"], float)[order]
+    stopped = np.asarray(t[f"{lab}_stopped"], bool)[order]
+    eps = np.random.default_rng([seed, 11]).standard_normal(L.size) * post.sigma()[draw]
+    Lp = np.where(stopped, observed_runout(L, eps), np.inf)
+    sc = base_scenario(spec.case)
+    prof = sc.profile()
+    with np.errstate(invalid="ignore"):
+        front = np.where(stopped, _path_coordinate(prof, hf + (Lp - L)) - prof.toe, np.inf)
+    fin = front[np.isfinite(front)]
+    x = np.linspace(fin.min(), fin.max(), 200) if fin.size else np.zeros(1)
+    p = (front[None, :] > x[:, None]).mean(axis=1)
+    q = np.percentile(Lp, (10, 50, 90), method="inverted_cdf")
+    _warn_materials(post, sc)
+    result = {"case": case, "model": MODELS[model].label, "n": n, "posterior": str(posterior_dir), "ensemble": str(root),
+              "L_p10_m": _finite(q[0]), "L_p50_m": _finite(q[1]), "L_p90_m": _finite(q[2]), "unstopped_fraction": float(np.mean(~stopped)),
+              "exceedance": {"front_beyond_toe_m": x.tolist(), "probability": p.tolist()}}
+    from ..plots.inference import plot_exceedance
+
+    plot_exceedance(x, p, q, f"{case} ({MODELS[model].label}, posterior predictive)", root / "exceedance_predictive.png")
+    (root / "predict.json").write_text(json.dumps(result, indent=2))
+    return result
+
+
+def _warn_materials(post: Posterior, scenario) -> None:
+    """Say which materials of the case differ from those the posterior was calibrated with."""
+    base = post.settings["base"]
+    skip = set(post.fit) | {"l", "H", "Omega", "d_w"}
+    rh = MODELS[post.settings["model"]]
+    diff = [k for k, v in scenario.params.values.items() if k not in skip and rh.reads(k) and base.get(k) != v]
+    if diff:
+        say("note: the case's " + ", ".join(f"{k} = {scenario.params.values[k]!r}" for k in diff)
+            + " differ from the calibration's (" + ", ".join(f"{base.get(k)!r}" for k in diff) + "); the posterior was fitted with the latter")

@@ -1,0 +1,107 @@
+"""Figures of a back-analysis, a cross-validation and a prediction."""
+
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_corner(post, path: FsPath) -> FsPath:
+    """Pairs of the fitted quantities with their marginals (ArviZ ``plot_pair``)."""
+    import warnings
+
+    plt = _plt()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import arviz as az
+
+        idata = az.from_dict(posterior={n: post.chain[:, :, j].T for j, n in enumerate(post.names)})
+        if len(post.names) == 1:
+            ax = az.plot_posterior(idata, var_names=post.names, hdi_prob=0.8)
+            fig = np.atleast_1d(ax)[0].figure
+        else:
+            axes = az.plot_pair(idata, var_names=post.names, kind="scatter", marginals=True, scatter_kwargs={"alpha": 0.15, "s": 3},
+                                textsize=10)
+            fig = np.atleast_2d(axes)[0, 0].figure
+    from ..rheology import REGISTRY
+
+    fig.suptitle(f"{REGISTRY[post.settings['model']].label} posterior, {len(post.settings['events'])} events")
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def plot_observed_vs_predicted(names, observed, p10, p50, p90, label: str, path: FsPath, what: str = "horizontal runout L [m]") -> FsPath:
+    """Observed against the predictive median with its 80% interval (log axes, 1:1 line)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 6))
+    obs = np.asarray(observed, float)
+    inside = (obs >= p10) & (obs <= p90)
+    lo, hi = np.clip(p50 - p10, 0, None), np.clip(p90 - p50, 0, None)
+    for mask, color, lab in ((inside, "tab:blue", "observed inside the 80% interval"), (~inside, "tab:red", "observed outside")):
+        if mask.any():
+            ax.errorbar(obs[mask], p50[mask], yerr=[lo[mask], np.where(np.isfinite(hi[mask]), hi[mask], 0)], fmt="o", color=color,
+                        capsize=3, label=f"{lab} ({mask.sum()})")
+    finite = np.concatenate([obs, p10, p50, p90[np.isfinite(p90)]])
+    a, b = finite.min() / 1.3, finite.max() * 1.3
+    ax.plot([a, b], [a, b], "k--", lw=1, label="1:1")
+    ax.set_xscale("log"), ax.set_yscale("log"), ax.set_xlim(a, b), ax.set_ylim(a, b)
+    ax.set_xlabel(f"observed {what}"), ax.set_ylabel(f"predicted {what}: median and 80% interval")
+    ax.set_title(label)
+    ax.legend(fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_crossvalidation(methods: dict, path: FsPath) -> FsPath:
+    """Leave-one-out: rmse of log10(L_pred / L_obs) and the 80% coverage of every method."""
+    plt = _plt()
+    names = list(methods)
+    rmse = [methods[m]["rmse"] for m in names]
+    cov = [methods[m]["coverage_80"] for m in names]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 0.35 * len(names) + 2), sharey=True)
+    y = np.arange(len(names))
+    colors = ["tab:blue" if methods[m]["kind"] == "model" else "tab:gray" for m in names]
+    a1.barh(y, rmse, color=colors)
+    a1.set_yticks(y, names, fontsize=9)
+    a1.set_xlabel("rmse of log10(L_pred / L_obs), leave-one-out")
+    a1.invert_yaxis()
+    covv = [np.nan if c is None else c for c in cov]
+    a2.barh(y, covv, color=colors)
+    a2.axvspan(0.7, 0.9, color="tab:green", alpha=0.15, label="70-90%")
+    a2.axvline(0.8, color="tab:green", lw=1)
+    for yi, c in zip(y, cov):
+        if c is None:
+            a2.text(0.02, yi, "no interval", va="center", fontsize=8)
+    a2.set_xlim(0, 1), a2.set_xlabel("coverage of the 80% interval"), a2.legend(fontsize=9, loc="lower right")
+    fig.suptitle("models fitted on each fold (blue) and empirical relations (gray)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_exceedance(x, p, L_q, label: str, path: FsPath, toe_note: str = "front beyond the toe [m]") -> FsPath:
+    """``P[front beyond x]`` along the path from the posterior predictive."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.plot(x, p, color="tab:blue")
+    ax.set_xlabel(toe_note), ax.set_ylabel("P[front beyond x]"), ax.set_ylim(0, 1.02)
+    ax.set_title(f"{label}\nhorizontal runout, crown to front: P10 / P50 / P90 = {L_q[0]:.0f} / {L_q[1]:.0f} / {L_q[2]:.0f} m", fontsize=10)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
