@@ -174,3 +174,55 @@ def test_shear_zone_bound_is_reported_when_reached():
     assert np.all(np.isfinite(res.v)) and np.all(res.s_s >= 0)
     assert res.summary["energy_residual"] < 1e-7
     assert not simulate("paper-fig8", "general").summary["shear_zone_bound_reached"]
+
+
+# -- the low-speed knife edge and the shear-zone floor (parameter shear_grains) ----------------
+def _coll_at(scenario, u):
+    """The G-M's collisional force [N] at speed u at the start position."""
+    prof = scenario.profile()
+    c = rheo.pack(scenario.si(), 0.0, prof.curvature)[0]
+    return float(rheo.evaluate(GM, np.array([prof.start]), np.array([u]), c, prof.table).F_coll[0])
+
+
+def test_paper_form_holds_a_mass_by_collisions_and_the_floor_lets_it_go():
+    sc = CASES["paper-fig8"].scenario().replace(d_p=0.3)
+    paper = simulate(sc, "general").summary
+    floored = simulate(sc.replace(shear_grains=3.0), "general").summary
+    assert paper["end_code"] == 2 and paper["travel_m"] == 0.0  # held by M v^2 at v -> 0+
+    assert floored["stopped"] and floored["travel_m"] > 500.0
+    assert _coll_at(sc, 0.0) > 0.0 and _coll_at(sc.replace(shear_grains=3.0), 0.0) == 0.0
+    f1, f2 = _coll_at(sc.replace(shear_grains=3.0), 1e-4), _coll_at(sc.replace(shear_grains=3.0), 2e-4)
+    assert f2 / f1 == pytest.approx(4.0, rel=1e-9)  # M v^2 with a fixed s_s near rest
+
+
+def test_floor_above_every_shear_zone_is_a_fixed_shear_zone():
+    """When shear_grains d_p exceeds s_s throughout, eq. 38 sees s_s = shear_grains d_p."""
+    sc = CASES["paper-fig8"].scenario().replace(d_p=0.1, shear_grains=60.0)
+    a = simulate(sc, "general")
+    assert a.summary["s_s_max_m"] < 6.0
+    b = integrate(GM, sc, {}, si=dataclasses.replace(sc.si(), s_s_frozen=6.0))
+    for key in ("travel_m", "duration_s", "vmax_ms"):
+        assert a.summary[key] == pytest.approx(b.summary[key], rel=1e-8)
+
+
+def test_floor_makes_the_runout_continuous_in_grain_size():
+    """Paper form: the runout falls from about 1 km to nothing as d_p grows; with the floor it varies smoothly."""
+    sc = CASES["paper-fig8"].scenario()
+    d = np.linspace(0.1, 0.4, 13)
+    paper = np.array([simulate(sc, "general", d_p=x).summary["travel_m"] for x in d])
+    floored = np.array([simulate(sc, "general", d_p=x, shear_grains=5.0).summary["travel_m"] for x in d])
+    k = np.flatnonzero(paper == 0.0)[0]
+    assert paper[k - 1] > 900  # one step of 0.025 m in d_p: from about 1 km to no motion
+    assert floored.min() > 900 and np.max(np.abs(np.diff(floored)) / floored[1:]) < 0.1
+
+
+def test_floor_in_the_batch_equals_the_engine():
+    from runout.batch import run_columns
+
+    sc = CASES["paper-fig8"].scenario()
+    d = np.array([0.05, 0.2, 0.3])
+    res = run_columns({**sc.values, "d_p": d, "shear_grains": 4.0}, "general")
+    for i, x in enumerate(d):
+        e = simulate(sc, "general", d_p=x, shear_grains=4.0).summary
+        assert res["travel_m"][i] == pytest.approx(e["travel_m"], rel=1e-4)
+        assert res["end_code"][i] == e["end_code"]

@@ -293,12 +293,14 @@ def _check_out_dir(out):
 
 def cmd_backanalyze(args):
     from .inference import make_problem
+    from .inference.backanalysis import check_sampler
     from .inference.workflow import run_backanalysis
 
     _check_out_dir(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
     prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable)
+    check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(prob.names)}; "
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
@@ -315,11 +317,13 @@ def cmd_backanalyze(args):
 
 
 def cmd_crossvalidate(args):
+    from .inference.backanalysis import check_sampler
     from .inference.workflow import crossvalidate, crossvalidation_table, write_crossvalidation
 
     _check_out_dir(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
+    check_sampler(len(fit) + (args.sigma is None), args.walkers, args.steps, args.burn)
     print(f"runout: leave-one-out of {MODELS[args.model].label} on {len(cat)} events: {len(cat)} back-analyses of "
           f"{args.walkers} walkers x {args.steps} steps", file=sys.stderr, flush=True)
     res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)

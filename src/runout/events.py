@@ -173,6 +173,7 @@ def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool 
 
 # header names: ours, and those of the Mitchell et al. (2019) compilation (volume in 10^6 m3)
 _OURS = {"name": "name", "volume_m3": "V", "h_m": "H", "l_m": "L", "case": "case"}
+_TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case"}
 _MITCHELL = {"event name": "name", "volume": "V", "h": "H", "l": "L"}
 
 
@@ -222,10 +223,10 @@ def read_catalogue(source: str | FsPath) -> Catalogue:
             rule = EventRule(**data["rule"])
         events = []
         for k, r in enumerate(rows, start=1):
-            bad = set(r) - set(_OURS)
+            bad = set(r) - set(_TOML)
             if bad:
-                raise ParameterError(f"{where0}, event {k}: unknown key(s) {', '.join(sorted(bad))}; allowed: {', '.join(_OURS)}")
-            events.append(_event(f"{where0}, event {k}", {_OURS[key]: v for key, v in r.items()}, path.parent, 1.0))
+                raise ParameterError(f"{where0}, event {k}: unknown key(s) {', '.join(sorted(bad))}; allowed: {', '.join(_TOML)}")
+            events.append(_event(f"{where0}, event {k}", {_TOML[key]: v for key, v in r.items()}, path.parent, 1.0))
     else:
         try:
             text = raw.decode("utf-8-sig")
@@ -237,7 +238,8 @@ def read_catalogue(source: str | FsPath) -> Catalogue:
         header = [h.strip().lower() for h in reader[0]]
         names = _MITCHELL if "event name" in header else _OURS
         scale = 1e6 if names is _MITCHELL else 1.0
-        missing = [h for h in names if h != "case" and h not in header]
+        shown = {"h_m": "H_m", "l_m": "L_m", "h": "H", "l": "L", "event name": "Event Name", "volume": "Volume"}
+        missing = [shown.get(h, h) for h in names if h != "case" and h not in header]
         if missing:
             raise ParameterError(f"{where0}: the header lacks {', '.join(missing)} (columns: name, volume_m3, H_m, L_m and optional case; "
                                  "or the layout of Mitchell et al. 2019: Event Name, H, L, Volume in 10^6 m3)")

@@ -242,18 +242,23 @@ def moves():
     return [(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)]
 
 
+def check_sampler(ndim: int, nwalkers: int, nsteps: int, burn: int) -> None:
+    """The sampler's settings, checked before anything runs."""
+    for name, v, lo in (("--walkers", nwalkers, max(4, 2 * ndim)), ("--steps", nsteps, 1), ("--burn", burn, 0)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ParameterError(f"{name} must be an integer >= {lo}; got {v!r}")
+    if nwalkers % 2:
+        raise ParameterError(f"--walkers must be even (emcee's moves update the walkers in two halves); got {nwalkers}")
+    if burn >= nsteps:
+        raise ParameterError(f"--burn ({burn}) must be below --steps ({nsteps})")
+
+
 def backanalyze(problem: Problem, nwalkers: int = DEFAULT_WALKERS, nsteps: int = DEFAULT_STEPS, burn: int = DEFAULT_BURN, seed: int = 0,
                 progress: bool = True) -> Posterior:
     """Sample the pooled posterior of ``problem`` with emcee; deterministic for a given ``seed``."""
     import emcee
 
-    for name, v, lo in (("--walkers", nwalkers, 2 * problem.ndim), ("--steps", nsteps, 1), ("--burn", burn, 0)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise ParameterError(f"{name} must be an integer >= {lo}; got {v!r}")
-    if nwalkers % 2:
-        raise ParameterError(f"--walkers must be even (emcee's stretch move updates two halves); got {nwalkers}")
-    if burn >= nsteps:
-        raise ParameterError(f"--burn ({burn}) must be below --steps ({nsteps})")
+    check_sampler(problem.ndim, nwalkers, nsteps, burn)
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
     p0 = initial_walkers(problem, nwalkers, rng)
