@@ -68,9 +68,9 @@ def wide_params(draw):
         "a_i": logu(-3, 0),
         "phi": u(1, 89),
         "omega": u(0.1, 10),
-        "y_ref": logu(-2, 3),
-        "gamma_w": u(0, 15000),
+        "gamma_w": 0.0 if u(0, 1) < 0.1 else u(1000, 15000),
     }
+    v["y_ref"] = min(1000.0, v["d_p"] * logu(0, 4))
     g = 9.81
     d_w_min = H * (1 - v["rho_b"] * g / v["gamma_w"]) if v["gamma_w"] > 0 else -1e9
     v["d_w"] = max(d_w_min, -10 * H) + (H - max(d_w_min, -10 * H)) * u(0, 1)

@@ -52,10 +52,11 @@ def member_columns(members: Sequence) -> dict[str, np.ndarray]:
     return cols
 
 
-def columns_si(cols: dict[str, np.ndarray]) -> SI:
-    """One :class:`SI` with arrays over members from validated columns."""
+def columns_si(cols: dict[str, np.ndarray], dilation: bool = True) -> SI:
+    """One :class:`SI` with arrays over members from validated columns (``dilation``: whether
+    the rheology has a shear zone that can dilate, which the batch cannot run)."""
     p = to_si(cols)
-    if p.dilated:
+    if p.dilated and dilation:
         raise ParameterError("the batch solver does not support a dilated shear zone (rho_s_zone < rho_b); use runout.simulate")
     return p
 
@@ -111,7 +112,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     step_budget = DEFAULT_STEP_BUDGET if step_budget is None else step_budget
     cols = values if isinstance(values, _Validated) else _Validated(validate_columns(values, planes=path is None))
     rh = rheology.get(model)
-    p_all = columns_si(cols)
+    p_all = columns_si(cols, rh.reads("rho_s_zone"))
 
     def run_general(mask):
         sub = _Validated({k: v[mask] for k, v in cols.items()})
@@ -121,7 +122,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     derived = rh.derive(p_all, run_general)
     Mbar = np.broadcast_to(np.asarray(derived["Mbar"], dtype=float), p_all.l.shape)
     profiles, index = _paths(cols, path, path_index)
-    P = rheology.pack(p_all, Mbar, np.array([pr.curvature for pr in profiles])[index])
+    P = rheology.pack(p_all, Mbar, np.array([pr.curvature for pr in profiles])[index], dilation=rh.reads("rho_s_zone"))
     rf, ri = stepper.integrate(rh, P, profiles, index, rtol, step_budget)
     source = derived.get("Mbar_source")
     x0 = np.array([pr.start for pr in profiles], dtype=float)[index]

@@ -24,7 +24,7 @@ from ._jit import jitable
 from .geometry import block_average, profile_point, profile_slope
 
 # end codes and their messages, the same for the engine and the batch
-RUNNING, START_HELD, START_HELD_COLL, REST, REST_COLL, NEVER_STOPS, T_MAX, SEGMENTS = range(8)
+RUNNING, START_HELD, START_HELD_COLL, REST, REST_COLL, NEVER_STOPS, T_MAX, SEGMENTS, STALLED, WORK = range(10)
 MESSAGES = {
     RUNNING: "",
     START_HELD: "static friction holds at the start: the mass does not move",
@@ -35,7 +35,11 @@ MESSAGES = {
                  "so it slides on at a steady speed or faster; the run ends as the block moves wholly onto that segment",
     T_MAX: "t_max reached while the mass was still moving",
     SEGMENTS: "the segment budget of the run was used up (endless oscillation?)",
+    STALLED: "at rest: set off from rest (at v_eps), the mass slows at once although the drive exceeds the static resistance "
+             "(a dilated shear zone's velocity-dependent inertia and column forces near rest): it cannot get going",
+    WORK: "the single-run engine's work budget was used up: the motion is too stiff to follow to its end",
 }
+REST_CODES = (START_HELD, START_HELD_COLL, REST, REST_COLL, STALLED)
 N_GEOMETRY = 8  # values returned by end_geometry
 NEVER_STOP_GRID = 400
 DETACHED_NOTE = "the mass left the ground at a convex bend (centripetal load above its weight): no friction there"  # speeds at which the never-stop rule checks the net force
@@ -126,7 +130,7 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
         "reach_angle_deg": geo[3],
         "vmax_ms": col(vmax),
         "duration_s": col(t_end),
-        "stopped": np.isin(code, (START_HELD, START_HELD_COLL, REST, REST_COLL)),
+        "stopped": np.isin(code, REST_CODES),
         "never_stops": code == NEVER_STOPS,
         "energy_residual": col(residual),
         "final_phase": col(phase, np.int64),

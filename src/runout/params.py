@@ -54,6 +54,7 @@ class Spec:
         return text + (" or none" if self.optional else "")
 
 
+GAMMA_W_MIN = 1000.0  # N/m^3: the lightest pore fluid other than none (0)
 _TAN_PHI_DEFAULT = 0.32  # Bagnold's inertial regime, tan(phi) = 0.32 (MODEL_NOTES section 5)
 
 SPECS: dict[str, Spec] = {
@@ -67,7 +68,7 @@ SPECS: dict[str, Spec] = {
         Spec("rho_b", "kg/m^3", 2105.0, 1000.0, 3500.0, "bulk density of the mass (block)"),
         Spec("phi_b", "deg", 18.0, 0.0, 89.0, "basal (dynamic) friction angle", lo_open=True),
         Spec("d_w", "m", 0.0, None, None, "depth of the water table below the top: 0 saturated, H dry, <0 excess pressure (eq. 40)", range_note="[d_w,min, H], d_w,min = H (1 - rho_b g / gamma_w) (eq. 41)"),
-        Spec("gamma_w", "N/m^3", 10000.0, 0.0, 15000.0, "unit weight of the pore fluid"),
+        Spec("gamma_w", "N/m^3", 10000.0, 0.0, 15000.0, "unit weight of the pore fluid: 0 (none), else at least 1000 (a tenth of water's; lighter fluids are gases, use 0)", range_note="0 or [1000, 15000]"),
         # grains and shear zone
         Spec("e", "-", 0.3, 0.0, 1.0, "restitution coefficient of the grains"),
         Spec("beta", "-", 1.75, 0.0, 2.0, "coefficient of eq. 37, k = (1 - e^2) beta^2 / 4 must stay below 1"),
@@ -80,8 +81,8 @@ SPECS: dict[str, Spec] = {
         Spec("eta", "s/m", 0.02, 0.005, 0.5, "steepness of the splitting function r(v), eq. 6 (paper range)"),
         Spec("v_crit", "m/s", 20.0, 0.0, 200.0, "speed at which collisions take over, eq. 6"),
         Spec("omega", "-", 1.0, 0.0, 10.0, "Zhang-Foda coefficient, eq. 38", lo_open=True),
-        Spec("rho_s_zone", "kg/m^3", None, 100.0, 3500.0, "bulk density of the shear zone; none = rho_b (no dilation); at most rho_b", optional=True, range_note="[100, rho_b] or none"),
-        Spec("y_ref", "m", 1.0, 0.0, 1000.0, "depth over which the speed v is sheared in eq. 1 (du/dy = v / y_ref)", lo_open=True),
+        Spec("rho_s_zone", "kg/m^3", None, 1000.0, 3500.0, "bulk density of the shear zone; none = rho_b (no dilation); at most rho_b, at least 1000 (nu rho_s with rock grains at a strongly dilated nu = 0.4)", optional=True, range_note="[1000, rho_b] or none"),
+        Spec("y_ref", "m", 1.0, 0.0, 1000.0, "depth over which the speed v is sheared in eq. 1 (du/dy = v / y_ref); at least one grain, d_p", lo_open=True, range_note="[d_p, 1000]"),
         Spec("shear_grains", "-", 0.0, 0.0, 100.0, "least shear-zone thickness in the collision law, in grain diameters: eq. 38 uses max(s_s, shear_grains d_p); 0 = the paper's form (collisional resistance finite at rest)"),
         # Coulomb / Voellmy
         Spec("Mbar", "kg/m", None, 0.0, 1e16, "Voellmy coefficient of eq. 45; none: from xi if given, else from a G-M run by eq. 47", optional=True),
@@ -304,9 +305,16 @@ def _cross_check(v: dict[str, float | None]) -> None:
             f"parameter 'd_w' = {v['d_w']:g} m is outside the allowed range [d_w,min, H] = [{dmin:g}, {v['H']:g}] m (eq. 41)"
         )
     if v["rho_s_zone"] is not None and v["rho_s_zone"] > v["rho_b"]:
+        lo = SPECS["rho_s_zone"].lo
         raise ParameterError(
-            f"parameter 'rho_s_zone' = {v['rho_s_zone']:g} kg/m^3 is outside the allowed range [100, rho_b] = [100, {v['rho_b']:g}] kg/m^3"
+            f"parameter 'rho_s_zone' = {v['rho_s_zone']:g} kg/m^3 is outside the allowed range [{lo:g}, rho_b] = [{lo:g}, {v['rho_b']:g}] kg/m^3"
         )
+    if 0.0 < v["gamma_w"] < GAMMA_W_MIN:
+        raise ParameterError(f"parameter 'gamma_w' = {v['gamma_w']:g} N/m^3 is outside the allowed range 0 or [{GAMMA_W_MIN:g}, 15000] N/m^3 "
+                             "(a pore fluid lighter than a tenth of water is a gas: give 0)")
+    if v["y_ref"] < v["d_p"]:
+        raise ParameterError(f"parameter 'y_ref' = {v['y_ref']:g} m is outside the allowed range [d_p, 1000] = [{v['d_p']:g}, 1000] m: "
+                             "the velocity gradient of eq. 1 spans at least one grain")
     if v["Mbar"] is not None and v["xi"] is not None:
         raise ParameterError("parameters 'Mbar' and 'xi' both given: give one of them (Mbar = rho_b g Omega / xi, eq. 46)")
 
@@ -390,6 +398,7 @@ def validate_columns(values: Mapping[str, Any], planes: bool | None = None) -> d
         bad |= (c["d_p"] >= c["H"]) | (c["nu_s"] >= c["nu_max"]) | (k >= 1.0)
         bad |= ~((dmin <= c["d_w"]) & (c["d_w"] <= c["H"]))
         bad |= c["rho_s_zone"] > c["rho_b"]  # NaN (none) compares False
+        bad |= ((c["gamma_w"] > 0.0) & (c["gamma_w"] < GAMMA_W_MIN)) | (c["y_ref"] < c["d_p"])
         bad |= ~np.isnan(c["Mbar"]) & ~np.isnan(c["xi"])
         if planes:
             bad |= (c["alpha"] <= -c["theta"]) | (c["L"] < 0.5 * c["l"])

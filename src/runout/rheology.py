@@ -50,14 +50,16 @@ TERMS = ("inertia", "F_drive", "F_fr", "F_coll", "Ep", "Egt", "s_b", "s_s", "r",
 T_INERTIA, T_F_DRIVE, T_F_FR, T_F_COLL, T_EP, T_EGT, T_S_B, T_S_S, T_R, T_AT_BOUND, T_DETACHED = range(len(TERMS))
 
 
-def pack(p: SI, Mbar=0.0, curvature=False) -> np.ndarray:
+def pack(p: SI, Mbar=0.0, curvature=False, dilation=True) -> np.ndarray:
     """Member constants as an ``(N, N_CONSTANTS)`` array (one row per member) from SI values
-    (floats, or arrays over ``N`` members), the V-M coefficient ``Mbar`` [kg/m] and whether
-    the path's curvature loads the base (the centripetal term, docs/paths.md)."""
+    (floats, or arrays over ``N`` members), the V-M coefficient ``Mbar`` [kg/m], whether
+    the path's curvature loads the base (the centripetal term, docs/paths.md) and whether
+    the rheology has a shear zone that can dilate (``dilation``; :meth:`Rheology.reads`
+    ``rho_s_zone``): without one, ``rho_s_zone`` and ``v_eps`` change nothing."""
     n_shape = np.broadcast(*(np.asarray(getattr(p, f)) for f in ("l", "H", "phi_b", "e", "d_p", "rho_b"))).shape
     n = int(np.prod(n_shape)) if n_shape else 1
     q1l2 = physics.dispersive_coefficient(p.a_i, p.rho_s, p.d_p, p.phi, p.rho_b, p.g, 1.0) * p.lam**2  # eq. 10 at cos = 1
-    dilated = np.asarray(p.rho_s_zone) < np.asarray(p.rho_b)
+    dilated = (np.asarray(p.rho_s_zone) < np.asarray(p.rho_b)) & bool(dilation)
     values = {
         "l": p.l, "m0": p.m0, "g": p.g, "H": p.H, "Omega": p.Omega, "rho_b": p.rho_b, "rho_s_zone": p.rho_s_zone,
         "tan_phi_b": p.tan_phi_b, "gamma_w": p.gamma_w, "d_w": p.d_w, "K": p.K, "eta": p.eta, "v_crit": p.v_crit,

@@ -29,6 +29,15 @@ from .params import SI
 DEFAULT_RTOL = 1e-10
 METHOD = "LSODA"  # switches between Adams (non-stiff) and BDF (stiff); docs/numerics.md
 MAX_SEGMENTS = 20000
+# Force evaluations after which a run ends unfinished with a message (outcome.WORK): a
+# bound on the time of any run.  Ordinary runs take 200 to 1000 (two planes) and about
+# 11,000 (frank-1903-dem); one evaluation costs 80-300 us, so the bound is 5 to 25 s.
+WORK_BUDGET = 50_000
+WORK_PER_BOUNDARY = 200
+
+
+class _WorkBudget(Exception):
+    """The force evaluations of a run exceeded its budget."""
 SAMPLE_DT = 0.05  # s, spacing of the stored time series
 
 
@@ -102,7 +111,8 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
     p = si or scenario.si()
     profile = scenario.profile()
     T = profile.table
-    c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature)[0]
+    c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature, dilation=rh.reads("rho_s_zone"))[0]
+    dilated = bool(c[rheo.C_DILATED])
     boundaries = list(profile.boundaries(p.l))
     x0 = profile.start
     zbar0 = float(profile.block(x0, p.l)[0])
@@ -115,6 +125,9 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
 
     def terms(x, u):
         return rheo.evaluate(rh, x, u, c, T)
+
+    budget = WORK_BUDGET + WORK_PER_BOUNDARY * len(boundaries)
+    work = {"n": 0, "t": 0.0, "y": None}
 
     def forces_at_rest(x):
         Tq = terms(x, 0.0)
@@ -142,13 +155,21 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
             break
 
         def rhs(_t, yy, s=s):
+            work["n"] += 1
+            if work["n"] > budget:
+                work["t"], work["y"] = _t, yy
+                raise _WorkBudget
             Tq = terms(yy[0], abs(yy[1]))
             a = (Tq.F_drive - s * (Tq.F_fr + Tq.F_coll)) / Tq.inertia
             u = abs(yy[1])
             return np.array([yy[1], float(a), float(Tq.F_coll) * u, float(Tq.F_fr) * u])
 
-        def ev_stop(_t, yy, s=s):
-            return s * yy[1] - v_floor
+        # the stop lies a hair below the restart speed s v_floor, so that a segment starting
+        # at the floor never begins on its own stop event
+        v_stop = v_floor * (1.0 - 1e-9)
+
+        def ev_stop(_t, yy, s=s, v_stop=v_stop):
+            return s * yy[1] - v_stop
 
         ev_stop.terminal, ev_stop.direction = True, -1
         events = [ev_stop]
@@ -164,7 +185,13 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
             events.append(ev_b)
             bnames.append(bnd)
 
-        sol = solve_ivp(rhs, (t, p.t_max), y, method=METHOD, rtol=rtol, atol=atol, events=events, dense_output=True)
+        x_start, from_rest = float(y[0]), v_floor > 0.0 and abs(y[1]) == v_floor
+        try:
+            sol = solve_ivp(rhs, (t, p.t_max), y, method=METHOD, rtol=rtol, atol=atol, events=events, dense_output=True)
+        except _WorkBudget:
+            code = outcome.WORK
+            detail = f" ({budget} force evaluations; at t = {work['t']:.6g} s, x = {work['y'][0]:.6g} m, v = {work['y'][1]:.3g} m/s)"
+            break
         if sol.status < 0:
             raise RuntimeError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         pieces.append((t, float(sol.t[-1]), sol.sol))
@@ -177,9 +204,12 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
         if sol.t_events[0].size:  # speed reached zero (or v_eps)
             y[1] = s * v_floor
             s_new, held = outcome.rest_rule(*forces_at_rest(y[0]))
+            if not held and from_rest and s_new == s and abs(y[0] - x_start) <= 1e-12 * (abs(x_start) + p.l):
+                code = outcome.STALLED  # set off again from the same place, it would stall again
+                break
             if held:
                 code = outcome.REST if held == 1 else outcome.REST_COLL
-                y[1] = 0.0 if not p.dilated else y[1]
+                y[1] = 0.0 if not dilated else y[1]
             else:
                 if s_new != s:
                     n_reversals += 1
