@@ -1,5 +1,7 @@
 """Hypothesis strategies shared by the tests."""
 
+import math
+
 from hypothesis import strategies as st
 
 from runout.params import ALL_SPECS as SPECS
@@ -74,4 +76,42 @@ def wide_params(draw):
     g = 9.81
     d_w_min = H * (1 - v["rho_b"] * g / v["gamma_w"]) if v["gamma_w"] > 0 else -1e9
     v["d_w"] = max(d_w_min, -10 * H) + (H - max(d_w_min, -10 * H)) * u(0, 1)
+    return v
+
+
+@st.composite
+def every_param(draw):
+    """Every parameter drawn across its whole allowed range (lengths, areas and scales
+    log-uniform), optional ones included: the hostile-input test of the engine."""
+
+    def u(lo, hi):
+        return draw(st.floats(min_value=lo, max_value=hi, allow_nan=False))
+
+    def logu(lo, hi):
+        return 10 ** u(lo, hi)
+
+    theta = u(0.01, 89.99)
+    H = logu(-2, 4)
+    l = logu(-2, 5)
+    nu_max = u(0.01, 0.99)
+    rho_b = u(1000, 3500)
+    v = {
+        "theta": theta, "alpha": u(-theta + 0.01, 89.99), "l": l, "L": l / 2 + logu(-2, 6) * u(0, 1), "H": H, "Omega": logu(-3, 10),
+        "rho_b": rho_b, "phi_b": u(0.01, 89), "e": u(0, 1), "beta": u(0, 2), "d_p": H * logu(-5, -0.001), "rho_s": u(1000, 6000),
+        "nu_max": nu_max, "nu_s": nu_max * u(0.001, 0.999), "a_i": logu(-4, 0), "phi": u(0.01, 89), "eta": u(0.005, 0.5),
+        "v_crit": u(0, 200), "omega": logu(-3, 1), "gamma_w": 0.0 if u(0, 1) < 0.1 else u(1000, 15000), "g": u(0.1, 30),
+        "v0": 0.0 if u(0, 1) < 0.5 else logu(-3, 2.6), "v_eps": logu(-4, 0), "t_max": logu(-1, 6), "shear_grains": 0.0 if u(0, 1) < 0.5 else u(0, 100),
+        "rho_s_zone": None if u(0, 1) < 0.3 else u(1000, rho_b),
+    }
+    v["y_ref"] = min(1000.0, v["d_p"] * logu(0, 5))
+    v["beta"] = min(v["beta"], 1.999)  # k = (1 - e^2) beta^2 / 4 < 1
+    choice = u(0, 1)
+    if choice < 0.33:
+        v["Mbar"] = logu(-3, 16)
+    elif choice < 0.66:
+        v["xi"] = logu(-3, 6)
+    g = v["g"]
+    d_w_min = H * (1 - rho_b * g / v["gamma_w"]) if v["gamma_w"] > 0 else -1e9
+    lo = max(d_w_min, -100 * H)
+    v["d_w"] = lo + (H - lo) * u(0, 1)
     return v

@@ -34,7 +34,7 @@ def spec_with(**kw):
         ({"nsamples": 3}, "unknown ensemble key 'nsamples'"),
         ({"sampling": "grid"}, "sampling = 'grid'"),
         ({"rtol": 0.5}, "'rtol' must be a number in (0, 1e-2)"),
-        ({"n": 0}, "'n' must be an integer >= 1"),
+        ({"n": 0}, "'n' must be an integer in [1, 1e+15]; got 0"),
         ({"models": ["kinematic"]}, "unknown model 'kinematic'"),
         ({"params": {"phi_bb": {"dist": "fixed", "value": 1.0}}}, "unknown parameter 'phi_bb'"),
         ({"params": {"phi_b": {"dist": "gamma", "k": 1.0}}}, "dist = 'gamma'"),
@@ -218,3 +218,81 @@ def test_progress_shows_rate_and_time_left_and_says_when_nothing_is_left():
     out = io.StringIO()
     Progress(100, done=100, stream=out).update(0)
     assert "100/100 members, all already computed" in out.getvalue()
+
+
+# -- results are never lost or silently wrong -------------------------------------------------
+def _run(tmp_path, **kw):
+    spec = spec_with(**kw)
+    return spec, run_ensemble(spec, tmp_path, progress=False, plots=False), tmp_path / spec.name
+
+
+def test_a_corrupted_chunk_is_named_and_computed_again(tmp_path, capsys):
+    spec, res, root = _run(tmp_path)
+    good = pq.read_table(root / "members.parquet").to_pydict()
+    chunk = root / "chunks" / "chunk_000001.parquet"
+    data = bytearray(chunk.read_bytes())
+    data[len(data) // 3: len(data) // 3 + 200] = bytes(200)  # same size, 200 bytes zeroed
+    chunk.write_bytes(bytes(data))
+    res2 = run_ensemble(spec, tmp_path, progress=False, plots=False)
+    assert "chunk 1 (chunk_000001.parquet) does not match its checksum" in capsys.readouterr().err
+    assert pq.read_table(root / "members.parquet").to_pydict() == good
+    assert res2["models"] == res["models"]
+
+
+def test_a_truncated_chunk_never_replaces_the_complete_table(tmp_path):
+    spec, _, root = _run(tmp_path)
+    good = pq.read_table(root / "members.parquet").num_rows
+    chunk = root / "chunks" / "chunk_000002.parquet"
+    with open(chunk, "r+b") as fh:
+        fh.truncate(1000)
+    run_ensemble(spec, tmp_path, progress=False, plots=False)
+    assert pq.read_table(root / "members.parquet").num_rows == good == spec.n
+    assert json.loads((root / "summary.json").read_text())["n"] == spec.n
+
+
+def test_a_second_writer_is_refused_while_the_first_lives(tmp_path):
+    spec = spec_with()
+    root = tmp_path / spec.name
+    root.mkdir(parents=True)
+    (root / ".lock").write_text(str(os.getppid()))  # a live process that is not us
+    with pytest.raises(ParameterError, match="is writing into"):
+        run_ensemble(spec, tmp_path, progress=False, plots=False)
+    (root / ".lock").write_text("999999999")  # a process that does not exist: a stale lock
+    run_ensemble(spec, tmp_path, progress=False, plots=False)
+    assert not (root / ".lock").exists()
+
+
+def test_memory_follows_the_smaller_of_chunk_and_n(tmp_path):
+    spec, res, root = _run(tmp_path, n=10, chunk=10**6)
+    assert spec.chunk == 10 and pq.read_table(root / "members.parquet").num_rows == 10
+    with pytest.raises(ParameterError, match="'chunk' must be an integer in"):
+        spec_with(chunk=10**11)
+
+
+@pytest.mark.parametrize("change, fragment", [
+    ({"params": 5}, "'params' must be a table"), ({"params": [1, 2]}, "'params' must be a table"), ({"models": 5}, "'models' must be"),
+    ({"models": [["general"]]}, "'models' must be"), ({"case": ["paper-fig8"]}, "'case' must be"), ({"sensitivity": 5}, "[sensitivity]"),
+    ({"models": []}, "'models' is empty"), ({"sensitivity": {"method": "sobol"}, "params": {"phi_b": {"dist": "uniform", "low": 10, "high": 20}}}, "two sampled"),
+])
+def test_wrong_types_in_a_spec_are_refused(change, fragment):
+    with pytest.raises(ParameterError) as err:
+        spec_with(**change)
+    assert fragment in str(err.value)
+
+
+def test_a_huge_ensemble_starts_its_first_chunk_at_once(tmp_path):
+    import subprocess
+    import sys
+
+    spec_file = tmp_path / "huge.toml"
+    spec_file.write_text('case = "paper-fig8"\nmodels = ["coulomb"]\nn = 1000000000000\nchunk = 500\n[params.phi_b]\ndist = "uniform"\nlow = 15.0\nhigh = 20.0\n')
+    proc = subprocess.Popen([sys.executable, "-m", "runout.cli", "ensemble", str(spec_file), "--out", str(tmp_path / "out")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 120 and not list((tmp_path / "out").glob("*/chunks/chunk_000000.parquet")):
+            time.sleep(0.2)
+        assert list((tmp_path / "out").glob("*/chunks/chunk_000000.parquet")), "no chunk within 120 s"
+    finally:
+        proc.kill()
+        proc.wait()

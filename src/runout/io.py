@@ -182,16 +182,57 @@ def write_json(obj, path: FsPath) -> FsPath:
     return FsPath(path)
 
 
+def _tmp_name(path: FsPath) -> FsPath:
+    """A temporary name beside ``path`` that no other writer (process or thread) shares."""
+    import os
+    import uuid
+
+    return path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+
+
+def write_atomic(path: FsPath, data: bytes) -> FsPath:
+    """``data`` into ``path`` so that ``path`` is either its old content or the whole new one."""
+    path = FsPath(path)
+    tmp = _tmp_name(path)
+    tmp.write_bytes(data)
+    tmp.replace(path)
+    return path
+
+
+def sha256_file(path: FsPath) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 def write_chunk(table: dict, path: FsPath) -> FsPath:
-    """One chunk of an ensemble table as Parquet, written atomically (it exists only when complete)."""
+    """One chunk of an ensemble table as Parquet, written atomically (it exists only when
+    complete), then its SHA-256 in ``<chunk>.sha256`` (the manifest entry of the chunk)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     path = FsPath(path)
-    tmp = path.with_suffix(".tmp")
+    tmp = _tmp_name(path)
     pq.write_table(pa.table({k: np.asarray(v) for k, v in table.items()}), tmp)
+    digest = sha256_file(tmp)
     tmp.replace(path)
+    write_atomic(path.with_name(path.name + ".sha256"), (digest + "\n").encode())
     return path
+
+
+def chunk_ok(path: FsPath) -> bool:
+    """Whether a chunk file exists and matches the checksum recorded when it was written."""
+    path = FsPath(path)
+    side = path.with_name(path.name + ".sha256")
+    try:
+        want = side.read_text().strip()
+        return path.is_file() and sha256_file(path) == want
+    except (OSError, UnicodeDecodeError):
+        return False
 
 
 def chunk_files(root: FsPath) -> list[FsPath]:
@@ -206,22 +247,39 @@ def read_chunks(root: FsPath, columns=None):
     return pa.concat_tables([pq.read_table(f, columns=columns) for f in chunk_files(root)])
 
 
-def combine_chunks(root: FsPath, out: FsPath, csv_out: FsPath | None = None) -> None:
-    """Stream the chunks into one Parquet table (never all in memory at once), and CSV on request."""
+def combine_chunks(root: FsPath, out: FsPath, csv_out: FsPath | None = None, rows: int | None = None) -> None:
+    """Stream the chunks into one Parquet table (never all in memory at once), and CSV on
+    request.  Each is written under a temporary name and moved into place only when whole
+    (and, with ``rows``, only if it holds exactly that many rows): a complete table is never
+    replaced by a partial one."""
     import pyarrow.parquet as pq
 
     files = chunk_files(root)
-    writer = None
-    for f in files:
-        t = pq.read_table(f)
-        if writer is None:
-            writer = pq.ParquetWriter(out, t.schema)
-        writer.write_table(t)
-    if writer:
-        writer.close()
-    if csv_out is not None:
-        import pyarrow.csv as pcsv
+    out = FsPath(out)
+    tmp = _tmp_name(out)
+    writer, n = None, 0
+    try:
+        for f in files:
+            t = pq.read_table(f)
+            if writer is None:
+                writer = pq.ParquetWriter(tmp, t.schema)
+            writer.write_table(t)
+            n += t.num_rows
+        if writer:
+            writer.close()
+            writer = None
+        if rows is not None and n != rows:
+            raise RuntimeError(f"the chunks in {str(FsPath(root) / 'chunks')!r} hold {n} rows, not {rows}; {out.name} was left as it was")
+        if csv_out is not None:
+            import pyarrow.csv as pcsv
 
-        with pcsv.CSVWriter(csv_out, pq.read_schema(out)) as w:
-            for f in files:
-                w.write_table(pq.read_table(f))
+            ctmp = _tmp_name(FsPath(csv_out))
+            with pcsv.CSVWriter(ctmp, pq.read_schema(tmp)) as w:
+                for f in files:
+                    w.write_table(pq.read_table(f))
+            ctmp.replace(csv_out)
+        tmp.replace(out)
+    finally:
+        if writer:
+            writer.close()
+        tmp.unlink(missing_ok=True)

@@ -164,7 +164,9 @@ def voellmy_derived(p: SI, run_general) -> dict:
     if need47.any():
         s_s_max = np.asarray(run_general(need47), dtype=float)
         if np.any(~(s_s_max > 0.0)):
-            raise ValueError("Mbar by eq. 47 needs a G-M run in which a shear zone forms, but the G-M mass does not move; give Mbar or xi")
+            from .params import ParameterError
+
+            raise ParameterError("Mbar by eq. 47 needs a G-M run in which a shear zone forms, but the G-M mass does not move; give Mbar or xi")
         C = np.broadcast_to(np.asarray(p.C_coll, dtype=float), shape)[need47]
         out = np.array(out, dtype=float)
         out[need47] = physics.mbar_eq47(C, s_s_max)

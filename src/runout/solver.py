@@ -190,7 +190,8 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
             sol = solve_ivp(rhs, (t, p.t_max), y, method=METHOD, rtol=rtol, atol=atol, events=events, dense_output=True)
         except _WorkBudget:
             code = outcome.WORK
-            detail = f" ({budget} force evaluations; at t = {work['t']:.6g} s, x = {work['y'][0]:.6g} m, v = {work['y'][1]:.3g} m/s)"
+            t, y = float(work["t"]), np.array(work["y"], dtype=float)  # the last state evaluated, within a step
+            detail = f" ({budget} force evaluations; reported: the last state evaluated, t = {t:.6g} s, x = {y[0]:.6g} m, v = {y[1]:.3g} m/s)"
             break
         if sol.status < 0:
             raise RuntimeError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
@@ -231,8 +232,12 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
     residual = outcome.energy_residual(float(np.max(np.abs(E - E[0]))), float(series["Ep"][0]))
     maxima = {}
     for key, term in rh.maxima.items():
-        maxima[key] = _refined_max(pieces, lambda Y, term=term: np.asarray(getattr(rheo.evaluate(rh, Y[0], np.abs(Y[1]), c, T), rheo.TERMS[term]), float)) if pieces else 0.0
-    vmax = float(max(_refined_max(pieces, lambda Y: np.abs(Y[1])) if pieces else 0.0, max(vmax_points)))
+        def of(Y, term=term):
+            return np.asarray(getattr(rheo.evaluate(rh, Y[0], np.abs(Y[1]), c, T), rheo.TERMS[term]), float)
+
+        # at the end state too: it is the only one when every piece has zero length
+        maxima[key] = max(_refined_max(pieces, of), float(np.reshape(of(y[:, None]), -1)[0]))
+    vmax = float(max(_refined_max(pieces, lambda Y: np.abs(Y[1])), max(vmax_points)))
     Mbar = extra.get("Mbar") if extra.get("Mbar_source") else None
     geo = list(outcome.end_geometry(x0, float(y[0]), p.l, p.H, profile.toe, T))
     geo[5] += profile.z_datum  # the front's elevation, in the profile's own datum

@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import io
 from ..batch import run_columns
+from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
 from .sampling import members_for, unit_sample
 from .sensitivity import sensitivity
@@ -54,30 +55,97 @@ class Progress:
             print(file=self.stream)
 
 
+class FolderLock:
+    """One writer per ensemble folder: ``.lock`` holds the writer's process id; a second run
+    is refused while that process lives, and a stale lock (its process gone) is taken over."""
+
+    def __init__(self, root: FsPath):
+        self.path = FsPath(root) / ".lock"
+
+    def __enter__(self):
+        import os
+
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                try:
+                    pid = int(self.path.read_text().strip() or "0")
+                except (OSError, ValueError):
+                    pid = 0
+                if pid and _alive(pid):
+                    raise ParameterError(f"another runout (process {pid}) is writing into {str(self.path.parent)!r}; wait for it, "
+                                         f"or remove {self.path.name} there if that process is not a runout") from None
+                self.path.unlink(missing_ok=True)  # stale
+                continue
+            with os.fdopen(fd, "w") as fh:
+                fh.write(str(os.getpid()))
+            return self
+        raise ParameterError(f"cannot take the lock {str(self.path)!r}")
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+        return False
+
+
+def _alive(pid: int) -> bool:
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def chunk_path(chunks_dir: FsPath, c: int) -> FsPath:
+    return chunks_dir / f"chunk_{c:06d}.parquet"
+
+
+def _chunk_rows(spec: Spec, c: int) -> int:
+    return min(spec.chunk, spec.n - c * spec.chunk)
+
+
 def run_ensemble(spec: Spec, out="runout-ensemble", workers: int | None = None, scheduler: str | None = None, csv: bool = False, progress: bool = True, plots: bool = True) -> dict:
-    """Run (or resume) the ensemble; write the member table, the summary and the plots."""
+    """Run (or resume) the ensemble; write the member table, the summary and the plots.
+
+    A chunk counts as done only if it matches the checksum written with it; a damaged one
+    is named and computed again.  The pending chunks are found lazily, so the first one
+    starts at once however large ``n`` is."""
     root = FsPath(out) / spec.name
     chunks_dir = root / "chunks"
     chunks_dir.mkdir(parents=True, exist_ok=True)
-    (root / "spec.json").write_text(json.dumps(spec.raw, indent=2, sort_keys=True))
-    todo = [c for c in range(spec.n_chunks) if not (chunks_dir / f"chunk_{c:06d}.parquet").exists()]
-    already = spec.n - sum(min(spec.chunk, spec.n - c * spec.chunk) for c in todo)
-    bar = Progress(spec.n, already) if progress else None
-    if todo:
-        if workers or scheduler:
-            _run_dask(spec, todo, chunks_dir, bar, workers, scheduler)
-        else:
-            for c in todo:
-                table = run_chunk(spec, c)
-                io.write_chunk(table, chunks_dir / f"chunk_{c:06d}.parquet")
-                if bar:
-                    bar.update(len(table["member"]))
-    elif bar:
-        bar.update(0)
-    result = finalize(spec, root, csv=csv, plots=plots)
-    if spec.sensitivity:
-        result["sensitivity"] = sensitivity(spec, root)
-    (root / "summary.json").write_text(json.dumps(result, indent=2, default=float))
+    with FolderLock(root):
+        io.write_atomic(root / "spec.json", json.dumps(spec.raw, indent=2, sort_keys=True).encode())
+        done = {int(f.stem[6:]) for f in io.chunk_files(root) if f.stem[6:].isdigit()}
+        bad = sorted(c for c in done if c >= spec.n_chunks or not io.chunk_ok(chunk_path(chunks_dir, c)))
+        for c in bad:
+            print(f"runout: chunk {c} ({chunk_path(chunks_dir, c).name}) does not match its checksum or its spec; computing it again", file=sys.stderr)
+            chunk_path(chunks_dir, c).unlink(missing_ok=True)
+        done -= set(bad)
+        already = sum(_chunk_rows(spec, c) for c in done)
+        todo = (c for c in range(spec.n_chunks) if c not in done)
+        bar = Progress(spec.n, already) if progress else None
+        if already < spec.n:
+            if workers or scheduler:
+                _run_dask(spec, todo, chunks_dir, bar, workers, scheduler)
+            else:
+                for c in todo:
+                    table = run_chunk(spec, c)
+                    io.write_chunk(table, chunk_path(chunks_dir, c))
+                    if bar:
+                        bar.update(len(table["member"]))
+        elif bar:
+            bar.update(0)
+        bad = [c for c in range(spec.n_chunks) if not io.chunk_ok(chunk_path(chunks_dir, c))]
+        if bad:
+            raise RuntimeError(f"chunk(s) {', '.join(map(str, bad[:10]))} of {str(chunks_dir)!r} changed or vanished during the run; run again to recompute them")
+        result = finalize(spec, root, csv=csv, plots=plots)
+        if spec.sensitivity:
+            result["sensitivity"] = sensitivity(spec, root)
+        io.write_atomic(root / "summary.json", json.dumps(result, indent=2, default=float).encode())
     return result
 
 
@@ -95,23 +163,40 @@ def _run_chunk_on_worker(spec: Spec, c: int) -> dict[str, np.ndarray]:
     return run_chunk(spec, c)
 
 
+SCHEDULER_TIMEOUT_S = 10
+
+
 def _run_dask(spec, todo, chunks_dir, bar, workers, scheduler):
+    """The chunks on Dask workers, a bounded number in flight (so that memory and the task
+    graph do not grow with ``n``)."""
+    import itertools
+
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
     if scheduler:
-        client = Client(scheduler)
+        try:
+            client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
+        except (OSError, TimeoutError) as exc:
+            raise ParameterError(f"--scheduler {scheduler!r}: no Dask scheduler answered within {SCHEDULER_TIMEOUT_S} s ({type(exc).__name__})") from None
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
     try:
-        futures = {client.submit(_run_chunk_on_worker, spec, c, retries=5, pure=False): c for c in todo}
-        for fut in as_completed(futures):
-            c = futures[fut]
+        window = 4 * max(1, len(client.scheduler_info().get("workers", {})) or (workers or 1))
+        todo = iter(todo)
+        futures = {client.submit(_run_chunk_on_worker, spec, c, retries=5, pure=False): c for c in itertools.islice(todo, window)}
+        pending = as_completed(list(futures))
+        for fut in pending:
+            c = futures.pop(fut)
             table = fut.result()
-            io.write_chunk(table, chunks_dir / f"chunk_{c:06d}.parquet")
+            io.write_chunk(table, chunk_path(chunks_dir, c))
             if bar:
                 bar.update(len(table["member"]))
+            for nxt in itertools.islice(todo, 1):
+                f2 = client.submit(_run_chunk_on_worker, spec, nxt, retries=5, pure=False)
+                futures[f2] = nxt
+                pending.add(f2)
     finally:
         client.close()
         if cluster is not None:

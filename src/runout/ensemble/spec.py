@@ -38,6 +38,7 @@ SUMMARY_COLUMNS = ("travel_m", "front_beyond_toe_m", "horizontal_m", "drop_m", "
                    "energy_residual", "reversals", "s_s_max_m", "handed_off", "crown_to_front_horizontal_m", "front_x_m", "end_code")
 POSTERIOR_DRAW = "posterior_draw"  # the column of a posterior-driven ensemble that names each member's posterior sample
 OUTPUTS = ("travel_m", "vmax_ms", "duration_s")
+MAX_CHUNK = 1_000_000  # members per chunk: about 1 GB of columns and compiled state at most
 
 
 @dataclass
@@ -149,9 +150,17 @@ def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
         case_digest = hashlib.sha256(FsPath(case).read_bytes() + base.profile().table.tobytes()).hexdigest()[:16]
     else:
         base = base_scenario(case)
+    if "model" in data and "models" in data:
+        raise ParameterError("give 'model' or 'models' in the ensemble spec, not both")
     models = data.get("models", [data["model"]] if "model" in data else ["general"])
     if isinstance(models, str):
         models = [models]
+    if not isinstance(models, list) or not all(isinstance(m, str) for m in models):
+        raise ParameterError(f"ensemble 'models' must be a model name or a list of names ({', '.join(MODELS)}); got {models!r}")
+    if not models:
+        raise ParameterError(f"ensemble 'models' is empty; name at least one of {', '.join(MODELS)}")
+    if len(set(models)) != len(models):
+        raise ParameterError(f"ensemble 'models' names a model twice: {models!r}")
     for m in models:
         if m not in MODELS:
             raise ParameterError(f"unknown model {m!r} in the ensemble; choose from {', '.join(MODELS)}")
@@ -159,18 +168,24 @@ def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
     if sampling not in SAMPLINGS:
         raise ParameterError(f"sampling = {sampling!r}; choose one of {', '.join(SAMPLINGS)}")
     ints = {}
-    for key, default, lo in (("n", 1000, 1), ("seed", 0, 0), ("chunk", 2000, 1)):
+    for key, default, lo, hi in (("n", 1000, 1, 10**15), ("seed", 0, 0, 2**63 - 1), ("chunk", 2000, 1, MAX_CHUNK)):
         v = data.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise ParameterError(f"ensemble {key!r} must be an integer >= {lo}; got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            top = f"{hi:.0e}" if hi > 10**6 else str(hi)
+            why = " (members per chunk, held in memory at once)" if key == "chunk" else ""
+            raise ParameterError(f"ensemble {key!r} must be an integer in [{lo}, {top}]{why}; got {v!r}")
         ints[key] = v
+    ints["chunk"] = min(ints["chunk"], ints["n"])  # memory follows min(chunk, n)
     # the tolerance actually used is part of the spec (and of its hash), so that a changed
     # default never mixes chunks computed at two tolerances
     rtol = data.get("rtol", DEFAULT_RTOL)
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (0.0 < rtol < 1e-2):
         raise ParameterError(f"ensemble 'rtol' must be a number in (0, 1e-2); got {rtol!r}")
     dists = []
-    for name, d in (data.get("params") or {}).items():
+    params = data.get("params") or {}
+    if not isinstance(params, dict):
+        raise ParameterError(f"ensemble 'params' must be a table of [params.NAME] tables; got {params!r}")
+    for name, d in params.items():
         if name not in SPECS:
             raise ParameterError(f"unknown parameter {name!r} in [params]; known parameters: {', '.join(SPECS)}")
         if not isinstance(d, dict) or "dist" not in d:
@@ -218,7 +233,7 @@ def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
     if sens is not None and posterior is not None:
         raise ParameterError("an ensemble drawn from a posterior takes no [sensitivity] (its inputs are posterior samples, not independent factors)")
     if sens is not None:
-        if set(sens) - {"method", "n"} or sens.get("method") not in ("sobol", "morris"):
+        if not isinstance(sens, dict) or set(sens) - {"method", "n"} or sens.get("method") not in ("sobol", "morris"):
             raise ParameterError("[sensitivity] takes method = 'sobol' or 'morris' and n (an integer)")
         if not isinstance(sens.get("n", 256), int) or sens.get("n", 256) < 2:
             raise ParameterError("[sensitivity] n must be an integer >= 2")
@@ -233,6 +248,8 @@ def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
     spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol), posterior)
     if sens is None and len(spec.sampled) == 0:
         raise ParameterError("the ensemble samples no parameter: give [params.NAME] with a distribution")
+    if sens is not None and len(spec.sampled) < 2:
+        raise ParameterError(f"[sensitivity] needs at least two sampled parameters; the spec samples {len(spec.sampled)}")
     return spec
 
 

@@ -13,7 +13,7 @@ from .spec import OUTPUTS, Spec
 
 def finalize(spec: Spec, root: FsPath, csv: bool = False, plots: bool = True) -> dict:
     """Summary statistics (P10/P50/P90), the combined table, CSV on request, plots."""
-    io.combine_chunks(root, root / "members.parquet", root / "members.csv" if csv else None)
+    io.combine_chunks(root, root / "members.parquet", root / "members.csv" if csv else None, rows=spec.n)
     result = {"name": spec.name, "n": spec.n, "models": {}, "table": str(root / "members.parquet")}
     for model in spec.models:
         lab = MODELS[model].column_prefix
