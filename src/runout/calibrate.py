@@ -54,8 +54,11 @@ class Calibration:
     grid: list[tuple[float, float]] = field(default_factory=list)
 
 
-def calibrate(case, observed_name: str, observed: float, fit: str, model: str = "general", bounds=None, n_grid: int = 13, xtol: float = 1e-9) -> Calibration:
-    """Find ``fit`` in ``bounds`` such that ``simulate(case, model).summary[observed_name] == observed``."""
+def calibrate(case, observed_name: str, observed: float, fit: str, model: str = "general", bounds=None, n_grid: int = 13, xtol: float = 1e-9,
+              announce=None) -> Calibration:
+    """Find ``fit`` in ``bounds`` such that ``simulate(case, model).summary[observed_name] == observed``.
+
+    ``announce()``, if given, is called once the request is valid, before the first run."""
     if observed_name not in OBSERVABLES:
         raise ParameterError(f"observed quantity {observed_name!r} unknown; choose one of: {', '.join(OBSERVABLES)}")
     if fit not in SPECS:
@@ -78,11 +81,15 @@ def calibrate(case, observed_name: str, observed: float, fit: str, model: str = 
                 spec = SPECS[fit]
                 if spec.lo is None or spec.hi is None:
                     raise ParameterError(f"give --bounds for {fit!r}")
-                bounds = (spec.lo, spec.hi)
+                lo, hi = float(spec.lo), float(spec.hi)
+                pad = 1e-6 * (hi - lo)  # open ends of the allowed range: the bounds lie just inside
+                bounds = (lo + pad if spec.lo_open else lo, hi - pad if spec.hi_open else hi)
     lo, hi = float(bounds[0]), float(bounds[1])
     if not lo < hi:
         raise ParameterError(f"bounds for {fit!r} must satisfy LO < HI; got {lo:g}, {hi:g}")
     base.replace(**{fit: lo}), base.replace(**{fit: hi})  # validates both ends
+    if announce is not None:
+        announce()
 
     cache: dict[float, dict] = {}
 
@@ -114,7 +121,7 @@ def calibrate(case, observed_name: str, observed: float, fit: str, model: str = 
                 continue
     if vals[-1] == 0:
         roots.append(float(grid[-1]))
-    grid_pairs = [(float(p), float(v) + observed) for p, v in zip(grid, vals)]
+    grid_pairs = [(float(p), math.nan if math.isnan(v) else float(run(float(p))[observed_name])) for p, v in zip(grid, vals)]
     roots = [r for r in roots if not math.isnan(g(r))]
     if not roots:
         finite = [(abs(v), float(p), v) for p, v in zip(grid, vals) if not math.isnan(v)]
@@ -124,7 +131,7 @@ def calibrate(case, observed_name: str, observed: float, fit: str, model: str = 
                 f"no value of {fit} in [{lo:g}, {hi:g}] brings the mass to rest", [], grid_pairs,
             )
         _, best, vbest = min(finite)
-        got = [v + observed for _, _, v in finite]
+        got = [run(p)[observed_name] for _, p, _ in finite]  # the values themselves (v + observed loses them to cancellation)
         return Calibration(
             fit, observed_name, observed, model, None, float(vbest), False, run(best),
             f"no value of {fit} in [{lo:g}, {hi:g}] reproduces {observed_name} = {observed:g}: the runs that stop give "

@@ -26,10 +26,10 @@ from typing import Any, Mapping
 import numpy as np
 
 from .geometry import Profile, planes
-from .params import PLANES_SPECS, ParameterError, Params, check_planes
+from .params import ALL_SPECS, PLANES_SPECS, ParameterError, Params, check_planes
 
-PAPER = "paper (shared/paper.txt)"
-NOTES = "MODEL_NOTES section 5 default"
+PAPER = "the paper (Modeling of runout length of high-speed granular masses)"
+NOTES = "default of docs/modelling-choices.md"
 OURS = "our choice (README, modelling choices)"
 
 
@@ -235,12 +235,12 @@ _VOLUME = {
 
 
 def _frank() -> Case:
-    """Two-plane reduction of the 1903 Frank slide (MODEL_NOTES section 6)."""
+    """Two-plane reduction of the 1903 Frank slide (docs/cases.md)."""
     V = 30e6  # m3, Cruden & Hungr (1986)
     drop_total = 760.0  # m, crown to distal end (Mitchell et al. 2019 compilation)
     horizontal_total = 3080.0  # m, crown to distal end (same)
-    runup = 120.0  # m, run-up on the opposite valley wall (MODEL_NOTES section 6)
-    theta = 30.0  # deg, face from crown to valley floor (MODEL_NOTES section 6 suggestion)
+    runup = 120.0  # m, run-up on the opposite valley wall (docs/cases.md)
+    theta = 30.0  # deg, face from crown to valley floor (docs/cases.md)
     width = 1000.0  # m, source width about 1 km
     l = 500.0  # m, our choice: the debris sheet length at the start of the runout
     Omega = width * l
@@ -255,11 +255,11 @@ def _frank() -> Case:
     front_obs = math.hypot(h_beyond, runup)
     src_geo = "derived: crown 880 m above the valley floor (760 m drop + 120 m run-up), 3080 m horizontal"
     values = {
-        "theta": (theta, "MODEL_NOTES section 6: a face of about 30 deg from crown to valley floor"),
+        "theta": (theta, "docs/cases.md: a face of about 30 deg from crown to valley floor"),
         "alpha": (alpha, src_geo + f"; the counterslope rises 120 m over {h_beyond:.0f} m"),
         "L": (L, src_geo + "; the crown is the upper rear corner of the block"),
         "l": (l, OURS + "; source face 425 m high on about 45 deg gives 600 m of slope"),
-        "Omega": (Omega, "source width about 1 km (MODEL_NOTES section 6) times l"),
+        "Omega": (Omega, "source width about 1 km (docs/cases.md) times l"),
         "H": (H, "V / Omega with V = 30e6 m3 (Cruden & Hungr 1986)"),
         "rho_b": (2105.0, PAPER + ", Frank back analysis"),
         "d_p": (0.05, PAPER + ", Frank back analysis"),
@@ -274,7 +274,7 @@ def _frank() -> Case:
         "reach_angle_deg": (math.degrees(math.atan2(drop_total, horizontal_total)), "760 m / 3080 m (Mitchell et al. 2019 compilation)"),
         "front_beyond_toe_m": (front_obs, "distal end 120 m up the counterslope, from the geometry above"),
         "horizontal_m_crown_to_distal": (horizontal_total, "Mitchell et al. 2019 compilation"),
-        "duration_s": (100.0, "about 100 s (MODEL_NOTES section 6)"),
+        "duration_s": (100.0, "about 100 s (docs/cases.md)"),
     }
     return Case(
         "frank-1903",
@@ -322,12 +322,15 @@ def get_case(name: str) -> Case:
         raise ParameterError(f"unknown case {name!r}; built-in cases: {', '.join(CASES)}") from None
 
 
-def load_toml(path: str | FsPath) -> Scenario:
-    """A scenario from a TOML file: optional ``case = NAME``, parameter overrides, ``[path]``."""
+def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Scenario:
+    """A scenario from a TOML file: optional ``case = NAME``, parameter overrides, ``[path]``;
+    ``extra`` (e.g. ``--set``) overrides the file's values before they are validated, so
+    that it can correct one."""
     from .io import read_toml
 
     path = FsPath(path)
     data = read_toml(path, "case file")
+    extra = dict(extra or {})
     base_name = data.pop("case", DEFAULT_CASE)
     if not isinstance(base_name, str):
         raise ParameterError(f"'case' in {str(path)!r} must be a case name string; built-in cases: {', '.join(CASES)}")
@@ -337,6 +340,15 @@ def load_toml(path: str | FsPath) -> Scenario:
         if k in PLANES_SPECS:
             raise ParameterError(f"{str(path)!r}: {k!r} is a parameter of the path: give it in the [path] table (kind = \"planes\")")
     overrides = dict(data)
+    for k, v in list(overrides.items()) + list((path_table or {}).items() if isinstance(path_table, dict) else []):
+        if isinstance(v, str) and k in ALL_SPECS and v.strip().lower() != "none":
+            raise ParameterError(f"{str(path)!r}: {k} = {v!r} is a string; give a number (or \"none\" to unset an optional parameter)")
+    overrides.update({k: v for k, v in extra.items() if k not in PLANES_SPECS})
+    planes_extra = {k: v for k, v in extra.items() if k in PLANES_SPECS}
+    if planes_extra and isinstance(path_table, dict) and path_table.get("kind", "profile" if "profile" in path_table else "planes") == "planes":
+        path_table = {**path_table, **planes_extra}
+    else:
+        overrides.update(planes_extra)  # the base case's planes; on another path, Params refuses them by name
     if path_table is not None:
         if not isinstance(path_table, dict):
             raise ParameterError(f"{str(path)!r}: 'path' must be a table, [path]")
@@ -480,7 +492,9 @@ def resolve(case_or_scenario: Any = DEFAULT_CASE, overrides: Mapping[str, Any] |
         base = Scenario(Planes(), case_or_scenario)
     elif isinstance(case_or_scenario, str):
         if case_or_scenario.endswith(".toml"):
-            base = load_toml(case_or_scenario)
+            return load_toml(case_or_scenario, overrides)
+        elif case_or_scenario not in CASES and FsPath(case_or_scenario).exists():
+            raise ParameterError(f"{case_or_scenario!r} is a file or folder, not a case: case files are TOML and end in .toml; built-in cases: {', '.join(CASES)}")
         else:
             base = get_case(case_or_scenario).scenario()
     elif isinstance(case_or_scenario, Mapping):

@@ -33,18 +33,63 @@ def _parse_set(items):
         name = name.strip()
         if name not in ALL_SPECS:
             raise ParameterError(f"unknown parameter {name!r} in --set; known parameters: {', '.join(ALL_SPECS)}")
+        if name in out:
+            raise ParameterError(f"--set {name} given twice ({out[name]!r} and {value.strip()!r}); give it once")
         out[name] = value.strip()
     return out
 
 
 def _run_models(params, models):
+    """Each model's result, or the one-line reason it could not run: one model's failure
+    does not discard the others'."""
     from .solver import simulate
 
-    results = []
+    results, failed = [], []
     for m in models:
         print(f"runout: running {MODELS[m].label} ...", file=sys.stderr, flush=True)
-        results.append(simulate(params, m))
-    return results
+        try:
+            results.append(simulate(params, m))
+        except ParameterError as exc:
+            failed.append((MODELS[m].label, str(exc)))
+            print(f"runout: {MODELS[m].label} not run: {exc}", file=sys.stderr, flush=True)
+    return results, failed
+
+
+def _json_safe(obj):
+    """Non-finite floats as null: JSON has no NaN or Infinity."""
+    import math
+
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def print_json(obj):
+    print(json.dumps(_json_safe(obj), indent=2, allow_nan=False, default=float))
+
+
+def prepare_out(out) -> FsPath | None:
+    """The output folder, created and checked writable before any computation."""
+    if out is None:
+        return None
+    import os
+    import tempfile
+
+    p = FsPath(out)
+    if p.exists() and not p.is_dir():
+        raise ParameterError(f"--out {str(out)!r} exists and is not a directory")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=p, prefix=".runout-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ParameterError(f"--out {str(out)!r} cannot be written: {exc.strerror or exc}") from None
+    return p
 
 
 def _table(results, case_label):
@@ -87,18 +132,23 @@ def _write_outputs(results, out: FsPath, case_label: str):
 def cmd_run(args):
     overrides = _parse_set(args.set)
     params = resolve(args.case, overrides)
+    out = prepare_out(args.out)
     models = list(MODELS) if args.model == "all" else [args.model]
-    results = _run_models(params, models)
+    results, failed = _run_models(params, models)
+    if not results:
+        raise ParameterError("; ".join(f"{label}: {msg}" for label, msg in failed))
     case_label = args.case + (" with " + ", ".join(f"{k}={v}" for k, v in overrides.items()) if overrides else "")
     if args.json:
-        data = [dict(r.summary) for r in results]
-        print(json.dumps(data if args.model == "all" else data[0], indent=2))
+        data = [dict(r.summary) for r in results] + [{"model": label, "error": msg} for label, msg in failed]
+        print_json(data if args.model == "all" else data[0])
     else:
         print(_table(results, case_label))
-    if args.out:
-        for f in _write_outputs(results, FsPath(args.out), case_label):
+        for label, msg in failed:
+            print(f"{label}: not run: {msg}")
+    if out is not None:
+        for f in _write_outputs(results, out, case_label):
             print(f"runout: wrote {f}", file=sys.stderr)
-    return 0
+    return 1 if failed else 0
 
 
 def cmd_params(args):
@@ -136,6 +186,7 @@ def cmd_cases(args):
 def cmd_reproduce(args):
     from .reproduce import reproduce
 
+    prepare_out(args.out)
     figs, findings, paths = reproduce(args.out, quick=args.quick)
     n = sum(f.holds for f in findings)
     print(f"{n} of {len(findings)} findings of the paper hold; report: {paths[0]} and {paths[1]}")
@@ -162,8 +213,10 @@ def cmd_calibrate(args):
             raise ParameterError(f"--bounds expects LO,HI; got {args.bounds!r}") from None
         bounds = (lo, hi)
     case = resolve(args.case, _parse_set(args.set))
-    print(f"runout: calibrating {args.fit} of {MODELS[args.model].label} on {args.case} ...", file=sys.stderr, flush=True)
-    c = calibrate(case, name.strip(), value, args.fit, args.model, bounds)
+    def announce():
+        print(f"runout: calibrating {args.fit} of {MODELS[args.model].label} on {args.case} ...", file=sys.stderr, flush=True)
+
+    c = calibrate(case, name.strip(), value, args.fit, args.model, bounds, announce=announce)
     out = {
         "parameter": c.parameter,
         "value": c.value,
@@ -175,7 +228,7 @@ def cmd_calibrate(args):
         "summary": c.summary,
     }
     if args.json:
-        print(json.dumps(out, indent=2))
+        print_json(out)
     else:
         print(c.message)
         if c.summary:
@@ -218,7 +271,7 @@ def cmd_empirical(args):
             file=sys.stderr,
         )
     if args.json:
-        print(json.dumps(rows, indent=2))
+        print_json(rows)
     else:
         for r in rows:
             print(r.pop("relation") + ": " + ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = ({v[0]:.4g}, {v[1]:.4g})" for k, v in r.items()))
@@ -233,9 +286,10 @@ def cmd_ensemble(args):
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers must be at least 1; got {args.workers}")
     spec = load_spec(args.spec)
+    prepare_out(args.out)
     print(f"runout: ensemble {spec.name}: {spec.n} members x {len(spec.models)} model(s), {spec.n_chunks} chunks, batch rtol {spec.rtol:g} -> {args.out}/{spec.name}", file=sys.stderr)
     result = run_ensemble(spec, args.out, workers=args.workers, scheduler=args.scheduler, csv=args.csv)
-    print(json.dumps(result, indent=2, default=float))
+    print_json(result)
     return 0
 
 
@@ -273,30 +327,12 @@ def _inference_request(args):
     return fit, priors, base
 
 
-def _check_out_dir(out):
-    """The output folder must be creatable and writable before any computation."""
-    if out is None:
-        return
-    p = FsPath(out)
-    if p.exists() and not p.is_dir():
-        raise ParameterError(f"--out {out!r} exists and is not a directory")
-    q = p
-    while not q.exists():
-        q = q.parent
-    if not q.is_dir():
-        raise ParameterError(f"--out {out!r}: {str(q)!r} is not a directory")
-    import os
-
-    if not os.access(q, os.W_OK | os.X_OK):
-        raise ParameterError(f"--out {out!r}: {str(q)!r} is not writable")
-
-
 def cmd_backanalyze(args):
     from .inference import make_problem
     from .inference.backanalysis import check_sampler
     from .inference.workflow import run_backanalysis
 
-    _check_out_dir(args.out)
+    prepare_out(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
     prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable)
@@ -305,7 +341,7 @@ def cmd_backanalyze(args):
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
     if args.json:
-        print(json.dumps(res, indent=2))
+        print_json(res)
         return 0
     print(f"{res['model']} posterior ({len(cat)} events), acceptance {res['diagnostics']['acceptance']:.2f}, "
           f"{res['diagnostics']['seconds']:.1f} s:")
@@ -320,7 +356,7 @@ def cmd_crossvalidate(args):
     from .inference.backanalysis import check_sampler
     from .inference.workflow import crossvalidate, crossvalidation_table, write_crossvalidation
 
-    _check_out_dir(args.out)
+    prepare_out(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
     check_sampler(len(fit) + (args.sigma is None), args.walkers, args.steps, args.burn)
@@ -330,7 +366,7 @@ def cmd_crossvalidate(args):
     if args.out:
         write_crossvalidation(res, args.out)
     if args.json:
-        print(json.dumps(res, indent=2))
+        print_json(res)
     else:
         print(crossvalidation_table(res))
         if args.out:
@@ -354,7 +390,7 @@ def cmd_predict(args):
     from .inference.outputs import load_posterior
     from .inference.workflow import predict_case, predict_catalogue
 
-    _check_out_dir(args.out)
+    prepare_out(args.out)
     post = load_posterior(args.posterior)
     if args.n < 1:
         raise ParameterError(f"--n must be at least 1; got {args.n}")
@@ -363,7 +399,7 @@ def cmd_predict(args):
 
         rows = predict_catalogue(post, read_catalogue(args.case), args.n, args.seed)
         if args.json:
-            print(json.dumps(rows, indent=2))
+            print_json(rows)
         else:
             print(f"{'event':32s}{'L P10 [m]':>12s}{'L P50 [m]':>12s}{'L P90 [m]':>12s}")
             for r in rows:
@@ -371,7 +407,7 @@ def cmd_predict(args):
         return 0
     res = predict_case(args.case, args.posterior, args.n, args.seed, args.out or "runout-predict", progress=not args.quiet)
     if args.json:
-        print(json.dumps(res, indent=2))
+        print_json(res)
     else:
         print(f"{res['case']} ({res['model']}, {res['n']} posterior-predictive members): horizontal runout, crown to front, "
               f"P10 / P50 / P90 = {res['L_p10_m']:.0f} / {res['L_p50_m']:.0f} / {res['L_p90_m']:.0f} m; outputs in {res['ensemble']}")
@@ -463,9 +499,28 @@ def build_parser():
     return ap
 
 
+VALUE_OPTIONS_THAT_MAY_START_WITH_A_MINUS = ("--bounds",)
+
+
+def _join_negative_values(argv):
+    """``--bounds -10,100`` as ``--bounds=-10,100`` (argparse takes ``-10,100`` for an option)."""
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in VALUE_OPTIONS_THAT_MAY_START_WITH_A_MINUS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv=None):
+    import os
+
     ap = build_parser()
-    args = ap.parse_args(argv)
+    args = ap.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         return args.func(args)
     except (ParameterError, ValueError, RuntimeError) as exc:
@@ -476,6 +531,18 @@ def main(argv=None):
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except KeyboardInterrupt:
+        print("runout: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(f"runout: error:{where} {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug, not bad input: one line, the traceback on request
+        if os.environ.get("RUNOUT_DEBUG"):
+            raise
+        print(f"runout: internal error: {type(exc).__name__}: {exc} (set RUNOUT_DEBUG=1 for the traceback; please report it)", file=sys.stderr)
+        return 70
 
 
 if __name__ == "__main__":  # pragma: no cover

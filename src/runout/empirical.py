@@ -45,7 +45,7 @@ def rickenmann_travel(V: float, He: float) -> float:
 
     ``V`` debris-flow volume [m3]; ``He`` elevation difference between the starting point
     and the lowest point of deposition [m].  Fitted on about 160 debris flows (r2 about
-    0.75; MODEL_NOTES section 7); the paper's eq. 48 calls ``L`` the horizontal distance D.
+    0.75; Rickenmann 1999); the paper's eq. 48 calls ``L`` the horizontal distance D.
     """
     V, He = _positive("V", V), _positive("He", He)
     _check_range("Rickenmann (1999)", V, RANGES["rickenmann1999"])

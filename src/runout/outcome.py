@@ -24,7 +24,7 @@ from ._jit import jitable
 from .geometry import block_average, profile_point, profile_slope
 
 # end codes and their messages, the same for the engine and the batch
-RUNNING, START_HELD, START_HELD_COLL, REST, REST_COLL, NEVER_STOPS, T_MAX, SEGMENTS, STALLED, WORK = range(10)
+RUNNING, START_HELD, START_HELD_COLL, REST, REST_COLL, NEVER_STOPS, T_MAX, SEGMENTS, STALLED, WORK, FAILED = range(11)
 MESSAGES = {
     RUNNING: "",
     START_HELD: "static friction holds at the start: the mass does not move",
@@ -38,6 +38,7 @@ MESSAGES = {
     STALLED: "at rest: set off from rest (at v_eps), the mass slows at once although the drive exceeds the static resistance "
              "(a dilated shear zone's velocity-dependent inertia and column forces near rest): it cannot get going",
     WORK: "the single-run engine's work budget was used up: the motion is too stiff to follow to its end",
+    FAILED: "the single-run engine's integrator (LSODA) failed: the run could not be followed further",
 }
 REST_CODES = (START_HELD, START_HELD_COLL, REST, REST_COLL, STALLED)
 N_GEOMETRY = 8  # values returned by end_geometry

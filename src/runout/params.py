@@ -55,7 +55,7 @@ class Spec:
 
 
 GAMMA_W_MIN = 1000.0  # N/m^3: the lightest pore fluid other than none (0)
-_TAN_PHI_DEFAULT = 0.32  # Bagnold's inertial regime, tan(phi) = 0.32 (MODEL_NOTES section 5)
+_TAN_PHI_DEFAULT = 0.32  # Bagnold's inertial regime, tan(phi) = 0.32 (docs/modelling-choices.md)
 
 SPECS: dict[str, Spec] = {
     s.name: s
@@ -88,7 +88,7 @@ SPECS: dict[str, Spec] = {
         Spec("Mbar", "kg/m", None, 0.0, 1e16, "Voellmy coefficient of eq. 45; none: from xi if given, else from a G-M run by eq. 47", optional=True),
         Spec("xi", "m/s^2", None, 0.0, 1e6, "Voellmy turbulence coefficient; gives Mbar = rho_b g Omega / xi (eq. 46)", lo_open=True, optional=True),
         # physical constant and run control
-        Spec("g", "m/s^2", physics.G_STANDARD, 0.0, 30.0, "gravitational acceleration", lo_open=True),
+        Spec("g", "m/s^2", physics.G_STANDARD, 0.1, 30.0, "gravitational acceleration (at least 0.1: Ceres has 0.28)"),
         Spec("v0", "m/s", 0.0, 0.0, 500.0, "initial speed of the centroid, down-path"),
         Spec("v_eps", "m/s", 1e-3, 0.0, 1.0, "start and rest speed used only with a dilated shear zone (rho_s_zone < rho_b), where the inertia is singular at v = 0", lo_open=True),
         Spec("t_max", "s", 3600.0, 0.0, 1e6, "longest simulated time; a run that reaches it ends unstopped with a message", lo_open=True),
@@ -302,7 +302,9 @@ def _cross_check(v: dict[str, float | None]) -> None:
     dmin = physics.d_w_min(v["H"], v["rho_b"], v["g"], v["gamma_w"])
     if not (dmin <= v["d_w"] <= v["H"]):
         raise ParameterError(
-            f"parameter 'd_w' = {v['d_w']:g} m is outside the allowed range [d_w,min, H] = [{dmin:g}, {v['H']:g}] m (eq. 41)"
+            f"parameter 'd_w' = {v['d_w']:g} m is outside the allowed range [d_w,min, H] = [{dmin:g}, {v['H']:g}] m "
+            f"(eq. 41: d_w,min = H (1 - rho_b g / gamma_w) with H = {v['H']:g} m, rho_b = {v['rho_b']:g} kg/m^3, g = {v['g']:g} m/s^2, "
+            f"gamma_w = {v['gamma_w']:g} N/m^3)"
         )
     if v["rho_s_zone"] is not None and v["rho_s_zone"] > v["rho_b"]:
         lo = SPECS["rho_s_zone"].lo

@@ -2,9 +2,9 @@
 
 Every function here is a pure kernel: floats or NumPy arrays in, floats or arrays out,
 SI units throughout (angles in radians). Equation numbers refer to the paper
-("Modeling of runout length of high-speed granular masses", ``shared/paper.txt``); where
-the printed formula is garbled, the function says what it implements instead and why
-(see also ``shared/MODEL_NOTES.md`` and the README, section "Modelling choices").
+("Modeling of runout length of high-speed granular masses"); where the printed formula
+is garbled, the function says what it implements instead and why (see also
+docs/modelling-choices.md).
 """
 
 from __future__ import annotations

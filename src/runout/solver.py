@@ -107,7 +107,18 @@ def simulate(case_or_scenario="paper-fig8", model: str = "general", rtol: float 
 
 def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = DEFAULT_RTOL, si: SI | None = None) -> Result:
     """Integrate rheology ``rh`` on a scenario (the core of :func:`simulate`).  ``si``
-    replaces the scenario's SI parameters (the limit switches of the G-M tests)."""
+    replaces the scenario's SI parameters (the limit switches of the G-M tests).
+
+    Floating-point and LSODA warnings are not printed: a run that cannot be followed ends
+    with an end code and a message (``outcome.FAILED``, ``outcome.WORK``)."""
+    import warnings
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        return _integrate(rh, scenario, extra, rtol, si)
+
+
+def _integrate(rh, scenario, extra, rtol, si):
     p = si or scenario.si()
     profile = scenario.profile()
     T = profile.table
@@ -194,7 +205,9 @@ def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = 
             detail = f" ({budget} force evaluations; reported: the last state evaluated, t = {t:.6g} s, x = {y[0]:.6g} m, v = {y[1]:.3g} m/s)"
             break
         if sol.status < 0:
-            raise RuntimeError(f"integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+            code, detail = outcome.FAILED, f" (at t = {sol.t[-1]:.6g} s: {sol.message})"
+            t, y = float(sol.t[-1]), sol.y[:, -1].copy()
+            break
         pieces.append((t, float(sol.t[-1]), sol.sol))
         vmax_points.append(abs(sol.y[1, -1]))
         t, y = float(sol.t[-1]), sol.y[:, -1].copy()
