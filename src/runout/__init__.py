@@ -2,13 +2,23 @@
 
 The General Model (G-M) of "Modeling of runout length of high-speed granular masses"
 with its special cases, the Coulomb (C-M) and Voellmy (V-M) models.
+
+The single-run engine (:func:`simulate`, SciPy's LSODA) loads on first use, so that
+``import runout`` and the commands that do not integrate start quickly.
 """
 
 from .cases import CASES, Planes, Scenario, get_case
 from .geometry import Profile, planes
 from .params import SPECS, ParameterError, Params
 from .rheology import REGISTRY as MODELS
-from .solver import Result, simulate
 
 __version__ = "0.1.0"
 __all__ = ["simulate", "Params", "Scenario", "Planes", "Profile", "planes", "ParameterError", "SPECS", "CASES", "MODELS", "Result", "get_case", "__version__"]
+
+
+def __getattr__(name):
+    if name in ("simulate", "Result"):
+        from . import solver
+
+        return getattr(solver, name)
+    raise AttributeError(f"module 'runout' has no attribute {name!r}")

@@ -29,11 +29,12 @@ from .params import SI
 DEFAULT_RTOL = 1e-10
 METHOD = "LSODA"  # switches between Adams (non-stiff) and BDF (stiff); docs/numerics.md
 MAX_SEGMENTS = 20000
-# Force evaluations after which a run ends unfinished with a message (outcome.WORK): a
-# bound on the time of any run.  Ordinary runs take 200 to 1000 (two planes) and about
+# Force evaluations (a restart counted as WORK_PER_SEGMENT) after which a run ends
+# unfinished with a message (outcome.WORK): a bound on the time of any run.  Ordinary runs take 200 to 1000 (two planes) and about
 # 11,000 (frank-1903-dem); one evaluation costs 80-300 us, so the bound is 5 to 25 s.
 WORK_BUDGET = 50_000
 WORK_PER_BOUNDARY = 200
+WORK_PER_SEGMENT = 20  # a restart (solve_ivp's set-up) costs about as much as 20 evaluations
 
 
 class _WorkBudget(Exception):
@@ -197,6 +198,7 @@ def _integrate(rh, scenario, extra, rtol, si):
             bnames.append(bnd)
 
         x_start, from_rest = float(y[0]), v_floor > 0.0 and abs(y[1]) == v_floor
+        work["n"] += WORK_PER_SEGMENT
         try:
             sol = solve_ivp(rhs, (t, p.t_max), y, method=METHOD, rtol=rtol, atol=atol, events=events, dense_output=True)
         except _WorkBudget:

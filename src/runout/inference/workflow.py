@@ -147,7 +147,10 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
             if "p10" in p:
                 arr[0, i], arr[2, i] = p["p10"][0], p["p90"][0]
         bar.update()
-    label = f"{MODELS[model].label} ({', '.join(prob.names)})"
+    from ..params import Params
+
+    changed = {k: v for k, v in (base or Params()).values.items() if v != Params().values[k] and MODELS[model].reads(k)}
+    label = f"{MODELS[model].label} ({', '.join(prob.names)}" + "".join(f"; {k}={v:g}" for k, v in changed.items()) + ")"
     methods = {}
     per_event = []
     for name, q, kind in [(label, pred["model"], "model")] + [(k, v, "empirical") for k, v in emp.items()]:

@@ -55,8 +55,8 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
 
     cmp_ = list(data["cmp"].items())
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    for lab, r in cmp_:
-        axes[0].plot(r.x, r.v, label=lab)
+    for (lab, r), ls in zip(cmp_, ("-", "--", "-.", ":")):  # line styles: the two V-M curves lie close
+        axes[0].plot(r.x, r.v, ls, lw=2.2 if ls == ":" else 1.5, label=lab)
     gm = data["cmp"]["G-M"]
     axes[1].plot(gm.x, gm.s_b, label="G-M")
     axes[2].plot(gm.x, gm.s_s, label="G-M")
@@ -80,12 +80,18 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
     V = data["volumes"]
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
     for ax, variant, ttl in ((axes[0], "dry", "dry (d_w = H)"), (axes[1], "paper", "paper's values (d_w = 0): never stop")):
-        for m, lab in (("general", "G-M"), ("coulomb", "C-M"), ("voellmy", "V-M (Mbar = 8e4 kg/m)")):
-            xs = [row[m].summary["travel_m"] for row in data[f"volume_{variant}"]]
-            stopped = [row[m].summary["stopped"] for row in data[f"volume_{variant}"]]
-            ax.semilogx(V, xs, "o-", label=lab)
-            ax.scatter([v for v, s in zip(V, stopped) if not s], [x for x, s in zip(xs, stopped) if not s], marker="x", color="k", zorder=3)
-        ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("travel x at rest (x: end of run, not at rest) [m]"), ax.set_title(ttl, fontsize=9)
+        for (m, lab), (mk, ls) in zip((("general", "G-M"), ("coulomb", "C-M"), ("voellmy", "V-M (Mbar = 8e4 kg/m)")), (("o", "-"), ("s", "--"), ("^", ":"))):
+            rows = [row[m].summary for row in data[f"volume_{variant}"]]
+            xs = np.array([r["travel_m"] for r in rows])
+            moved = np.array([r["travel_m"] > 0 or r["end_code"] not in (1, 2) for r in rows])  # 1, 2: held at the start
+            stopped = np.array([r["stopped"] for r in rows])
+            Va = np.asarray(V)
+            (h,) = ax.semilogx(Va[moved], xs[moved], marker=mk, ls=ls, mfc="none", label=lab)
+            ax.scatter(Va[moved & ~stopped], xs[moved & ~stopped], marker="x", color="k", zorder=3)
+            if (~moved).any():
+                ax.scatter(Va[~moved], np.zeros((~moved).sum()), marker="v", color=h.get_color(), zorder=3, label=f"{lab}: does not start")
+        ax.scatter([], [], marker="x", color="k", label="not at rest: end of the run")
+        ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("travel x [m]"), ax.set_title(ttl, fontsize=9)
         ax.grid(alpha=0.3), ax.legend(fontsize=8)
     vol_rows = [(f"{m} V = {v:.3g} m3 ({variant})", row[m]) for variant in ("dry", "paper") for v, row in zip(V, data[f"volume_{variant}"]) for m in ("general", "coulomb", "voellmy")]
     save(fig, 11, "Curves [x, V]: General, Coulomb and Voellmy Models", vol_rows,
@@ -106,7 +112,7 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
     axes[0].legend()
     save(fig, 13, "Frank slide back analysis: curves [x(t), t], General, Coulomb and Voellmy Models", flab)
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = plt.subplots(figsize=(10, 4.5))
     emp_rows = []
     for (e, dp), runs in data["emp"].items():
         D = [crown_and_front(r)[0] for r in runs]
@@ -114,11 +120,13 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
         emp_rows += [(f"G-M e = {e}, d_p = {dp}, V = {r.params.si().V:.3g}", r) for r in runs]
     first = next(iter(data["emp"].values()))
     ax.loglog(V, [empirical.rickenmann_travel(r.params.si().V, crown_and_front(r)[1]) for r in first], "k--", label="Rickenmann (1999), He of the first G-M series")
-    ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("horizontal travel D, crown to front [m]"), ax.grid(alpha=0.3, which="both"), ax.legend(fontsize=7)
+    ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("horizontal travel D, crown to front [m]"), ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.tight_layout()
     save(fig, 14, "Curves [x, V]: General Model and Rickenmann's relationship", emp_rows,
          "theta = 38 deg, alpha = 0, L = 1000 m, d_w = 0, phi_b = 18 deg; geometry scaled with V as in Fig. 11.")
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig, ax = plt.subplots(figsize=(11, 4.8))
     Vg = np.logspace(2, 7, 50)
     ax.loglog(Vg, [empirical.scheidegger_f(v) for v in Vg], "k-", lw=2, label="Scheidegger/Corominas, C1 = -0.034, C2 = -0.101")
     for name in ("Debris flows / All", "Rockfalls / All", "Translational slides / All"):
@@ -128,6 +136,8 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
     for (e, dp), runs in data["emp"].items():
         f = [crown_and_front(r)[1] / crown_and_front(r)[0] for r in runs]
         ax.loglog(V, f, "o", label=f"G-M e = {e}, d_p = {dp} m")
-    ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("f = H/L [-]"), ax.grid(alpha=0.3, which="both"), ax.legend(fontsize=6)
+    ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("f = H/L [-]"), ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.tight_layout()
     save(fig, 15, "Curves [f, V]: General Model and Corominas' results (shaded: 95% limits)", emp_rows)
     return figs

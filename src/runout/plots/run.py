@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path as FsPath
 from typing import Sequence
 
+import numpy as np
 import matplotlib
 
 matplotlib.use("Agg")
@@ -71,10 +72,16 @@ def plot_energies(res, path: FsPath, title: str) -> FsPath:
     """Energy terms against time, with their sum."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     total = 0
+    absent = []
     for key, label in ENERGY_LABELS.items():
-        ax.plot(res.t, res.series[key] / 1e9, label=label)
         total = total + res.series[key]
+        if not np.any(res.series[key]):  # a term the model does not have (C-M: E_gt, E_coll)
+            absent.append(label.split(" ")[0])
+            continue
+        ax.plot(res.t, res.series[key] / 1e9, label=label)
     ax.plot(res.t, total / 1e9, "k--", label="sum")
+    if absent:
+        ax.plot([], [], " ", label=f"zero throughout, not drawn: {', '.join(absent)}")
     _style(ax, "time t [s]", "energy [GJ]", title)
     ax.legend(fontsize=8)
     fig.tight_layout()
