@@ -1,6 +1,5 @@
 """Hypothesis strategies shared by the tests."""
 
-import math
 
 from hypothesis import strategies as st
 
@@ -36,15 +35,23 @@ def random_params(draw):
     return v
 
 
-@st.composite
-def wide_params(draw):
-    """Parameter sets across (nearly) the whole allowed ranges; lengths and areas log-uniform."""
+def _drawers(draw):
+    """Uniform and log-uniform (base 10) draws of floats."""
 
     def u(lo, hi):
         return draw(st.floats(min_value=lo, max_value=hi, allow_nan=False))
 
     def logu(lo, hi):
         return 10 ** u(lo, hi)
+
+    return u, logu
+
+
+@st.composite
+def wide_params(draw):
+    """Parameter sets across (nearly) the whole allowed ranges; lengths and areas log-uniform."""
+
+    u, logu = _drawers(draw)
 
     theta = u(0.5, 89.5)
     H = logu(-1, 4)
@@ -84,11 +91,7 @@ def every_param(draw):
     """Every parameter drawn across its whole allowed range (lengths, areas and scales
     log-uniform), optional ones included: the hostile-input test of the engine."""
 
-    def u(lo, hi):
-        return draw(st.floats(min_value=lo, max_value=hi, allow_nan=False))
-
-    def logu(lo, hi):
-        return 10 ** u(lo, hi)
+    u, logu = _drawers(draw)
 
     theta = u(0.01, 89.99)
     H = logu(-2, 4)

@@ -14,7 +14,7 @@ from runout import simulate
 from runout.events import Catalogue, Event, EventRule, read_catalogue
 from runout.inference import backanalyze, make_problem, parse_prior, predictive
 from runout.inference.backanalysis import intervals
-from runout.inference.workflow import crossvalidate, empirical_predictions, predict_catalogue, skill
+from runout.inference.workflow import crossvalidate, empirical_predictions, skill
 from runout.params import ParameterError, Params
 
 
@@ -323,3 +323,38 @@ def test_backanalyze_out_that_is_a_file_is_refused_before_computing(tmp_path):
     assert proc.returncode == 2 and "is not a directory" in proc.stderr
     proc = cli("predict", "canada", "--posterior", str(tmp_path))
     assert proc.returncode == 2 and "not a back-analysis folder" in proc.stderr
+
+
+# -- the hierarchical option -------------------------------------------------------------------
+def test_hierarchical_with_no_spread_is_the_pooled_model():
+    """tau = 0: every event gets mu; the log posterior is the pooled one plus the priors of tau and z."""
+    cat, _ = _synthetic(n=5)
+    pooled = make_problem(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(5, 30)"}, sigma=0.1)
+    hier = make_problem(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(5, 30)"}, sigma=0.1, hierarchical=True)
+    assert hier.names == ["mu_phi_b", "tau_phi_b"] + [f"z_phi_b_{i}" for i in range(5)]
+    z = np.array([0.3, -1.2, 0.0, 2.0, -0.5])
+    theta = np.concatenate([[17.0, 0.0], z])[None, :]
+    assert np.array_equal(hier.event_values(theta)[0, 0], np.full(5, 17.0))
+    want = pooled.log_prob(np.array([[17.0]]))[0] + stats.uniform(0, 25 / 4).logpdf(0.0) + stats.norm.logpdf(z).sum()
+    assert hier.log_prob(theta)[0] == pytest.approx(want, rel=1e-12)
+
+
+def test_hierarchical_population_of_a_log_uniform_prior_is_on_a_log_scale():
+    cat, _ = _synthetic(n=3)
+    hier = make_problem(cat, "voellmy", ["xi"], {"xi": "loguniform(100, 1000)"}, sigma=0.1, hierarchical=True)
+    assert (hier.priors["mu_xi"].kind, hier.priors["mu_xi"].args) == ("uniform", (2.0, 3.0))
+    v = hier.event_values(np.array([[2.5, 0.1, 1.0, 0.0, -1.0]]))[0, 0]
+    assert v == pytest.approx(10 ** np.array([2.6, 2.5, 2.4]), rel=1e-12)
+
+
+def test_a_new_site_draws_from_the_population():
+    from runout.inference.backanalysis import Posterior
+
+    S = 4000
+    chain = np.column_stack([np.full(S, 18.0), np.full(S, 2.0)]).reshape(S, 1, 2)
+    post = Posterior(["mu_phi_b", "tau_phi_b"], chain, np.zeros((S, 1)),
+                     {"fit": ["phi_b"], "hierarchical": True, "population": {"phi_b": {"log": False, "lo": 2.0, "hi": 40.0}}})
+    d = post.draws("phi_b", sites=3)
+    assert d.shape == (S, 3)
+    assert d.mean() == pytest.approx(18.0, abs=0.1) and d.std() == pytest.approx(2.0, rel=0.05)
+    assert abs(np.corrcoef(d[:, 0], d[:, 1])[0, 1]) < 0.05  # independent sites

@@ -329,15 +329,16 @@ def _inference_request(args):
 
 def cmd_backanalyze(args):
     from .inference import make_problem
-    from .inference.backanalysis import check_sampler
+    from .inference.backanalysis import check_sampler, default_walkers
     from .inference.workflow import run_backanalysis
 
     prepare_out(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
-    prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable)
+    prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical)
+    args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
-    print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(prob.names)}; "
+    print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{' (hierarchical)' if prob.hierarchical else ''}; "
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
     if args.json:
@@ -347,22 +348,27 @@ def cmd_backanalyze(args):
           f"{res['diagnostics']['seconds']:.1f} s:")
     print(f"{'':14s}{'mean':>10s}{'sd':>10s}{'hdi 3%':>10s}{'hdi 97%':>10s}{'ess_bulk':>10s}{'r_hat':>8s}")
     for name, row in res["summary"].items():
+        if name.startswith("z_"):  # the per-event deviates of a hierarchical fit: in posterior.json
+            continue
         print(f"{name:14s}{row['mean']:10.4g}{row['sd']:10.3g}{row['hdi_3%']:10.4g}{row['hdi_97%']:10.4g}{row['ess_bulk']:10.0f}{row['r_hat']:8.3f}")
     print(f"80% predictive intervals cover {res['coverage_80']:.0%} of the events; outputs in {res['out']}")
     return 0
 
 
 def cmd_crossvalidate(args):
-    from .inference.backanalysis import check_sampler
+    from .inference.backanalysis import check_sampler, default_walkers
     from .inference.workflow import crossvalidate, crossvalidation_table, write_crossvalidation
 
     prepare_out(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
-    check_sampler(len(fit) + (args.sigma is None), args.walkers, args.steps, args.burn)
+    ndim = len(fit) * ((2 + len(cat) - 1) if args.hierarchical else 1) + (args.sigma is None)
+    args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
+    check_sampler(ndim, args.walkers, args.steps, args.burn)
     print(f"runout: leave-one-out of {MODELS[args.model].label} on {len(cat)} events: {len(cat)} back-analyses of "
           f"{args.walkers} walkers x {args.steps} steps", file=sys.stderr, flush=True)
-    res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
+    res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet,
+                        hierarchical=args.hierarchical)
     if args.out:
         write_crossvalidation(res, args.out)
     if args.json:
@@ -424,7 +430,9 @@ def _inference_options(p, steps, burn):
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a material parameter shared by all events (repeatable)")
     p.add_argument("--rule", action="append", metavar="NAME=VALUE",
                    help="event rule for H/L-only events: theta, alpha, length_ratio, thickness_ratio, d_w_ratio (repeatable)")
-    p.add_argument("--walkers", type=int, default=16, metavar="N", help="emcee walkers (even, default 16)")
+    p.add_argument("--walkers", type=int, metavar="N", help="emcee walkers (even; default 16, or 2 x dimension + 2 if more)")
+    p.add_argument("--hierarchical", action="store_true",
+                   help="per-event parameters from a fitted population (mean, spread); a new site gets the population")
     p.add_argument("--steps", type=int, default=steps, metavar="N", help=f"steps per walker (default {steps})")
     p.add_argument("--burn", type=int, default=burn, metavar="N", help=f"steps discarded as burn-in (default {burn})")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (the result is deterministic under it)")

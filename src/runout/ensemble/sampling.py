@@ -102,7 +102,7 @@ def members_for(spec: Spec, unit: np.ndarray, offset: int = 0) -> tuple[dict[str
     if POSTERIOR_DRAW in sampled:  # the fitted parameters jointly, from the member's posterior sample
         idx = sampled[POSTERIOR_DRAW].astype(np.int64)
         for name in spec.posterior.fit:
-            sampled[name] = inputs[name] = spec.posterior.column(name)[idx]
+            sampled[name] = inputs[name] = spec.posterior.draws(name)[idx, 0]  # what a new site gets from the sample
     try:
         cols = validate_columns({**base.values, **inputs}, planes=isinstance(base.path, Planes))
     except MemberParameterError as exc:

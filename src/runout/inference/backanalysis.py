@@ -31,7 +31,7 @@ from .. import outcome, rheology
 from ..batch import run_columns
 from ..events import Catalogue, ShapedEvent
 from ..params import SPECS, MemberParameterError, Params, ParameterError
-from .priors import Prior, priors_for
+from .priors import Prior, allowed_range, priors_for
 
 OBSERVABLES = ("L", "reach")
 DEFAULT_WALKERS = 16
@@ -54,11 +54,35 @@ class Problem:
     observable: str = "L"
     rtol: float | None = None
     rule: dict = field(default_factory=dict)  # the catalogue's event rule (runout.events.EventRule fields)
+    hierarchical: bool = False
+    base_priors: dict = field(default_factory=dict)  # the fitted parameters' own priors (hierarchical: those of the population means)
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
     def names(self) -> list[str]:
-        return list(self.fit) + (["sigma"] if self.sigma is None else [])
+        """The sampled quantities: the fitted parameters (pooled), or per fitted parameter its
+        population mean and spread and one standard-normal deviate per event
+        (hierarchical); then ``sigma`` when fitted."""
+        if not self.hierarchical:
+            return list(self.fit) + (["sigma"] if self.sigma is None else [])
+        out = [f"{q}_{p}" for p in self.fit for q in ("mu", "tau")]
+        out += [f"z_{p}_{i}" for p in self.fit for i in range(len(self.events))]
+        return out + (["sigma"] if self.sigma is None else [])
+
+    def event_values(self, theta: np.ndarray) -> np.ndarray:
+        """The fitted parameters of every row of ``theta`` for every event, ``(rows, k, events)``:
+        the same for all events (pooled), or ``inv(mu + tau z_i)`` (hierarchical, non-centred;
+        ``inv`` is ``10^x`` for a parameter whose prior is on a log scale)."""
+        k, ne = len(self.fit), len(self.events)
+        if not self.hierarchical:
+            return np.repeat(theta[:, :k, None], ne, axis=2)
+        out = np.empty((theta.shape[0], k, ne))
+        for j, p in enumerate(self.fit):
+            mu, tau = theta[:, 2 * j], theta[:, 2 * j + 1]
+            z = theta[:, 2 * k + j * ne: 2 * k + (j + 1) * ne]
+            x = mu[:, None] + tau[:, None] * z
+            out[:, j, :] = 10.0**x if population_log(self.base_priors[p]) else x
+        return out
 
     @property
     def ndim(self) -> int:
@@ -85,16 +109,22 @@ class Problem:
         return self._cache["cols"], self._cache["profiles"]
 
     def run(self, values: np.ndarray) -> dict[str, np.ndarray]:
-        """Run the model for each row of ``values`` (fitted parameters, user units) on every
-        event: summary columns of shape ``(rows, events)``, with ``valid`` (False where a
+        """Run the model for each row of ``values`` (fitted parameters, user units; ``(rows, k)``
+        or, one set per event, ``(rows, k, events)``) on every event: summary columns of shape ``(rows, events)``, with ``valid`` (False where a
         member broke a rule across parameters, e.g. ``d_p`` above an event's block height)."""
         base, profiles = self._columns()
         m, ne = values.shape[0], len(self.events)
+        if values.ndim == 2:  # one set per row, shared by all events
+            values = np.repeat(values[:, :, None], ne, axis=2)
         cols = {k: np.tile(v, m) for k, v in base.items()}
         for j, name in enumerate(self.fit):
-            cols[name] = np.repeat(values[:, j], ne)
+            cols[name] = values[:, j, :].reshape(-1)  # row-major: row r, event e at r * ne + e
         index = np.tile(np.arange(ne), m)
         valid = np.ones(m * ne, dtype=bool)
+        for j, name in enumerate(self.fit):  # outside a parameter's allowed range: no likelihood (hierarchical draws can be)
+            lo, hi = allowed_range(name)
+            out_of_range = ((values[:, j, :] < lo) | (values[:, j, :] > hi) | ~np.isfinite(values[:, j, :])).any(axis=1)
+            valid &= np.repeat(~out_of_range, ne)
         keys = ("crown_to_front_horizontal_m", "crown_to_front_drop_m", "end_code", "stopped")
         out = {k: np.full(m * ne, np.nan) for k in keys}
         while valid.any():
@@ -136,7 +166,7 @@ class Problem:
         if live.size == 0:
             return out
         y_obs = self._cache.setdefault("y_obs", self.observed())
-        y, ok = self.runout(theta[live, : len(self.fit)])
+        y, ok = self.runout(self.event_values(theta[live]))
         sigma = theta[live, -1] if self.sigma is None else np.full(live.size, self.sigma)
         z = (y - y_obs[None, :]) / sigma[:, None]
         ll = -0.5 * np.sum(z * z, axis=1) - y_obs.size * (np.log(sigma) + 0.5 * LOG_2PI)
@@ -146,7 +176,7 @@ class Problem:
 
 
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
-                 base: Params | None = None, observable: str = "L", rtol: float | None = None) -> Problem:
+                 base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False) -> Problem:
     """Check the request and build the :class:`Problem` (errors name the option and what is allowed)."""
     rh = rheology.get(model)
     fit = tuple(fit)
@@ -167,7 +197,40 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         raise ParameterError(f"--sigma {sigma!r} is outside the allowed range (0, 2] (log10 units)")
     names = list(fit) + (["sigma"] if sigma is None else [])
     pri = priors_for(names, dict(priors or {}))
-    return Problem(model, fit, pri, sigma, catalogue.shaped(base), base or Params(), observable, rtol, dict(catalogue.rule.__dict__))
+    prob = Problem(model, fit, pri, sigma, catalogue.shaped(base), base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, pri)
+    if hierarchical:
+        prob.priors = hierarchical_priors(pri, fit, len(prob.events), sigma is None)
+    return prob
+
+
+def population_log(prior: Prior) -> bool:
+    """Whether a parameter's population lives on a log10 scale (its prior is log-uniform or log-normal)."""
+    return prior.kind in ("loguniform", "lognormal")
+
+
+def hierarchical_priors(pri: dict[str, Prior], fit, n_events: int, with_sigma: bool) -> dict[str, Prior]:
+    """Priors of the hierarchical model: each fitted parameter's prior becomes that of its
+    population mean ``mu`` (on a log10 scale for a log-uniform or log-normal prior), its
+    spread ``tau`` is uniform on ``[0, width / 4]`` (``width``: the span of ``mu``'s
+    support), and each event's deviate ``z`` is standard normal."""
+    out = {}
+    for p in fit:
+        q = pri[p]
+        if population_log(q):
+            lo, hi = math.log10(max(q.lo, 1e-300)), math.log10(q.hi)
+            a, b = (math.log10(q.args[0]), math.log10(q.args[1])) if q.kind == "loguniform" else (math.log10(q.args[0]), q.args[1] / math.log(10))
+            mu = Prior(f"mu_{p}", "uniform" if q.kind == "loguniform" else "normal", (a, b), lo, hi)
+        else:
+            mu = Prior(f"mu_{p}", q.kind, q.args, q.lo, q.hi)
+        width = mu.hi - mu.lo if math.isfinite(mu.hi - mu.lo) else 4.0 * abs(mu.args[1])
+        out[f"mu_{p}"] = mu
+        out[f"tau_{p}"] = Prior(f"tau_{p}", "uniform", (0.0, width / 4.0), 0.0, width / 4.0)
+    for p in fit:
+        for i in range(n_events):
+            out[f"z_{p}_{i}"] = Prior(f"z_{p}_{i}", "normal", (0.0, 1.0), -math.inf, math.inf)
+    if with_sigma:
+        out["sigma"] = pri["sigma"]
+    return out
 
 
 @dataclass
@@ -190,7 +253,24 @@ class Posterior:
 
     @property
     def fit(self) -> list[str]:
-        return [n for n in self.names if n != "sigma"]
+        """The fitted material parameters."""
+        return list(self.settings["fit"])
+
+    @property
+    def hierarchical(self) -> bool:
+        return bool(self.settings.get("hierarchical"))
+
+    def draws(self, name: str, sites: int = 1, seed: int = 0) -> np.ndarray:
+        """What a new site gets from each sample, ``(samples, sites)``: the fitted value
+        (pooled), or a draw from the sample's population ``inv(mu + tau z)``, ``z`` standard
+        normal and independent per site (hierarchical), clipped to the prior's support."""
+        if not self.hierarchical:
+            return np.repeat(self.column(name)[:, None], sites, axis=1)
+        pop = self.settings["population"][name]
+        z = np.random.default_rng([seed, 99]).standard_normal((self.samples.shape[0], sites))
+        x = self.column(f"mu_{name}")[:, None] + self.column(f"tau_{name}")[:, None] * z
+        x = 10.0**x if pop["log"] else x
+        return np.clip(x, pop["lo"], pop["hi"])
 
     def sigma(self) -> np.ndarray:
         """The observation error of every sample [log10]."""
@@ -253,11 +333,18 @@ def check_sampler(ndim: int, nwalkers: int, nsteps: int, burn: int) -> None:
         raise ParameterError(f"--burn ({burn}) must be below --steps ({nsteps})")
 
 
-def backanalyze(problem: Problem, nwalkers: int = DEFAULT_WALKERS, nsteps: int = DEFAULT_STEPS, burn: int = DEFAULT_BURN, seed: int = 0,
+def default_walkers(ndim: int) -> int:
+    """16, or the least even number above twice the dimension (emcee needs more walkers than
+    twice the dimension to move well)."""
+    return max(DEFAULT_WALKERS, 2 * ndim + 2)
+
+
+def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEFAULT_STEPS, burn: int = DEFAULT_BURN, seed: int = 0,
                 progress: bool = True) -> Posterior:
     """Sample the pooled posterior of ``problem`` with emcee; deterministic for a given ``seed``."""
     import emcee
 
+    nwalkers = default_walkers(problem.ndim) if nwalkers is None else nwalkers
     check_sampler(problem.ndim, nwalkers, nsteps, burn)
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
@@ -271,10 +358,13 @@ def backanalyze(problem: Problem, nwalkers: int = DEFAULT_WALKERS, nsteps: int =
     lp = sampler.get_log_prob()[burn:]
     tau = _autocorr(sampler, burn, problem.ndim)
     settings = {
-        "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.priors.items()},
+        "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.base_priors.items()},
+        "sampled_priors": {n: p.text for n, p in problem.priors.items() if not n.startswith("z_")},
         "sigma": problem.sigma, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
         "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
-        "rule": problem.rule,
+        "rule": problem.rule, "hierarchical": problem.hierarchical,
+        "population": {p: {"log": population_log(problem.base_priors[p]), "lo": problem.base_priors[p].lo, "hi": problem.base_priors[p].hi}
+                       for p in problem.fit},
     }
     diag = {"acceptance": float(np.mean(sampler.acceptance_fraction)), "autocorr_steps": [float(t) for t in tau],
             "seconds": time.perf_counter() - t0, "model_runs": int(nsteps * nwalkers * len(problem.events))}
@@ -312,16 +402,17 @@ def arviz_summary(post: Posterior) -> dict:
 
 def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -> dict[str, np.ndarray]:
     """The posterior predictive of every event of ``problem``: ``n`` posterior samples
-    (evenly spaced through the kept chain), each run on every event, with the observation
-    error of the likelihood added: ``L~ = L 10^eps``, ``eps ~ Normal(0, sigma)``.
+    (evenly spaced through the kept chain), each run on every event with what a new site
+    gets from it (:meth:`Posterior.draws`), with the observation error of the likelihood added: ``L~ = L 10^eps``, ``eps ~ Normal(0, sigma)``.
 
     Returns ``L_model`` and ``L_pred`` [m] (observable ``L``; for ``reach`` the tangent of
     the reach angle), shape ``(n, events)``; a member that does not come to rest counts as
     ``inf`` (beyond every distance), one that does not start as its initial extent."""
     S = post.samples
     idx = np.linspace(0, S.shape[0] - 1, min(n, S.shape[0])).round().astype(int)
-    theta = S[idx]
-    r = problem.run(theta[:, : len(post.fit)])
+    ne = len(problem.events)
+    values = np.stack([post.draws(p, ne, seed)[idx] for p in post.fit], axis=1)  # (draws, k, events)
+    r = problem.run(values)
     L = r["crown_to_front_horizontal_m"]
     if problem.observable == "reach":
         L = r["crown_to_front_drop_m"] / L

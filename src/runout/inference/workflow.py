@@ -49,7 +49,7 @@ def run_backanalysis(problem: Problem, out: FsPath | None, walkers: int, steps: 
     summary = arviz_summary(post)
     pred = predictive(post, problem, seed=seed)
     rows = event_rows(problem, pred)
-    result = {"model": MODELS[problem.model].label, "fit": post.names, "summary": summary, "diagnostics": post.diagnostics,
+    result = {"model": MODELS[problem.model].label, "fit": post.names, "hierarchical": problem.hierarchical, "summary": summary, "diagnostics": post.diagnostics,
               "coverage_80": float(np.mean([r["inside_80"] for r in rows]))}
     if out is not None:
         from .outputs import write_posterior
@@ -117,8 +117,8 @@ def empirical_predictions(train: Catalogue, test: Catalogue) -> dict[str, dict]:
     return out
 
 
-def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=16, steps=800, burn=300, seed=0,
-                  n_pred: int = 400, progress: bool = True, rtol=None) -> dict:
+def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
+                  n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False) -> dict:
     """Leave-one-out: for each event, back-analyse on the others and predict it; the same
     metrics on the same folds for the empirical relations."""
     ne = len(catalogue)
@@ -134,12 +134,12 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     for i in range(ne):
         train = catalogue.subset([j for j in range(ne) if j != i])
         test = catalogue.subset([i])
-        prob = make_problem(train, model, fit, priors, sigma, base, rtol=rtol)
+        prob = make_problem(train, model, fit, priors, sigma, base, rtol=rtol, hierarchical=hierarchical)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, rtol=rtol)
         q = intervals(predictive(post, held, n_pred, seed=seed)["L_pred"])
         pred["model"][:, i] = q[:, 0]
-        fold_info.append({"event": catalogue.events[i].name, **{n: float(np.median(post.column(n))) for n in post.names},
+        fold_info.append({"event": catalogue.events[i].name, **{n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")},
                           "acceptance": post.diagnostics["acceptance"]})
         for name, p in empirical_predictions(train, test).items():
             arr = emp.setdefault(name, np.full((3, ne), np.nan))
@@ -150,7 +150,9 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     from ..params import Params
 
     changed = {k: v for k, v in (base or Params()).values.items() if v != Params().values[k] and MODELS[model].reads(k)}
-    label = f"{MODELS[model].label} ({', '.join(prob.names)}" + "".join(f"; {k}={v:g}" for k, v in changed.items()) + ")"
+    shown = [n for n in prob.names if not n.startswith("z_")]
+    label = (f"{MODELS[model].label} ({', '.join(shown)}" + "".join(f"; {k}={v:g}" for k, v in changed.items())
+             + ("; hierarchical" if hierarchical else "") + ")")
     methods = {}
     per_event = []
     for name, q, kind in [(label, pred["model"], "model")] + [(k, v, "empirical") for k, v in emp.items()]:
@@ -163,7 +165,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
                 per_event.append({"name": e.name, "observed_m": e.L, "p10_m": _finite(q[0, i]), "p50_m": _finite(q[1, i]),
                                   "p90_m": _finite(q[2, i]), "log10_ratio": float(r[i]), "inside_80": bool(inside[i]), **fold_info[i]})
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
-    return {"model": label, "events": ne, "settings": {"walkers": walkers, "steps": steps, "burn": burn, "seed": seed, "n_pred": n_pred,
+    return {"model": label, "events": ne, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn, "seed": seed, "n_pred": n_pred,
             "rule": catalogue.rule.__dict__, "catalogue": catalogue.source}, "methods": methods, "best_empirical": best_emp,
             "per_event": per_event}
 

@@ -25,12 +25,13 @@ def plot_corner(post, path: FsPath) -> FsPath:
         warnings.simplefilter("ignore")
         import arviz as az
 
-        idata = az.from_dict(posterior={n: post.chain[:, :, j].T for j, n in enumerate(post.names)})
-        if len(post.names) == 1:
-            ax = az.plot_posterior(idata, var_names=post.names, hdi_prob=0.8)
+        shown = [n for n in post.names if not n.startswith("z_")]  # not the per-event deviates of a hierarchical fit
+        idata = az.from_dict(posterior={n: post.chain[:, :, j].T for j, n in enumerate(post.names) if n in shown})
+        if len(shown) == 1:
+            ax = az.plot_posterior(idata, var_names=shown, hdi_prob=0.8)
             fig = np.atleast_1d(ax)[0].figure
         else:
-            axes = az.plot_pair(idata, var_names=post.names, kind="scatter", marginals=True, scatter_kwargs={"alpha": 0.15, "s": 3},
+            axes = az.plot_pair(idata, var_names=shown, kind="scatter", marginals=True, scatter_kwargs={"alpha": 0.15, "s": 3},
                                 textsize=10)
             fig = np.atleast_2d(axes)[0, 0].figure
     from ..rheology import REGISTRY
