@@ -191,3 +191,15 @@ def test_json_output_is_strict_json_when_a_value_is_not_finite():
     from runout.cli import _json_safe
 
     assert _json_safe({"a": float("nan"), "b": [float("inf"), 1.0]}) == {"a": None, "b": [None, 1.0]}
+
+
+def test_every_option_of_every_command_has_a_help_line():
+    import argparse
+
+    from runout.cli import build_parser
+
+    ap = build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    missing = [f"{name} {'/'.join(a.option_strings) or a.dest}" for name, p in sub.choices.items() for a in p._actions
+               if not isinstance(a, argparse._HelpAction) and not a.help]
+    assert not missing, missing
