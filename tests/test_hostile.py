@@ -203,3 +203,13 @@ def test_every_option_of_every_command_has_a_help_line():
     missing = [f"{name} {'/'.join(a.option_strings) or a.dest}" for name, p in sub.choices.items() for a in p._actions
                if not isinstance(a, argparse._HelpAction) and not a.help]
     assert not missing, missing
+
+
+def test_an_unreachable_scheduler_is_reported_after_its_timeout(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text('models = ["coulomb"]\nn = 10\n[params.phi_b]\ndist = "uniform"\nlow = 15.0\nhigh = 20.0\n')
+    t0 = time.time()
+    proc = subprocess.run([sys.executable, "-m", "runout.cli", "ensemble", str(spec), "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "no Dask scheduler answered within 10 s" in proc.stderr and "Traceback" not in proc.stderr
+    assert time.time() - t0 < 60
