@@ -96,9 +96,16 @@ def end_geometry(x0, x_end, l, H, toe, T):
 
 
 @jitable(inline=False)
-def energy_residual(max_deviation, Ep0):
-    """``max |sum of energies - E(0)| / Ep(0)`` [-] (``Ep`` above the toe; unscaled where ``Ep(0) = 0``)."""
-    return max_deviation / abs(Ep0) if Ep0 != 0.0 else max_deviation
+def energy_residual(max_deviation, Ep0, E_other0, m0gH):
+    """``max |sum of energies - E(0)| / E_scale`` [-] with ``E_scale = max(|Ep(0)|, E_other(0), m0 g H)``.
+
+    ``Ep(0)`` [J] is the potential energy above the toe at the start; ``E_other(0)`` the
+    kinetic and granular-temperature energy at the start; ``m0 g H`` that of the block over
+    its own height.  For a block that starts high above the toe (every built-in case) the
+    scale is ``Ep(0)``; the other two keep the measure meaningful for a block that starts
+    near the toe's level or with a large initial speed."""
+    scale = max(abs(Ep0), abs(E_other0), abs(m0gH))
+    return max_deviation / scale if scale > 0.0 else max_deviation
 
 
 def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None,

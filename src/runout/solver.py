@@ -244,7 +244,7 @@ def _integrate(rh, scenario, extra, rtol, si):
 
     series = _sample(terms, p, profile, pieces, y)
     E = series["Ep"] + series["Ek"] + series["Egt"] + series["Ecoll"] + series["Efr"]
-    residual = outcome.energy_residual(float(np.max(np.abs(E - E[0]))), float(series["Ep"][0]))
+    residual = outcome.energy_residual(float(np.max(np.abs(E - E[0]))), float(series["Ep"][0]), float(E[0] - series["Ep"][0]), p.m0 * p.g * p.H)
     maxima = {}
     for key, term in rh.maxima.items():
         def of(Y, term=term):

@@ -389,7 +389,7 @@ def _member(kid, track, c, T, B, last_b, x0, toe, rtol, step_budget, res_f, res_
             h = max(h, h_resume)  # the size the step had before it was shortened
             h_resume = 0.0
     res_f[i, F_T], res_f[i, F_X], res_f[i, F_V], res_f[i, F_ECOLL], res_f[i, F_EFR] = t, y[0], y[1], y[2], y[3]
-    res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0)
+    res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0, E0 - Ep0, m0 * g * H)
     res_f[i, F_DETACHED] = detached
     geo = end_geometry(x0, y[0], l, H, toe, T)
     for k in range(outcome.N_GEOMETRY):
