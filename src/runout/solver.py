@@ -30,8 +30,9 @@ DEFAULT_RTOL = 1e-10
 METHOD = "LSODA"  # switches between Adams (non-stiff) and BDF (stiff); docs/numerics.md
 MAX_SEGMENTS = 20000
 # Force evaluations (a restart counted as WORK_PER_SEGMENT) after which a run ends
-# unfinished with a message (outcome.WORK): a bound on the time of any run.  Ordinary runs take 200 to 1000 (two planes) and about
-# 11,000 (frank-1903-dem); one evaluation costs 80-300 us, so the bound is 5 to 25 s.
+# unfinished with a message (outcome.WORK): a bound on the work of any run.  Ordinary
+# runs take 200 to 1000 (two planes) and about 11,000 (frank-1903-dem); one evaluation
+# costs 80-300 us, so the bound is about 5 to 25 s on an unloaded core.
 WORK_BUDGET = 50_000
 WORK_PER_BOUNDARY = 200
 WORK_PER_SEGMENT = 20  # a restart (solve_ivp's set-up) costs about as much as 20 evaluations
@@ -39,6 +40,8 @@ WORK_PER_SEGMENT = 20  # a restart (solve_ivp's set-up) costs about as much as 2
 
 class _WorkBudget(Exception):
     """The force evaluations of a run exceeded its budget."""
+
+
 SAMPLE_DT = 0.05  # s, spacing of the stored time series
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -12,6 +11,7 @@ import numpy as np
 from .. import io
 from ..batch import run_columns
 from ..params import ParameterError
+from ..progress import Progress
 from ..rheology import REGISTRY as MODELS
 from .sampling import members_for, unit_sample
 from .sensitivity import sensitivity
@@ -36,25 +36,6 @@ def run_chunk(spec: Spec, c: int) -> dict[str, np.ndarray]:
 # --------------------------------------------------------------------------------------
 # running, writing, resuming
 # --------------------------------------------------------------------------------------
-class Progress:
-    def __init__(self, total: int, done: int = 0, stream=sys.stderr):
-        self.total, self.done, self.t0, self.stream, self.start_done = total, done, time.perf_counter(), stream, done
-
-    def update(self, n: int):
-        self.done += n
-        el = time.perf_counter() - self.t0
-        rate = (self.done - self.start_done) / el if el > 0 else 0.0
-        left = (self.total - self.done) / rate if rate > 0 else float("inf")
-        bar = "#" * int(30 * self.done / self.total)
-        if self.done == self.start_done:  # nothing run yet (or nothing left on a resume)
-            tail = "all already computed" if self.done >= self.total else "starting"
-        else:
-            tail = f"{rate:,.0f}/s, {left:,.0f} s left"
-        print(f"\r[{bar:30s}] {self.done}/{self.total} members, {tail}", end="", file=self.stream, flush=True)
-        if self.done >= self.total:
-            print(file=self.stream)
-
-
 class FolderLock:
     """One writer per ensemble folder: ``.lock`` holds the writer's process id; a second run
     is refused while that process lives, and a stale lock (its process gone) is taken over."""

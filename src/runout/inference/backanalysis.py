@@ -21,7 +21,6 @@ it is given on every event as one :func:`runout.batch.run_columns` batch.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -31,6 +30,7 @@ from .. import outcome, rheology
 from ..batch import run_columns
 from ..events import Catalogue, ShapedEvent
 from ..params import SPECS, MemberParameterError, Params, ParameterError
+from ..progress import Progress
 from .priors import Prior, allowed_range, priors_for
 
 OBSERVABLES = ("L", "reach")
@@ -279,26 +279,6 @@ class Posterior:
         return np.full(self.samples.shape[0], float(self.settings["sigma"]))
 
 
-class Bar:
-    """A one-line progress bar on stderr."""
-
-    def __init__(self, total: int, what: str, stream=sys.stderr, enabled: bool = True):
-        self.total, self.what, self.stream, self.enabled, self.done, self.t0 = total, what, stream, enabled, 0, time.perf_counter()
-        self.shown = -1.0
-
-    def update(self, n: int = 1):
-        self.done += n
-        el = time.perf_counter() - self.t0
-        if not self.enabled or (el - self.shown < 0.5 and self.done < self.total):
-            return
-        self.shown = el
-        left = el / self.done * (self.total - self.done) if self.done else float("inf")
-        bar = "#" * int(30 * self.done / self.total)
-        print(f"\r[{bar:30s}] {self.done}/{self.total} {self.what}, {el:,.0f} s, {left:,.0f} s left", end="", file=self.stream, flush=True)
-        if self.done >= self.total:
-            print(file=self.stream)
-
-
 def initial_walkers(problem: Problem, nwalkers: int, rng: np.random.Generator, rounds: int = 50) -> np.ndarray:
     """Starting points drawn from the priors, each with a finite posterior (every event moves and stops)."""
     keep = []
@@ -351,9 +331,9 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
     p0 = initial_walkers(problem, nwalkers, rng)
     sampler = emcee.EnsembleSampler(nwalkers, problem.ndim, problem.log_prob, vectorize=True, moves=moves())
     sampler.random_state = np.random.RandomState(seed).get_state()
-    bar = Bar(nsteps, "steps", enabled=progress)
+    bar = Progress(nsteps, unit="steps", min_interval=0.5, enabled=progress)
     for _ in sampler.sample(p0, iterations=nsteps):
-        bar.update()
+        bar.update(1)
     chain = sampler.get_chain()[burn:]
     lp = sampler.get_log_prob()[burn:]
     tau = _autocorr(sampler, burn, problem.ndim)

@@ -15,7 +15,8 @@ from .. import empirical
 from ..events import Catalogue
 from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
-from .backanalysis import Bar, Posterior, Problem, arviz_summary, backanalyze, intervals, make_problem, predictive
+from ..progress import Progress
+from .backanalysis import Posterior, Problem, arviz_summary, backanalyze, intervals, make_problem, predictive
 
 Z80 = stats.norm.ppf(0.9)  # half-width of a central 80% interval in standard deviations
 Z95 = stats.norm.ppf(0.975)
@@ -126,7 +127,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         raise ParameterError(f"leave-one-out needs at least 4 events; the catalogue has {ne}")
     if any(e.L is None or e.H is None for e in catalogue.events):
         raise ParameterError("cross-validation needs the observed runout L and the fall height H of every event")
-    bar = Bar(ne, "folds", enabled=progress)
+    bar = Progress(ne, unit="folds", enabled=progress)
     obs = np.array([e.L for e in catalogue.events])
     pred = {"model": np.full((3, ne), np.nan)}
     emp: dict[str, np.ndarray] = {}
@@ -146,7 +147,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
             arr[1, i] = p["p50"][0]
             if "p10" in p:
                 arr[0, i], arr[2, i] = p["p10"][0], p["p90"][0]
-        bar.update()
+        bar.update(1)
     from ..params import Params
 
     changed = {k: v for k, v in (base or Params()).values.items() if v != Params().values[k] and MODELS[model].reads(k)}
