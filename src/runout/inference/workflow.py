@@ -91,10 +91,10 @@ def empirical_predictions(train: Catalogue, test: Catalogue) -> dict[str, dict]:
     * ``log10(H/L) = a + b log10 V`` fitted by least squares on ``train``, with the
       Student-t prediction interval of a new observation.
     """
+    if any(e.H is None for e in (*test.events, *train.events)) or any(e.L is None for e in train.events):
+        raise ParameterError("the empirical relations need the fall height H of every event (and the runout L of the training events)")
     V = np.array([e.V for e in test.events])
-    H = np.array([e.H for e in test.events])
-    if np.isnan(H.astype(float)).any() or any(e.H is None for e in test.events):
-        raise ParameterError("the empirical relations need the fall height H of every event")
+    H = np.array([e.H for e in test.events], dtype=float)
     out = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", empirical.ExtrapolationWarning)
