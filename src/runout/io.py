@@ -236,7 +236,10 @@ def chunk_ok(path: FsPath) -> bool:
 
 
 def chunk_files(root: FsPath) -> list[FsPath]:
-    return sorted((FsPath(root) / "chunks").glob("chunk_*.parquet"))
+    """The chunk files of an ensemble folder in member order (by chunk number, which may
+    outgrow the six digits of the name)."""
+    files = [f for f in (FsPath(root) / "chunks").glob("chunk_*.parquet") if f.stem[6:].isdigit()]
+    return sorted(files, key=lambda f: int(f.stem[6:]))
 
 
 def read_chunks(root: FsPath, columns=None):
