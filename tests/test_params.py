@@ -110,26 +110,21 @@ def test_toml_case_file(tmp_path):
     p = load_toml(f)
     assert p.phi_b == 20.0 and p.d_w == 35.0 and p.theta == 38.0 and p.alpha == 5.0
     assert resolve(str(f)).phi_b == 20.0
-    f.write_text("theta = 20.0\n")
-    with pytest.raises(ParameterError, match=r"'theta' is a parameter of the path: give it in the \[path\] table"):
-        load_toml(f)
-    f.write_text('[path]\nkind = "lidar"\n')
-    with pytest.raises(ParameterError, match="kind = 'lidar'; the known kinds: 'planes', 'profile', 'dem'"):
-        load_toml(f)
-    f.write_text('[path]\nkind = "dem"\n')
-    with pytest.raises(ParameterError, match="dem .a raster file. is required"):
-        load_toml(f)
-    f.write_text('[path]\nbeta = 1.0\n')
-    with pytest.raises(ParameterError, match=r"unknown key\(s\) in \[path\]: beta"):
-        load_toml(f)
-    f.write_text("phi_bee = 20.0\n")
-    with pytest.raises(ParameterError, match="unknown parameter 'phi_bee'"):
-        load_toml(f)
-    f.write_text('case = "nope"\n')
-    with pytest.raises(ParameterError, match="unknown case 'nope'"):
-        load_toml(f)
-    f.write_text("phi_b = \n")
-    with pytest.raises(ParameterError, match="not valid TOML"):
+
+
+@pytest.mark.parametrize("text, match", [
+    ("theta = 20.0\n", r"'theta' is a parameter of the path: give it in the \[path\] table"),
+    ('[path]\nkind = "lidar"\n', "kind = 'lidar'; the known kinds: 'planes', 'profile', 'dem'"),
+    ('[path]\nkind = "dem"\n', "dem .a raster file. is required"),
+    ("[path]\nbeta = 1.0\n", r"unknown key\(s\) in \[path\]: beta"),
+    ("phi_bee = 20.0\n", "unknown parameter 'phi_bee'"),
+    ('case = "nope"\n', "unknown case 'nope'"),
+    ("phi_b = \n", "not valid TOML"),
+])
+def test_bad_toml_case_files_are_refused(tmp_path, text, match):
+    f = tmp_path / "my.toml"
+    f.write_text(text)
+    with pytest.raises(ParameterError, match=match):
         load_toml(f)
 
 

@@ -323,7 +323,7 @@ def _inference_request(args):
         if k.strip() in priors:
             raise ParameterError(f"--prior {k.strip()!r} given twice")
         priors[k.strip()] = v.strip()
-    base = Params.from_mapping({k: v for k, v in _parse_set(args.set).items()})
+    base = Params.from_mapping(_parse_set(args.set))
     return fit, priors, base
 
 

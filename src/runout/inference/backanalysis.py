@@ -165,7 +165,9 @@ class Problem:
         live = np.flatnonzero(np.isfinite(lp))
         if live.size == 0:
             return out
-        y_obs = self._cache.setdefault("y_obs", self.observed())
+        if "y_obs" not in self._cache:
+            self._cache["y_obs"] = self.observed()
+        y_obs = self._cache["y_obs"]
         y, ok = self.runout(self.event_values(theta[live]))
         sigma = theta[live, -1] if self.sigma is None else np.full(live.size, self.sigma)
         z = (y - y_obs[None, :]) / sigma[:, None]

@@ -7,7 +7,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from ..params import ALL_SPECS
-from .run import plt
+from .run import plt, save_figure
 
 OUTPUTS = (("travel_m", "centroid travel [m]"), ("vmax_ms", "maximum speed [m/s]"), ("duration_s", "duration [s]"))
 
@@ -28,14 +28,14 @@ def plot_ensemble(root: FsPath, lab: str, label: str, n: int, t: dict, stopped: 
     ax.set_title(f"{label}: exceedance probability of the front, {n} members ({int(never.sum())} never stop)", fontsize=9)
     ax.grid(alpha=0.3)
     written.append(root / f"exceedance_{lab}.png")
-    fig.tight_layout(), fig.savefig(written[-1], dpi=100), plt.close(fig)
+    save_figure(fig, written[-1], dpi=100)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     for ax, (key, xl) in zip(axes, OUTPUTS):
         ax.hist(np.asarray(t[f"{lab}_{key}"], float)[stopped], bins=50)
         ax.set_xlabel(xl), ax.set_ylabel("members"), ax.grid(alpha=0.3)
     fig.suptitle(f"{label}: members at rest", fontsize=10)
     written.append(root / f"histograms_{lab}.png")
-    fig.tight_layout(), fig.savefig(written[-1], dpi=100), plt.close(fig)
+    save_figure(fig, written[-1], dpi=100)
     if inputs:
         names = list(inputs)
         fig, axes = plt.subplots(1, len(names), figsize=(4.5 * len(names), 4), squeeze=False)
@@ -45,5 +45,5 @@ def plot_ensemble(root: FsPath, lab: str, label: str, n: int, t: dict, stopped: 
             ax.plot(np.asarray(inputs[nm])[sel], travel[sel], ".", ms=2, alpha=0.4)
             ax.set_xlabel(f"{nm} [{ALL_SPECS[nm].unit}]"), ax.set_ylabel("centroid travel [m]"), ax.grid(alpha=0.3)
         written.append(root / f"travel_vs_inputs_{lab}.png")
-        fig.tight_layout(), fig.savefig(written[-1], dpi=100), plt.close(fig)
+        save_figure(fig, written[-1], dpi=100)
     return written

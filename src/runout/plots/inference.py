@@ -6,21 +6,13 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from .run import plt, save_figure
 
 
 def plot_corner(post, path: FsPath) -> FsPath:
     """Pairs of the fitted quantities with their marginals (ArviZ ``plot_pair``)."""
     import warnings
 
-    plt = _plt()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         import arviz as az
@@ -37,14 +29,11 @@ def plot_corner(post, path: FsPath) -> FsPath:
     from ..rheology import REGISTRY
 
     fig.suptitle(f"{REGISTRY[post.settings['model']].label} posterior, {len(post.settings['events'])} events")
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100, tight=False)
 
 
 def plot_observed_vs_predicted(names, observed, p10, p50, p90, label: str, path: FsPath, what: str = "horizontal runout L [m]") -> FsPath:
     """Observed against the predictive median with its 80% interval (log axes, 1:1 line)."""
-    plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 6))
     obs = np.asarray(observed, float)
     inside = (obs >= p10) & (obs <= p90)
@@ -60,15 +49,11 @@ def plot_observed_vs_predicted(names, observed, p10, p50, p90, label: str, path:
     ax.set_xlabel(f"observed {what}"), ax.set_ylabel(f"predicted {what}: median and 80% interval")
     ax.set_title(label)
     ax.legend(fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def plot_crossvalidation(methods: dict, path: FsPath) -> FsPath:
     """Leave-one-out: rmse of log10(L_pred / L_obs) and the 80% coverage of every method."""
-    plt = _plt()
     names = list(methods)
     rmse = [methods[m]["rmse"] for m in names]
     cov = [methods[m]["coverage_80"] for m in names]
@@ -88,21 +73,14 @@ def plot_crossvalidation(methods: dict, path: FsPath) -> FsPath:
             a2.text(0.02, yi, "no interval", va="center", fontsize=8)
     a2.set_xlim(0, 1), a2.set_xlabel("coverage of the 80% interval"), a2.legend(fontsize=9, loc="lower right")
     fig.suptitle("models fitted on each fold (blue) and empirical relations (gray)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def plot_exceedance(x, p, L_q, label: str, path: FsPath, toe_note: str = "front beyond the toe [m]") -> FsPath:
     """``P[front beyond x]`` along the path from the posterior predictive."""
-    plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     ax.plot(x, p, color="tab:blue")
     ax.set_xlabel(toe_note), ax.set_ylabel("P[front beyond x]"), ax.set_ylim(0, 1.02)
     ax.set_title(f"{label}\nhorizontal runout, crown to front: P10 / P50 / P90 = {L_q[0]:.0f} / {L_q[1]:.0f} / {L_q[2]:.0f} m", fontsize=10)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)

@@ -16,19 +16,14 @@ from ..reproduce.tables import Figure, _table
 # figures
 # --------------------------------------------------------------------------------------
 def make_figures(data: dict, out: FsPath) -> list[Figure]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .run import plt, save_figure
 
     figs: list[Figure] = []
 
     def save(fig, number, title, labelled, note=""):
         path = out / f"fig{number:02d}.png"
         fig.suptitle(f"Fig. {number} - {title}", fontsize=10, wrap=True)
-        fig.tight_layout()
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
+        save_figure(fig, path, dpi=100)
         head, rows = _table(labelled) if labelled else ([], [])
         figs.append(Figure(number, title, path, head, rows, note))
 
@@ -122,7 +117,6 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
     ax.loglog(V, [empirical.rickenmann_travel(r.params.si().V, crown_and_front(r)[1]) for r in first], "k--", label="Rickenmann (1999), He of the first G-M series")
     ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("horizontal travel D, crown to front [m]"), ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    fig.tight_layout()
     save(fig, 14, "Curves [x, V]: General Model and Rickenmann's relationship", emp_rows,
          "theta = 38 deg, alpha = 0, L = 1000 m, d_w = 0, phi_b = 18 deg; geometry scaled with V as in Fig. 11.")
 
@@ -138,6 +132,5 @@ def make_figures(data: dict, out: FsPath) -> list[Figure]:
         ax.loglog(V, f, "o", label=f"G-M e = {e}, d_p = {dp} m")
     ax.set_xlabel("volume V [m$^3$]"), ax.set_ylabel("f = H/L [-]"), ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=9, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    fig.tight_layout()
     save(fig, 15, "Curves [f, V]: General Model and Corominas' results (shaded: 95% limits)", emp_rows)
     return figs

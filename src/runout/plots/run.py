@@ -11,6 +11,17 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+def save_figure(fig, path: FsPath, dpi: int = 110, tight: bool = True) -> FsPath:
+    """Lay out (``tight_layout`` or a tight bounding box), write as PNG and close: every figure of the package ends here."""
+    if tight:
+        fig.tight_layout()
+        fig.savefig(path, dpi=dpi)
+    else:
+        fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
 COLORS = {"general": "tab:blue", "coulomb": "tab:red", "voellmy": "tab:green"}
 ENERGY_LABELS = {
     "Ep": "$E_p$ potential",
@@ -48,10 +59,7 @@ def plot_motion(results: Sequence, path: FsPath, title: str) -> FsPath:
     _style(axes[2], "centroid travel x [m]", "speed v [m/s]", "v(x)")
     axes[0].legend()
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_thickness(res, path: FsPath, title: str) -> FsPath:
@@ -62,10 +70,7 @@ def plot_thickness(res, path: FsPath, title: str) -> FsPath:
     ax.plot(res.x, res.H, "k--", label="total height H")
     _style(ax, "centroid travel x [m]", "thickness [m]", title)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_energies(res, path: FsPath, title: str) -> FsPath:
@@ -84,10 +89,7 @@ def plot_energies(res, path: FsPath, title: str) -> FsPath:
         ax.plot([], [], " ", label=f"zero throughout, not drawn: {', '.join(absent)}")
     _style(ax, "time t [s]", "energy [GJ]", title)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_profile(results: Sequence, profile, path: FsPath, title: str) -> FsPath:
@@ -120,10 +122,7 @@ def plot_profile(results: Sequence, profile, path: FsPath, title: str) -> FsPath
     _style(axes[1], "horizontal position of the centroid [m]", "speed [m/s]")
     _style(axes[2], "time t [s]", "horizontal position of the centroid [m]")
     axes[1].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def _block_outline(profile, x, l, H):
@@ -177,7 +176,4 @@ def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
         ax.plot(Ed[-1] - off * tN[-1] / nrm[-1], Nd[-1] + off * tE[-1] / nrm[-1], "o", color=COLORS.get(r.model), ms=7)
     ax.set_xlabel("E [m]"), ax.set_ylabel("N [m]"), ax.set_title(f"{title}: path, release (orange), final blocks (dot: front)", fontsize=9)
     ax.legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
