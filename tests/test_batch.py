@@ -120,3 +120,15 @@ def test_a_member_that_stops_and_restarts_eighty_times_keeps_its_energy_budget(m
                              "phi": 1.0, "omega": 6.0833, "y_ref": 1.0, "gamma_w": 4324.357, "d_w": 0.3618, "t_max": 300.0, "Mbar": 1.0})
     b = assert_members_agree([m], model)[0]
     assert b["reversals"] >= 50 and not b["handed_off"]
+
+
+def test_energy_residual_of_a_block_starting_near_the_toes_level():
+    """Ep(0) is almost 0 here (theta = 1.5 deg, the block 0.5 m from the toe): the residual is
+    scaled by m0 g H, and the batch closes the budget to 1e-4 of it (2.4e-4 when scaled by Ep(0))."""
+    from runout import outcome
+
+    assert outcome.energy_residual(1.0, 0.0, 0.0, 2.0) == 0.5 and outcome.energy_residual(1.0, -4.0, 0.5, 2.0) == 0.25
+    m = Scenario.from_values({"theta": 1.5, "alpha": -1.0, "l": 1.0, "L": 0.5, "H": 1.0, "Omega": 1.0, "phi_b": 0.5, "e": 0.0, "beta": 0.0,
+                              "d_p": 0.001, "eta": 0.5, "v_crit": 0.0, "nu_max": 0.5, "nu_s": 0.25, "rho_b": 1000.0, "rho_s": 1000.0, "a_i": 1.0,
+                              "phi": 1.0, "omega": 1.0, "gamma_w": 0.0, "y_ref": 0.001, "d_w": -10.0, "t_max": 300.0, "Mbar": 1.0})
+    assert_members_agree([m], "general")

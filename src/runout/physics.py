@@ -168,17 +168,19 @@ def collision_M(c_coll, s_s):
 
 
 @jitable
-def floored_speed_ratio(v_over_ss, u, s_min):
-    """``v / max(s_s, s_min)`` [1/s] from ``v / s_s`` [1/s], the speed ``u`` [m/s] and a least
-    shear-zone thickness ``s_min`` [m] (> 0): ``min(v / s_s, |u| / s_min)``.
+def shear_zone_over_speed(ss_over_v, u, s_min):
+    """``max(s_s, s_min) / |v|`` [s] from ``s_s / v`` [s], the speed ``u`` [m/s] and a least
+    shear-zone thickness ``s_min`` [m]; ``s_min = 0`` gives ``s_s / v`` exactly.
 
     Not in the paper: an option (parameter ``shear_grains``, ``s_min = shear_grains d_p``)
     for the low-speed limit of eq. 38.  With eqs. 6 and 9, ``s_s`` vanishes like ``v``, so
-    ``M v^2 = C (v / s_s)^2`` stays finite as ``v -> 0`` and acts as a static friction.  A
+    ``M v^2 = C / (s_s / v)^2`` stays finite as ``v -> 0`` and acts as a static friction.  A
     granular shear band is not thinner than a few grain diameters (GDR MiDi 2004, Eur. Phys.
-    J. E 14, 341-365), and with that floor ``M v^2`` falls like ``v^2`` at rest.
+    J. E 14, 341-365); with that floor ``M v^2`` falls like ``v^2`` near rest and is 0 at
+    rest (``s_min / |u|`` is taken at ``|u| >= 1e-300`` and overflows to ``inf`` there).
+    Branch-free, so that the paper's form costs nothing in the compiled stepper.
     """
-    return np.minimum(v_over_ss, np.abs(u) / s_min)
+    return np.maximum(ss_over_v, s_min / np.maximum(np.abs(u), 1e-300))
 
 
 def mbar_eq47(c_coll, s_s_max):

@@ -81,7 +81,8 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
 
     Forces [N]: gravity ``-m0 g dzbar/dx`` (eq. 27 weighting), friction of the block (eq.
     44: block weight less the pore-pressure resultant, eq. 42), collisions ``M v^2`` with
-    ``M = C / s_s^2`` (eq. 38) evaluated as ``C (v/s_s)^2``, finite as ``v -> 0``.  Inertia
+    ``M = C / s_s^2`` (eq. 38) evaluated as ``C / (s_s/v)^2``, finite as ``v -> 0`` (with the
+    option ``shear_grains``, ``s_s`` floored at ``shear_grains d_p``: zero at rest).  Inertia
     [kg]: ``m0 + K`` (``K`` from the corrected eq. 36) plus, for a dilated shear zone
     (``rho_s_zone < rho_b``), the velocity-dependent term of the column potential (eqs.
     15-18), ``cbar (dP/ds_b)(ds_b/dv) / v``, singular at ``v = 0`` (single-run engine only).
@@ -100,11 +101,10 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
     if c[C_SS_FROZEN] >= 0.0:
         F_coll = physics.collision_M(C, c[C_SS_FROZEN]) * u * u
     else:
-        # v / s_s = (rho_sz/rho_b) / ((r/v) (H - b)), finite as v -> 0
-        v_over_ss = (rho_sz / rho_b) / (physics.splitting_r_over_v(u, eta, v_crit) * (H - b))
-        if c[C_SS_MIN] > 0.0:  # option: the shear zone of eq. 38 never thinner than shear_grains d_p
-            v_over_ss = physics.floored_speed_ratio(v_over_ss, u, c[C_SS_MIN])
-        F_coll = C * v_over_ss * v_over_ss
+        # s_s / v = (r/v) (H - b) rho_b / rho_sz, finite as v -> 0; with the option
+        # shear_grains, eq. 38 takes max(s_s, s_min) (physics.shear_zone_over_speed)
+        ss_over_v = physics.shear_zone_over_speed(physics.splitting_r_over_v(u, eta, v_crit) * (H - b) * (rho_b / rho_sz), u, c[C_SS_MIN])
+        F_coll = C / (ss_over_v * ss_over_v)
     p_w = physics.pore_pressure(c[C_GAMMA_W], H, c[C_D_W], cn)
     F_fr = physics.friction_general(rho_b, g, s_b, Omega, cn, 1.0 - r, p_w, c[C_TAN_PHI_B])
     F_drive = -m0 * g * dzdx
@@ -289,7 +289,7 @@ def evaluate(rh: Rheology, x, u, c: np.ndarray, table: np.ndarray) -> Terms:
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float) + 0.0 * x
     zbar, dzdx, cbar, dcbar, _h, kbar = block_average(x + 0.0 * u, c[C_L], table)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # over: the shear-zone floor at rest, by design
         out = rh.kernel(u, zbar, dzdx, cbar, dcbar, kbar, c)
     out = [np.asarray(o, dtype=float) for o in out]
     out[T_AT_BOUND] = out[T_AT_BOUND] > 0.5
