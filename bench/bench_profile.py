@@ -8,7 +8,7 @@ a profile of 1000 vertices drawn from a smooth curve of the same relief (30 deg 
 curving down to the flat over 1 km, a gentle counter-slope beyond), with the centripetal
 load on.  Reported: G-M (and C-M, V-M) members per second of `run_columns` on each path,
 their ratio, and the worst deviation of the profile members from the single-run engine
-(LSODA at rtol 1e-10, which restarts at every vertex) on a subsample.
+(LSODA at rtol 1e-10) on a subsample.
 """
 
 from __future__ import annotations

@@ -72,3 +72,26 @@ def test_predict_takes_set_and_says_when_the_case_is_wetter_than_the_calibration
     assert b["L_p50_m"] < a["L_p50_m"]  # a dry mass (no pore pressure) runs shorter
     bad = cli("predict", "canada", "--posterior", str(post), "--set", "d_w=dry")
     assert bad.returncode == 2 and "--set applies to a case" in bad.stderr
+
+
+@pytest.mark.parametrize("args, msg, absent", [
+    (["--fit", "foo"], "fit one of phi_b, e, d_p", "fit one of l, Omega"),  # before: it offered l, Omega, H, d_w, then refused them
+    (["--fit", "l"], "the block and its water table come from each event", None),
+    (["--fit", "xi"], "(--model voellmy does)", None),
+    (["--fit", "phi_b", "--prior", "phi_b=uniform(-5, 30)"], "allowed range of 'phi_b', (0, 89]", "4.94066e-324"),
+])
+def test_inference_refusals_offer_only_what_they_accept(args, msg, absent):
+    """Issue 18, unclear messages: what --fit suggests, and ranges with open ends printed as such."""
+    proc = cli("crossvalidate", "canada", "--model", "general", "--quiet", *args)
+    assert proc.returncode == 2 and msg in proc.stderr, proc.stderr
+    assert absent is None or absent not in proc.stderr
+
+
+def test_crossvalidate_refuses_too_few_events_before_announcing_a_run(tmp_path):
+    from runout.events import BUILTIN
+
+    lines = BUILTIN["canada"].read_text().splitlines()
+    (tmp_path / "one.csv").write_text("\n".join(lines[:2]) + "\n")
+    proc = cli("crossvalidate", str(tmp_path / "one.csv"), "--model", "coulomb", "--fit", "phi_b", "--quiet")
+    assert proc.returncode == 2 and "leave-one-out needs at least 4 events; the catalogue has 1" in proc.stderr
+    assert "back-analyses of" not in proc.stderr  # before: it announced the run, then refused it

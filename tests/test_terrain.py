@@ -79,6 +79,22 @@ def _bend(theta_deg, alpha_deg, L=800.0):
     return x, z
 
 
+def _speeds_straddling_the_kink(res, sc, theta, alpha, mu, l):
+    """The speeds where a block of length ``l`` on :func:`_bend` starts and ends straddling the
+    kink, carried from the nearest samples outside it by the closed forms of constant
+    acceleration on each plane (the block is wholly on one plane there, with Coulomb friction
+    ``mu``: a = g (sin - mu cos) down slope 1, -g (sin + mu cos) up slope 2)."""
+    s_toe = res.profile.kinks()[0]
+    g, th, al = sc.si().g, math.radians(theta), math.radians(alpha)
+    a1 = g * (math.sin(th) - mu * math.cos(th))
+    a2 = -g * (math.sin(al) + mu * math.cos(al))
+    i1 = int(np.flatnonzero(res.x > s_toe + l / 2)[0])  # the first passage (it may slide back later)
+    i0 = int(np.flatnonzero(res.x[:i1] < s_toe - l / 2)[-1])
+    v_before = math.sqrt(res.v[i0] ** 2 + 2 * a1 * (s_toe - l / 2 - res.x[i0]))
+    v_after = math.sqrt(res.v[i1] ** 2 - 2 * a2 * (res.x[i1] - (s_toe + l / 2)))
+    return v_before, v_after
+
+
 def test_sharp_bend_limit_of_the_centripetal_load():
     """A point-like block crossing a sharp concave bend of turning psi with Coulomb friction mu:
     d(ln v)/ds = -mu kbar while it straddles the kink, so v_after = v_before exp(-mu psi) as l -> 0
@@ -92,11 +108,8 @@ def test_sharp_bend_limit_of_the_centripetal_load():
         for curv in (True, False):
             sc = _on_profile(x, z, 400.0, curv, l=l, H=1.0, Omega=1.0, d_w=1.0, d_p=0.01)
             res = simulate(sc, "coulomb")
-            s_toe = res.profile.kinks()[0]
-            i0 = int(np.argmin(np.abs(res.x - (s_toe - l / 2))))
-            i1 = int(np.argmin(np.abs(res.x - (s_toe + l / 2))))
-            assert abs(res.x[i0] - (s_toe - l / 2)) < 1e-9 and abs(res.x[i1] - (s_toe + l / 2)) < 1e-9
-            ratios[curv] = res.v[i1] / res.v[i0]
+            v_before, v_after = _speeds_straddling_the_kink(res, sc, theta, alpha, mu, l)
+            ratios[curv] = v_after / v_before
         assert ratios[True] == pytest.approx(math.exp(-mu * psi), rel=tol)
         assert ratios[False] == pytest.approx(1.0, rel=tol)
 
@@ -131,19 +144,25 @@ def _arc_run(n, l=2.0, R=300.0):
     """The lumped block (length l) through the arc; v^2 where its rear leaves the arc, and the
     point-mass solution between the same two centroid positions: l/2 of straight entry, the
     arc (closed form), l/2 of straight exit (on a straight slope v^2 changes by 2 g (sin - mu cos) ds)."""
-    psi0, psi1, g = math.radians(35.0), math.radians(-10.0), 9.81
+    psi0, psi1 = math.radians(35.0), math.radians(-10.0)
     x, z = _arc(R, 35.0, -10.0, n)
     sc = _on_profile(x, z, 100.0, True, l=l, H=1.0, Omega=2.0, d_w=1.0, d_p=0.01, phi_b=20.0)
     res = simulate(sc, "coulomb")
+    g = sc.si().g
     k = res.profile.kinks()
     s_in, s_out = k[0] - l / 2, k[-1] + l / 2  # block wholly on the entry, then wholly on the exit
-    i0, i1 = int(np.argmin(np.abs(res.x - s_in))), int(np.argmin(np.abs(res.x - s_out)))
-    assert abs(res.x[i0] - s_in) < 1e-9 and abs(res.x[i1] - s_out) < 1e-9
     mu = math.tan(math.radians(20.0))
-    w = res.v[i0] ** 2 + 2 * g * (math.sin(psi0) - mu * math.cos(psi0)) * l / 2
+    a_in, a_out = (g * (math.sin(q) - mu * math.cos(q)) for q in (psi0, psi1))  # on the straights
+    # v^2 where the block is last wholly on the entry and first wholly on the exit, carried
+    # from the nearest samples outside the arc (on a straight, v^2 changes by 2 a ds)
+    i1 = int(np.flatnonzero(res.x > s_out)[0])  # the first passage
+    i0 = int(np.flatnonzero(res.x[:i1] < s_in)[-1])
+    w_in = res.v[i0] ** 2 + 2 * a_in * (s_in - res.x[i0])
+    w_num = res.v[i1] ** 2 - 2 * a_out * (res.x[i1] - s_out)
+    w = w_in + 2 * a_in * l / 2
     w = _w_exact(psi1, psi0, w, R, mu, g)
-    w += 2 * g * (math.sin(psi1) - mu * math.cos(psi1)) * l / 2
-    return res, res.v[i1] ** 2, w
+    w += 2 * a_out * l / 2
+    return res, w_num, w
 
 
 def test_point_block_on_a_concave_circular_arc_matches_the_closed_form_and_converges():
@@ -401,9 +420,8 @@ def test_sharp_bend_with_pore_pressure_scales_the_effective_friction():
     res = simulate(sc, "coulomb")
     p = sc.si()
     mu_eff = p.tan_phi_b * (1 - p.gamma_w * p.H / (p.rho_b * p.g * p.H))
-    s_toe = res.profile.kinks()[0]
-    i0, i1 = (int(np.argmin(np.abs(res.x - (s_toe + d)))) for d in (-l / 2, l / 2))
-    ratio = res.v[i1] / res.v[i0]
+    v_before, v_after = _speeds_straddling_the_kink(res, sc, theta, alpha, mu_eff, l)
+    ratio = v_after / v_before
     psi = math.radians(theta + alpha)
     assert ratio == pytest.approx(math.exp(-mu_eff * psi), rel=2e-4)
     assert abs(ratio - math.exp(-p.tan_phi_b * psi)) > 10 * abs(ratio - math.exp(-mu_eff * psi))

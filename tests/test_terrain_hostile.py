@@ -247,3 +247,101 @@ def test_the_worked_ensemble_keeps_the_energy_budget_the_docs_state(tmp_path):
     res = run_ensemble(spec, tmp_path, progress=False, plots=False)
     r = np.asarray(pq.read_table(res["table"]).to_pydict()["gm_energy_residual"])
     assert r.size == 4000 and r.max() < 2e-6
+
+
+def _noisy(n, seed=1):
+    """A 6 km profile of ``n`` vertices: a 31 deg slope onto a 2 % fall, with vertex noise of
+    5 % of the spacing (every vertex a kink, most of them of more than a degree)."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0.0, 6000.0, n)
+    z = np.where(x < 2000.0, 1200.0 - 0.6 * x, np.maximum(0.0, -0.02 * (x - 2000.0))) + rng.normal(0.0, 0.05, n) * (6000.0 / n)
+    params = get_case("paper-fig8").scenario().params.replace(l=200.0, H=25.0, Omega=2e4, d_w="dry")
+    return Scenario(ProfilePath(tuple(x), tuple(z - z.min()), 100.0, False), params)
+
+
+def test_the_engine_on_a_long_path_uses_the_same_kernel_compiled(monkeypatch):
+    """Issue 18 #3: above ENGINE_COMPILED_VERTICES vertices the engine's right-hand side is the
+    compiled kernel; it is the same physics, so a run through either agrees to 1e-9."""
+    import runout.solver as solver
+
+    sc = _noisy(400)
+    compiled = simulate(sc, "voellmy").summary
+    monkeypatch.setattr(solver, "COMPILED_VERTICES", 10**9)
+    plain = simulate(sc, "voellmy").summary
+    for key in ("travel_m", "vmax_ms", "duration_s", "front_z_m"):
+        assert compiled[key] == pytest.approx(plain[key], rel=1e-9), key
+    assert compiled["end_code"] == plain["end_code"]
+
+
+def test_a_10000_point_profile_closes_its_budget_and_matches_the_batch():
+    """Issue 18 #3: the engine on a noisy 10,000-point profile (before: restarts at 20,000 kinks,
+    minutes) closes the energy budget and agrees with the batch stepper within its accuracy.
+    (Its time is measured by bench/bench_long_profile.py, not here.)"""
+    from runout.batch import run_columns
+
+    sc = _noisy(10_000)
+    s = simulate(sc, "general").summary
+    assert s["stopped"] and s["energy_residual"] < 1e-6
+    b = run_columns({k: v for k, v in sc.params.values.items()}, "general", path=sc.profile())
+    assert b["travel_m"][0] == pytest.approx(s["travel_m"], rel=1e-5)
+    assert b["vmax_ms"][0] == pytest.approx(s["vmax_ms"], rel=1e-5)
+
+
+@pytest.mark.parametrize("side", [0.05, 0.2, 1.0])
+def test_a_traced_path_on_a_v_valley_never_climbs_its_own_side(side):
+    """Issue 18 #13: a V-valley whose axis falls 2 %, sides of ``side`` (5-100 %), starts on
+    either side.  Down-path of the start the traced path descends to the floor, then goes
+    down the axis or straight across; wherever it rises, it is on the opposite side."""
+    from runout.terrain import Grid, trace
+
+    cell, axis = 10.0, 1003.0
+    E = (np.arange(200) + 0.5) * cell
+    N = 3000.0 - (np.arange(300) + 0.5) * cell
+    EE, NN = np.meshgrid(E, N)
+    g = Grid(side * np.abs(EE - axis) + 0.02 * NN + 100.0, 0.0, 3000.0, cell, cell, None, "v-valley")
+    for E0 in (300.0, 900.0, 1045.0, 1400.0):
+        Et, Nt = trace(g, E0, 2500.0)
+        zt = g.sample(Et, Nt)
+        i0 = int(np.argmin(np.hypot(Et - E0, Nt - 2500.0)))
+        rises = np.flatnonzero(np.diff(zt[i0:]) > 1e-9) + i0 + 1
+        own = np.sign(Et[rises] - axis) == np.sign(E0 - axis)
+        assert not np.any(own & (np.abs(Et[rises] - axis) > cell)), (side, E0)
+
+
+def _frank_case(tmp_path, **path):
+    from runout.cases import DATA
+
+    data = DATA / "frank-dem"
+    lines = ['[path]', 'kind = "dem"', f'dem = "{data / "Frankslide_topography.asc"}"']
+    lines += [f"{k} = {json.dumps(v)}" for k, v in path.items()]
+    f = tmp_path / "case.toml"
+    f.write_text("\n".join(lines) + "\n")
+    return f, data
+
+
+def test_dem_cases_that_cannot_make_a_path_say_why(tmp_path):
+    """Issue 18, unclear messages: a spacing coarser than the path, a release at the grid's
+    edge and a polyline of one repeated point were all reported as "start ... outside the path"."""
+    from runout.cases import resolve
+    from runout.params import ParameterError
+
+    from runout.cases import DATA
+
+    data = DATA / "frank-dem"
+    f, _ = _frank_case(tmp_path, release=str(data / "Frankslide_pile.asc"), spacing=1e9)
+    with pytest.raises(ParameterError, match=r"spacing = 1e\+09 m is too coarse for a path .* at most"):
+        resolve(str(f))
+    # the Frank release moved to the grid's north-west corner: the trace up-path meets the edge
+    lines = (data / "Frankslide_pile.asc").read_text().splitlines()
+    a = np.array([r.split() for r in lines[6:]], float)
+    r0, c0 = np.argwhere(a > 0).min(0)
+    b = np.zeros_like(a)
+    b[: a.shape[0] - r0, : a.shape[1] - c0] = np.maximum(a[r0:, c0:], 0.0)
+    (tmp_path / "edge.asc").write_text("\n".join(lines[:6]) + "\n" + "\n".join(" ".join(f"{v:g}" for v in r) for r in b) + "\n")
+    f, _ = _frank_case(tmp_path, release=str(tmp_path / "edge.asc"))
+    with pytest.raises(ParameterError, match=r"edge.asc'?: the block it gives .* does not fit on the path .* grid's edge"):
+        resolve(str(f))
+    (tmp_path / "same.csv").write_text("E,N\n1000,1000\n1000,1000\n1000,1000\n")
+    f, _ = _frank_case(tmp_path, polyline=str(tmp_path / "same.csv"), start=0.0)
+    with pytest.raises(ParameterError, match=r"same.csv'?: all its 3 points are the same point"):
+        resolve(str(f))

@@ -144,4 +144,5 @@ def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source) -> dict:
         rh, x0, rf[:, stepper.F_X], rf[:, stepper.F_T], rf[:, stepper.F_VMAX], extra, ri[:, stepper.I_CODE], ri[:, stepper.I_REV],
         rf[:, stepper.F_RESID], rf[:, stepper.F_GEO:].T, ri[:, stepper.I_PHASE],
         np.full(n, None, dtype=object) if Mbar is None else Mbar.astype(object), Mbar_source, detached=rf[:, stepper.F_DETACHED] > 0.5,
+        x_range=(rf[:, stepper.F_XMIN], rf[:, stepper.F_XMAX]),
     )

@@ -40,6 +40,7 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
         raise ParameterError(f"'case' in {where} must be a case name string; built-in cases: {', '.join(CASES)}")
     base = get_case(base_name).scenario()
     path_table = data.pop("path", None)
+    data.pop("map", None)  # the settings of runout map, read there (runout.maps.MapSettings)
     for k in data:
         if k in PLANES_SPECS:
             raise ParameterError(f"{where}: {k!r} is a parameter of the path: give it in the [path] table (kind = \"planes\")")

@@ -317,10 +317,11 @@ def cmd_backanalyze(args):
 
 def cmd_crossvalidate(args):
     from .inference.backanalysis import check_sampler, default_walkers
-    from .inference.workflow import crossvalidate, crossvalidation_table, write_crossvalidation
+    from .inference.workflow import check_folds, crossvalidate, crossvalidation_table, write_crossvalidation
 
     prepare_out(args.out)
     cat = _catalogue(args)
+    check_folds(len(cat))
     fit, priors, base = _inference_request(args)
     ndim = len(fit) * ((2 + len(cat) - 1) if args.hierarchical else 1) + (args.sigma is None)
     args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
@@ -337,6 +338,22 @@ def cmd_crossvalidate(args):
         print(crossvalidation_table(res))
         if args.out:
             print(f"tables and plot in {args.out}")
+    return 0
+
+
+def cmd_map(args):
+    from .maps import MapRun, run_map
+
+    out = prepare_out(args.out)
+    request = MapRun(args.case, args.model, args.n, args.seed, args.paths, posterior=args.posterior, spec=args.spec, overrides=_parse_set(args.set))
+    res = run_map(request, out, progress=not args.quiet, workers=args.workers)
+    if args.json:
+        print_json({k: v for k, v in res.items() if k != "written"})
+    else:
+        print(f"{res['case']} ({res['model']}): {res['members_run']} members on {res['paths']} paths, {res['stopped']} stopped; "
+              f"{res['cells']['reached_any']} cells reached; outputs in {args.out}")
+        for note in res["notes"]:
+            print(f"note: {note}")
     return 0
 
 
@@ -472,6 +489,21 @@ def build_parser():
     pr.add_argument("--quiet", action="store_true", help="no progress bar")
     pr.add_argument("--json", action="store_true", help="print JSON (a catalogue: one object per event)")
     pr.set_defaults(func=cmd_predict)
+    mp = sub.add_parser("map", help="hazard map of a DEM case: the probability that a runout reaches each cell (docs/maps.md)")
+    mp.add_argument("case", help="a DEM case: frank-1903-dem, or a case file with kind = \"dem\" (its [map] table: the routing settings)")
+    mp.add_argument("--model", default="general", metavar="M", help="rheology (default general)")
+    src = mp.add_mutually_exclusive_group()
+    src.add_argument("--posterior", metavar="DIR", help="materials: the joint samples of a back-analysis (as predict)")
+    src.add_argument("--spec", metavar="SPEC.toml", help="materials: an ensemble spec's [params] distributions")
+    mp.add_argument("--n", type=int, default=1000, metavar="N", help="members (default 1000)")
+    mp.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed, >= 0 (the map is deterministic under it)")
+    mp.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter of the case, the same for every member (repeatable)")
+    mp.add_argument("--paths", default="routed", choices=["routed", "steepest"], help="routed (default): a stochastic path per member; steepest: the case's path")
+    mp.add_argument("--workers", type=int, metavar="N", help="processes running chunks side by side (default: the cores)")
+    mp.add_argument("--out", default="runout-map", metavar="DIR", help="output folder (default runout-map); a killed run resumes in it")
+    mp.add_argument("--quiet", action="store_true", help="no progress bar")
+    mp.add_argument("--json", action="store_true", help="print map.json")
+    mp.set_defaults(func=cmd_map)
     return ap
 
 

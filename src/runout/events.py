@@ -154,7 +154,7 @@ class Catalogue:
                 v_case = sc.params.Omega * sc.params.H
                 if abs(v_case - e.V) > 0.01 * e.V:
                     raise ParameterError(f"event {e.name!r}: the volume {e.V:.4g} m3 differs from its case file's block (Omega H = {v_case:.4g} m3)")
-                out.append(ShapedEvent(e, sc.replace(**{k: v for k, v in base.values.items() if k not in ("l", "H", "Omega", "d_w")})))
+                out.append(ShapedEvent(e, sc.replace(**{k: v for k, v in base.values.items() if k not in self.rule.SETS})))
             else:
                 sc, short = self.rule.scenario(e.name, e.H, e.V, base)
                 out.append(ShapedEvent(e, sc, short))

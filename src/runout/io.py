@@ -76,32 +76,37 @@ def read_polyline(path: FsPath) -> tuple[np.ndarray, np.ndarray]:
     """A plan polyline: a CSV with the header ``E,N`` [m], or a GeoJSON / GeoPackage line."""
     name = f"polyline {str(path)!r}"
     if path.suffix.lower() in (".geojson", ".json", ".gpkg"):
-        import pyogrio
+        import warnings
 
-        try:
-            info = pyogrio.raw.read(path)  # (meta, fids, geometry as WKB, fields)
-        except Exception as exc:  # pyogrio raises its own error types for unreadable files
-            raise ParameterError(f"{name} cannot be read: {exc}") from None
+        import pyogrio
         import shapely
 
+        try:
+            with warnings.catch_warnings():  # GDAL's notes on the file (its own messages below name the fault)
+                warnings.simplefilter("ignore")
+                info = pyogrio.raw.read(path)  # (meta, fids, geometry as WKB, fields)
+        except Exception as exc:  # pyogrio raises its own error types for unreadable files
+            raise ParameterError(f"{name} cannot be read: {exc}") from None
         geoms = shapely.from_wkb(info[2])
         lines = [g for g in geoms if g is not None and g.geom_type == "LineString"]
         if not lines:
             raise ParameterError(f"{name}: no LineString in the file")
-        xy = np.asarray(lines[0].coords)[:, :2]
-        return xy[:, 0], xy[:, 1]
-    try:
-        rows = [r for r in csv.reader(path.read_text(encoding="utf-8-sig").splitlines()) if r]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"{name} cannot be read: {exc}") from None
-    if not rows or [c.strip().upper() for c in rows[0]] != ["E", "N"]:
-        raise ParameterError(f"{name}: the first line must be the header 'E,N'")
-    try:
-        a = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
-    except ValueError:
-        raise ParameterError(f"{name}: every line after the header must be two numbers E,N") from None
+        a = np.asarray(lines[0].coords, dtype=float)[:, :2]
+    else:
+        try:
+            rows = [r for r in csv.reader(path.read_text(encoding="utf-8-sig").splitlines()) if r]
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"{name} cannot be read: {exc}") from None
+        if not rows or [c.strip().upper() for c in rows[0]] != ["E", "N"]:
+            raise ParameterError(f"{name}: the first line must be the header 'E,N'")
+        try:
+            a = np.array([[float(c) for c in r] for r in rows[1:]], dtype=float)
+        except ValueError:
+            raise ParameterError(f"{name}: every line after the header must be two numbers E,N") from None
     if a.ndim != 2 or a.shape[0] < 2 or a.shape[1] != 2 or not np.all(np.isfinite(a)):
         raise ParameterError(f"{name}: a polyline needs at least two finite points E,N")
+    if not np.any(np.hypot(np.diff(a[:, 0]), np.diff(a[:, 1])) > 0):
+        raise ParameterError(f"{name}: all its {a.shape[0]} points are the same point ({a[0, 0]:g}, {a[0, 1]:g}); a path needs two distinct points")
     return a[:, 0], a[:, 1]
 
 

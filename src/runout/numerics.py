@@ -11,6 +11,12 @@ from __future__ import annotations
 
 # -- the single-run engine (runout.solver) -------------------------------------------------
 ENGINE_RTOL = 1e-10  # relative tolerance of SciPy's LSODA; absolute tolerances scale with it
+# A path of more vertices than this is integrated with the compiled kernel (runout.stepper,
+# which loads Numba): on a noisy 10,000-point profile the NumPy kernel is called ~2e5 times
+# at ~140 us each (measured, bench/bench_long_profile.py: G-M 4.8 s at 500 vertices, 8.3 s
+# at 1000; compiled, 2.2 s at 2000).  At or below it (frank-1903-dem has 109), a run stays
+# free of Numba's import (about 0.5 s) and of its first compilation.
+ENGINE_COMPILED_VERTICES = 200
 ENGINE_METHOD = "LSODA"  # switches between Adams (non-stiff) and BDF (stiff); docs/numerics.md
 ENGINE_MAX_SEGMENTS = 20000  # integration restarts (stops, boundaries) after which a run ends (endless oscillation)
 # Force evaluations (a restart counted as WORK_PER_SEGMENT) after which a run ends

@@ -178,6 +178,8 @@ class Output:
 OUTPUTS: tuple[Output, ...] = (
     Output("model", "", "model", member=False),
     Output("travel_m", "m", "centroid travel", "{:.1f}", observable=True),
+    Output("furthest_m", "m", "furthest centroid travel", "{:.1f}", member=False),  # down-path, over the whole motion
+    Output("rearmost_m", "m", "least centroid travel", "{:.1f}", member=False),  # < 0: it slid back past its start
     Output("front_beyond_toe_m", "m", "front beyond toe", "{:.1f}", observable=True),
     Output("horizontal_m", "m", "centroid horizontal", "{:.1f}", observable=True),
     Output("drop_m", "m", "centroid drop", "{:.1f}"),
@@ -204,7 +206,7 @@ OUTPUTS: tuple[Output, ...] = (
 
 
 def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None,
-                    detached=False) -> dict:
+                    detached=False, x_range=None) -> dict:
     """The summary of many runs as columns (one entry per member; the engine passes one):
     the outputs of :data:`OUTPUTS` computed by both solvers, then the rheology's maxima.
 
@@ -212,7 +214,8 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
     (:func:`runout.geometry.phase_at`); ``extra_max``: the rheology's tracked maxima
     (:attr:`runout.rheology.Rheology.maxima`) as columns, by key; ``code``: end codes
     (:data:`MESSAGES`); ``detached``: whether the centripetal load lifted the mass off the
-    ground at some time.
+    ground at some time; ``x_range``: the least and the greatest centroid position over the
+    motion [m] (path coordinate; default: the start and end).
     """
     n = np.size(x_end)
 
@@ -229,6 +232,8 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
     values = {
         "model": np.full(n, rh.label, dtype=object),
         "travel_m": col(x_end) - col(x0),
+        "furthest_m": (np.maximum(col(x_end), col(x0)) if x_range is None else col(x_range[1])) - col(x0),
+        "rearmost_m": (np.minimum(col(x_end), col(x0)) if x_range is None else col(x_range[0])) - col(x0),
         "front_beyond_toe_m": geo[0],
         "horizontal_m": geo[1],
         "drop_m": geo[2],

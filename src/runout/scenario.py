@@ -59,7 +59,7 @@ class Scenario:
         return self.params.derived()
 
     def __getattr__(self, name: str):
-        if name in ("path", "params"):
+        if name in ("path", "params", "values") or name.startswith("_"):  # not set yet (unpickling): no lookup through them
             raise AttributeError(name)
         values = self.values
         if name in values:

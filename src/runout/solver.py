@@ -5,10 +5,13 @@ two dissipated energies [J], integrated alongside so that the energy budget
 ``Ep + Ek + Egt + Ecoll + Efr = E(0)`` is an independent check of the integration.
 SciPy's ``solve_ivp`` (LSODA, ``rtol = 1e-10`` by default; it switches to BDF where the
 collisional drag makes the equation stiff) integrates between events:
-the phase boundaries (where the forces have kinks, so the integrator restarts there),
-and the speed falling to zero (then static friction is checked: rest, or slide-back in
+the path's ends, the start of the endless last segment (the never-stop rule), and the
+speed falling to zero (then static friction is checked: rest, or slide-back in
 the direction of the net force).  Maxima (``v_max``, ``s_s,max``) are located on the
-dense output and refined with a bounded scalar search.
+dense output and refined with a bounded scalar search.  The phase boundaries (where the
+front or rear meets a kink) are not events: the forces are continuous there and the error
+control steps through them.  On a path of more than ``ENGINE_COMPILED_VERTICES`` vertices the
+right-hand side is the compiled kernel of :mod:`runout.stepper` (the same source).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from .geometry import Profile, phase_at
 
 from .numerics import ENGINE_MAX_SEGMENTS as MAX_SEGMENTS
 from .numerics import ENGINE_METHOD as METHOD
+from .numerics import ENGINE_COMPILED_VERTICES as COMPILED_VERTICES
 from .numerics import ENGINE_RTOL, SAMPLE_DT, WORK_BUDGET, WORK_PER_BOUNDARY, WORK_PER_SEGMENT
 
 
@@ -142,14 +146,20 @@ def _integrate(rh, scenario, extra, rtol, si):
     T = profile.table
     c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature, dilation=rh.can("shear_zone"))[0]
     dilated = bool(c[rheo.C_dilated])
-    boundaries = list(profile.boundaries(p.l))
+    every = profile.boundaries(p.l)  # where the front or rear meets a kink
+    # The integrator does not restart at kinks: the forces are continuous there (only their
+    # slope jumps) and LSODA's error control steps through them.  Measured on a noisy
+    # 10,000-point profile: restarting at every kink of LAND_TURN or more took 4-14 times
+    # as long and closed the energy budget 3-9 times less well.  It restarts where the block
+    # starts the endless last segment (the never-stop rule) and at the path's ends.
+    boundaries = [float(every[-1])] if every.size else []
     x0 = profile.start
     zbar0 = float(profile.block(x0, p.l)[0])
     L_scale = max(abs(profile.toe - x0), p.l)
     E_scale = max(p.m0 * p.g * max(zbar0, p.H), 1.0)
     atol = np.array([1e-3 * rtol * L_scale, 1e-3 * rtol * 10.0, rtol * 1e-2 * E_scale, rtol * 1e-2 * E_scale])
     v_floor = float(c[rheo.C_v_floor])
-    last_b = boundaries[-1] if boundaries else -math.inf
+    last_b = float(every[-1]) if every.size else -math.inf
     x_lo, x_hi = profile.centroid_range(p.l)  # the path's ends (a bounded profile): the run ends there (OFF_PATH)
     check_never = profile.final_descends() and not profile.bounded  # an endless last segment only
     bnd_arr = np.asarray(boundaries, dtype=float)
@@ -157,7 +167,21 @@ def _integrate(rh, scenario, extra, rtol, si):
     def terms(x, u):
         return rheo.evaluate(rh, x, u, c, T)
 
-    budget = WORK_BUDGET + WORK_PER_BOUNDARY * len(boundaries)
+    if T.shape[1] > COMPILED_VERTICES:
+        # a long path: the same kernel and path averages, compiled (runout.stepper), since
+        # LSODA's steps through thousands of small kinks are otherwise Python-bound
+        from . import stepper
+
+        compiled = stepper.motion_function(rh, c, T)
+
+        def motion(x, u, s):
+            return compiled(x, s * u, s)[:3]
+    else:
+        def motion(x, u, s):
+            Tq = terms(x, u)
+            return float((Tq.F_drive - s * (Tq.F_fr + Tq.F_coll)) / Tq.inertia), float(Tq.F_coll) * u, float(Tq.F_fr) * u
+
+    budget = WORK_BUDGET + WORK_PER_BOUNDARY * len(every)
     work = {"n": 0, "t": 0.0, "y": None}
 
     def forces_at_rest(x):
@@ -192,17 +216,15 @@ def _integrate(rh, scenario, extra, rtol, si):
             if work["n"] > budget:
                 work["t"], work["y"] = _t, yy
                 raise _WorkBudget
-            if not (np.isfinite(yy[0]) and np.isfinite(yy[1])):
+            x_, v_ = float(yy[0]), float(yy[1])
+            if not (math.isfinite(x_) and math.isfinite(v_)):
                 work["t"], work["y"] = _t, yy
                 raise _NonFinite
-            Tq = terms(yy[0], abs(yy[1]))
-            a = (Tq.F_drive - s * (Tq.F_fr + Tq.F_coll)) / Tq.inertia
-            u = abs(yy[1])
-            out = np.array([yy[1], float(a), float(Tq.F_coll) * u, float(Tq.F_fr) * u])
-            if not np.all(np.isfinite(out)):
+            a, p_coll, p_fr = motion(x_, abs(v_), s)
+            if not (math.isfinite(a) and math.isfinite(p_coll) and math.isfinite(p_fr)):
                 work["t"], work["y"] = _t, yy
                 raise _NonFinite
-            return out
+            return np.array([v_, a, p_coll, p_fr])
 
         # the stop lies a hair below the restart speed s v_floor, so that a segment starting
         # at the floor never begins on its own stop event
@@ -301,7 +323,8 @@ def _integrate(rh, scenario, extra, rtol, si):
     geo[5] += profile.z_datum  # the front's elevation, in the profile's own datum
     phase = phase_at(float(y[0]), p.l, T)
     cols = outcome.summary_columns(rh, x0, float(y[0]), t, vmax, maxima, code, n_reversals, residual, geo, phase, Mbar,
-                                   extra.get("Mbar_source"), details=[detail], detached=bool(np.any(series["detached"])))
+                                   extra.get("Mbar_source"), details=[detail], detached=bool(np.any(series["detached"])),
+                                   x_range=(min(float(np.min(series["x"])), x0), max(float(np.max(series["x"])), x0)))
     summary = outcome.row(cols)
     summary["shear_zone_bound_reached"] = bool(np.any(series["at_bound"]))
     summary["energies_at_end_J"] = {k: float(series[k][-1]) for k in ("Ep", "Ek", "Egt", "Ecoll", "Efr")}

@@ -39,7 +39,7 @@ from . import rheology as rheo  # noqa: E402
 from ._dopri import A as _TAB_A  # noqa: E402
 from ._dopri import B as _TAB_B
 from ._dopri import E as _TAB_E
-from .geometry import ROW_DZ, block_average, phase_at  # noqa: E402
+from .geometry import ROW_DZ, ROW_S, block_average, phase_at  # noqa: E402
 from .outcome import end_geometry, energy_residual, grid_speed, keeps_moving, rest_rule  # noqa: E402
 
 # The GNU OpenMP layer aborts a process that forks after using it (multiprocessing's
@@ -53,8 +53,8 @@ warnings.filterwarnings("ignore", category=numba.core.errors.NumbaIRAssumptionWa
 from .numerics import LAND_TURN, RESTART_TIGHTEN, STIFF_HRHO  # noqa: E402  (runout.numerics: each with its reason)
 
 # outputs per member
-F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID, F_DETACHED = range(9)
-F_GEO = 9  # then the rows of outcome.end_geometry
+F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID, F_DETACHED, F_XMIN, F_XMAX = range(11)
+F_GEO = 11  # then the rows of outcome.end_geometry
 N_F = F_GEO + outcome.N_GEOMETRY
 I_CODE, I_REV, I_HANDOFF, I_STEPS, I_REJECTED, I_PHASE = range(6)
 N_I = 6
@@ -201,6 +201,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
     t, s = 0.0, 1.0
     handoff, code, reversals, rejected = 0, outcome.RUNNING, 0, 0
     vmax, trmax, max_dev = abs(v0), 0.0, 0.0
+    xmin, xmax = x0, x0  # the centroid's range over the motion (x is monotone within a step: it lands on stops)
     if v0 == 0.0:
         s, held = rest_rule(tm0[rheo.T_F_DRIVE], tm0[rheo.T_F_FR], tm0[rheo.T_F_COLL])
         if held == 1:
@@ -311,6 +312,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
             for q in range(33):
                 vm = max(vm, abs(_herm(y[1], K[0, 1], y_new[1], K[6, 1], hh, q / 32.0)))
         vmax = max(vmax, vm)
+        xmin, xmax = min(xmin, y_new[0]), max(xmax, y_new[0])
         if track >= 0:
             # the tracked term at the step's end; where it starts to fall after rising, a local
             # maximum lies in this step or the previous one: both are sampled on their Hermite
@@ -386,6 +388,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
     res_f[i, F_T], res_f[i, F_X], res_f[i, F_V], res_f[i, F_ECOLL], res_f[i, F_EFR] = t, y[0], y[1], y[2], y[3]
     res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0, E0 - Ep0, m0 * g * H)
     res_f[i, F_DETACHED] = detached
+    res_f[i, F_XMIN], res_f[i, F_XMAX] = min(xmin, y[0]), max(xmax, y[0])
     geo = end_geometry(x0, y[0], l, H, toe, T)
     for k in range(outcome.N_GEOMETRY):
         res_f[i, F_GEO + k] = geo[k]
@@ -461,6 +464,25 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
                  np.ascontiguousarray(last[inverse]), np.ascontiguousarray(XLO[inverse]), np.ascontiguousarray(XHI[inverse]), X0, TOE,
                  float(rtol), int(step_budget), res_f, res_i)
     return res_f, res_i
+
+
+def motion_function(rh, c, T):
+    """``f(x, v, s) -> (dv/dt, F_coll u, F_fr u, ...)``: :func:`_deriv` of ``rh`` for one
+    member's constants ``c`` and path table ``T``, callable from Python at about 1 us a call
+    (the single-run engine's right-hand side on long paths).
+
+    The compiled overload is taken directly: a Python call that goes through the literal
+    dispatch of ``kid`` costs about 25 ms."""
+    kid = rh.dispatch_id
+    c, T = np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(T, dtype=float)
+    _deriv(kid, -1, float(T[ROW_S, 0]), 0.0, 1.0, c, T)  # compiles, or loads from the cache
+    entry = next(cres.entry_point for sig, cres in _deriv.overloads.items()
+                 if getattr(sig[0], "literal_value", None) == kid and sig[5] == numba.typeof(c) and sig[6] == numba.typeof(T))
+
+    def f(x, v, s):
+        return entry(kid, -1, x, v, s, c, T)
+
+    return f
 
 
 def terms(rh, x, u, c, T):

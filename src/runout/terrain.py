@@ -167,6 +167,16 @@ def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_le
             except OutsideGrid:
                 break
             d = _unit(sign * float(gE), sign * float(gN))
+            if d == (0.0, 0.0) and not pts and sign < 0:  # a start on a summit or a flat: towards the lowest of 8 points a cell away
+                ring = [(math.cos(a), math.sin(a)) for a in np.arange(8) * (math.pi / 4)]
+                zr = []
+                for u in ring:
+                    try:
+                        zr.append(float(dem.sample(E + step * u[0], N + step * u[1], "the traced path")))
+                    except OutsideGrid:
+                        zr.append(math.inf)
+                k = int(np.argmin(zr))
+                d = ring[k] if zr[k] < float(dem.sample(E, N)) else d
             d = _unit(0.5 * d[0] + 0.5 * d_old[0], 0.5 * d[1] + 0.5 * d_old[1]) if d_old != (0.0, 0.0) else d
             if d == (0.0, 0.0):
                 break
@@ -251,6 +261,10 @@ def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5) -> 
     spacing = 2.0 * dem.cell if spacing is None else float(spacing)
     if not spacing >= dem.cell:
         raise ParameterError(f"{dem.source}: spacing = {spacing:g} m is finer than the cell size {dem.cell:g} m")
+    length = float(np.sum(np.hypot(np.diff(np.asarray(E, float)), np.diff(np.asarray(N, float)))))
+    if not spacing <= length / 10.0:
+        raise ParameterError(f"{dem.source}: spacing = {spacing:g} m is too coarse for a path {length:.6g} m long in plan "
+                             f"(at least 10 spacings: at most {length / 10.0:.6g} m)")
     Er, Nr = resample(E, N, spacing, smooth)
     z = dem.sample(Er, Nr)
     h = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(Er), np.diff(Nr)))])

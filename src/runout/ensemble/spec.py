@@ -141,9 +141,10 @@ def base_scenario(case: str):
     return resolve(case) if case.endswith(".toml") else get_case(case).scenario()
 
 
-def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
+def parse_spec(data: dict[str, Any], where: FsPath | None = None, fixed_ok: bool = False) -> Spec:
     """Validate a spec mapping (from TOML); unknown keys and bad values are errors.  A case
-    file named by ``case`` is relative to the spec file ``where``."""
+    file named by ``case`` is relative to the spec file ``where``.  ``fixed_ok``: a spec that
+    samples nothing is allowed (a hazard map's members differ by their paths)."""
     allowed = {"case", "model", "models", "n", "sampling", "seed", "chunk", "params", "sensitivity", "rtol", "posterior"}
     for key in data:
         if key not in allowed:
@@ -252,7 +253,7 @@ def parse_spec(data: dict[str, Any], where: FsPath | None = None) -> Spec:
         raw["posterior"] = posterior_raw
         raw["params"].pop(POSTERIOR_DRAW)
     spec = Spec(case, models, ints["n"], sampling, ints["seed"], ints["chunk"], dists, sens, raw, float(rtol), posterior)
-    if sens is None and len(spec.sampled) == 0:
+    if sens is None and len(spec.sampled) == 0 and not fixed_ok:
         raise ParameterError("the ensemble samples no parameter: give [params.NAME] with a distribution")
     if sens is not None and len(spec.sampled) < 2:
         raise ParameterError(f"[sensitivity] needs at least two sampled parameters; the spec samples {len(spec.sampled)}")

@@ -28,10 +28,10 @@ import numpy as np
 
 from .. import outcome, rheology
 from ..batch import run_columns
-from ..events import Catalogue, ShapedEvent
+from ..events import Catalogue, EventRule, ShapedEvent
 from ..params import SPECS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
-from .priors import Prior, allowed_range, priors_for
+from .priors import Prior, allowed_range, default_prior, priors_for
 
 OBSERVABLES = ("L", "reach")
 DEFAULT_WALKERS = 16
@@ -185,13 +185,19 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     fit = tuple(fit)
     if not fit:
         raise ParameterError("--fit needs at least one parameter")
+    # what can be fitted: the parameters the model reads, less the block and its water table
+    # (each event's own); those with a default prior first, the rest with --prior NAME=...
+    fittable = [n for n in SPECS if rh.reads(n) and n not in EventRule.SETS]
+    with_prior = [n for n in fittable if default_prior(n) is not None]
+    offer = f"fit one of {', '.join(with_prior)} (or, with --prior NAME=KIND(a,b), {', '.join(n for n in fittable if n not in with_prior)})"
     for name in fit:
+        if name in EventRule.SETS:
+            raise ParameterError(f"--fit {name!r}: the block and its water table come from each event (the event rule or its case file); {offer}")
         if name not in SPECS:
-            raise ParameterError(f"--fit {name!r}: not a material parameter; fit one of {', '.join(n for n in SPECS if rh.reads(n))}")
+            raise ParameterError(f"--fit {name!r}: not a material parameter; {offer}")
         if not rh.reads(name):
-            raise ParameterError(f"--fit {name!r}: the {rh.label} does not read it; it reads {', '.join(n for n in SPECS if rh.reads(n))}")
-        if name in ("l", "H", "Omega", "d_w"):
-            raise ParameterError(f"--fit {name!r}: the block and its water table come from each event (the event rule or its case file)")
+            users = [m for m in rheology.REGISTRY if rheology.get(m).reads(name)]
+            raise ParameterError(f"--fit {name!r}: the {rh.label} does not read it" + (f" (--model {' or '.join(users)} does)" if users else "") + f"; {offer}")
     if len(set(fit)) != len(fit):
         raise ParameterError("--fit names a parameter twice")
     if observable not in OBSERVABLES:

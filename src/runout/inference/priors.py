@@ -89,6 +89,14 @@ def allowed_range(name: str) -> tuple[float, float]:
     return lo, hi
 
 
+def range_text(name: str) -> str:
+    """The allowed range of ``name`` as printed, open ends as parentheses (``(0, 89]``), not
+    the floating-point neighbours :func:`allowed_range` uses."""
+    if name == "sigma":
+        return f"({SIGMA_RANGE[0]:g}, {SIGMA_RANGE[1]:g}]"
+    return SPECS[name].range_text()
+
+
 _FORM = re.compile(r"^\s*([a-z]+)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$")
 
 
@@ -112,14 +120,14 @@ def parse_prior(name: str, text: str) -> Prior:
         if kind == "loguniform" and a <= 0:
             raise ParameterError(f"--prior {name}={text!r}: loguniform needs low > 0")
         if a < lo or b > hi:
-            raise ParameterError(f"--prior {name}={text!r}: [{a:g}, {b:g}] leaves the allowed range of {name!r}, [{lo:g}, {hi:g}]")
+            raise ParameterError(f"--prior {name}={text!r}: [{a:g}, {b:g}] leaves the allowed range of {name!r}, {range_text(name)}")
         lo, hi = max(lo, a), min(hi, b)
     elif b <= 0 or (kind == "lognormal" and a <= 0):
         raise ParameterError(f"--prior {name}={text!r}: {kind} needs a positive {KINDS[kind][1]}" + (" and median" if kind == "lognormal" else ""))
     prior = Prior(name, kind, (a, b), lo, hi)
     d = prior._dist()
     if not d.cdf(hi) - d.cdf(lo) > 1e-12:
-        raise ParameterError(f"--prior {name}={text!r} puts no probability inside the allowed range of {name!r}, [{lo:g}, {hi:g}]")
+        raise ParameterError(f"--prior {name}={text!r} puts no probability inside the allowed range of {name!r}, {range_text(name)}")
     return prior
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from scipy import stats
 
 from .. import empirical
-from ..events import Catalogue
+from ..events import Catalogue, EventRule
 from ..io import json_text
 from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
@@ -139,13 +139,18 @@ def empirical_predictions(train: Catalogue, test: Catalogue) -> dict[str, dict]:
     return out
 
 
+def check_folds(n_events: int):
+    """A leave-one-out needs at least 4 events (3 to fit each fold on)."""
+    if n_events < 4:
+        raise ParameterError(f"leave-one-out needs at least 4 events; the catalogue has {n_events}")
+
+
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False) -> dict:
     """Leave-one-out: for each event, back-analyse on the others and predict it; the same
     metrics on the same folds for the empirical relations."""
     ne = len(catalogue)
-    if ne < 4:
-        raise ParameterError(f"leave-one-out needs at least 4 events; the catalogue has {ne}")
+    check_folds(ne)
     if any(e.L is None or e.H is None for e in catalogue.events):
         raise ParameterError("cross-validation needs the observed runout L and the fall height H of every event")
     bar = Progress(ne, unit="folds", enabled=progress)
@@ -312,7 +317,7 @@ def _warn_materials(post: Posterior, scenario) -> None:
     base = post.settings["base"]
     from ..params import SPECS
 
-    skip = set(post.fit) | {"l", "H", "Omega", "d_w"} | {SPECS[f].alternative for f in post.fit if f in SPECS and SPECS[f].alternative}
+    skip = set(post.fit) | set(EventRule.SETS) | {SPECS[f].alternative for f in post.fit if f in SPECS and SPECS[f].alternative}
     rh = MODELS[post.settings["model"]]
     diff = [k for k, v in scenario.params.values.items() if k not in skip and rh.reads(k) and base.get(k) != v]
     if diff:

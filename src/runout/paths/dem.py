@@ -98,6 +98,12 @@ class DemPath(ProfilePath):
             rb = terrain.release_block(release, dem, tr, lambda h: np.interp(h, prof.h, prof.s))
             block = {"H": rb.H, "Omega": rb.Omega, "l": rb.l}
             start = rb.start
+            if not (prof.s[0] <= start - 0.5 * rb.l and start + 0.5 * rb.l <= prof.s[-1]):
+                end = "first" if start - 0.5 * rb.l < prof.s[0] else "last"
+                raise ParameterError(f"{release.source}: the block it gives (l = {rb.l:.6g} m, centroid {start:.6g} m along the path) "
+                                     f"does not fit on the path traced over {dem.source} ({prof.s[-1]:.6g} m long): it passes the path's "
+                                     f"{end} point, where the trace {'met the grid edge or the release top' if end == 'first' else 'ended'}; "
+                                     "is the release at the grid's edge?")
         else:
             start = None
         if start is None:  # no release: the start is given

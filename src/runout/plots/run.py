@@ -141,13 +141,9 @@ def _block_outline(profile, x, l, H):
     return hh, zz
 
 
-def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
-    """Hillshade of the DEM with the path, the release and the final deposit (the block's extent along the path)."""
-    import numpy as np
-
-    from ..terrain import read_grid
-
-    dem = read_grid(scenario.path.dem, "DEM")
+def draw_terrain(ax, dem) -> tuple:
+    """Hillshade (sun from the north-west at 45 deg) and 15 contours of the DEM ``dem``
+    (a :class:`runout.terrain.Grid`) on ``ax``; returns the image extent ``(W, E, S, N)``."""
     Z = dem.values
     gy, gx = np.gradient(np.nan_to_num(Z, nan=np.nanmean(Z)), dem.dy, dem.dx)
     az, alt = np.radians(315.0), np.radians(45.0)
@@ -155,10 +151,21 @@ def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
     aspect = np.arctan2(-gx, gy)
     shade = np.sin(alt) * np.cos(slope) + np.cos(alt) * np.sin(slope) * np.cos(az - aspect)
     extent = (dem.x0, dem.x0 + dem.dx * Z.shape[1], dem.y0 - dem.dy * Z.shape[0], dem.y0)
-    fig, ax = plt.subplots(figsize=(8, 8))
     ax.imshow(shade, cmap="gray", extent=extent, origin="upper")
     ax.contour(np.linspace(extent[0], extent[1], Z.shape[1]), np.linspace(extent[3], extent[2], Z.shape[0]), Z, levels=15, colors="0.5",
                linewidths=0.4)
+    return extent
+
+
+def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
+    """Hillshade of the DEM with the path, the release and the final deposit (the block's extent along the path)."""
+    import numpy as np
+
+    from ..terrain import read_grid
+
+    dem = read_grid(scenario.path.dem, "DEM")
+    fig, ax = plt.subplots(figsize=(8, 8))
+    extent = draw_terrain(ax, dem)
     if scenario.path.release:
         rel = read_grid(scenario.path.release, "release raster").values
         ax.imshow(np.ma.masked_less_equal(np.nan_to_num(rel), 0.0), cmap="Oranges", alpha=0.6, extent=extent, origin="upper")

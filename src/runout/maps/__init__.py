@@ -1,0 +1,370 @@
+"""Hazard maps: the probability that a runout reaches each cell of a DEM (``runout map``).
+
+Each member of a map is one block on one path (docs/maps.md):
+
+1. its start is drawn in the release area, weighted by thickness (a uniform point in the
+   drawn cell), or is the case's start when the case has no release raster;
+2. its plan path is routed from there (:func:`runout.maps.route.route`: Holmgren's
+   multiple-flow-direction weights with a persistence term, seeded), or is the case's
+   own steepest-descent path (``--paths steepest``);
+3. behind the start, the path goes on straight up-slope for half the block and two cells,
+   so the block's rear lies on terrain; the path is then smoothed and resampled as a DEM
+   case's is (:func:`runout.terrain.transect`);
+4. the block (the case's ``l``, ``H``, ``Omega``) moves along it through
+   :func:`runout.batch.run_columns` with the member's materials: every rheology, pore
+   pressure and the centripetal load as in ``runout run``;
+5. its footprint is its plan rectangle (``l`` along the path, ``Omega / l`` across) swept
+   from the rearmost to the furthest position it reached; its deposit is the rectangle
+   at rest (:func:`runout.maps.route.stamp`).
+
+The rasters count members per cell, chunk by chunk: a chunk's counts are written to the
+output folder as they are done, so a killed run resumes, and memory holds one chunk.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from ..params import ParameterError
+
+MAP_FORMAT = 1  # the chunk files' layout; part of the map's name
+
+
+@dataclass(frozen=True)
+class MapSettings:
+    """The ``[map]`` table of a case file (defaults here, each documented in docs/maps.md)."""
+
+    exponent: float = 4.0  # Holmgren's exponent x of tan(beta)^x (1: divergent; large: steepest descent)
+    persistence: float = 1.0  # weight of the direction of travel, p in max(0, 1 + p cos(gamma))
+    chunk: int = 1000  # members per chunk (held in memory at once; one file each)
+    sample_paths: int = 200  # member paths written to paths.gpkg
+    levels: tuple = (0.1, 0.5, 0.9)  # the p_reach levels of zones.gpkg
+    max_points: int = 20000  # longest routed walk [points]
+
+    BOUNDS = {"exponent": (0.0, 50.0), "persistence": (0.0, 10.0), "chunk": (1, 20000), "sample_paths": (0, 10000), "max_points": (10, 10**6)}
+
+    @classmethod
+    def from_table(cls, table: dict | None, where: str) -> "MapSettings":
+        table = dict(table or {})
+        known = {f for f in cls.__dataclass_fields__}
+        for k in table:
+            if k not in known:
+                raise ParameterError(f"{where} [map]: unknown key {k!r}; a [map] table takes {', '.join(sorted(known))}")
+        out = {}
+        for k, v in table.items():
+            if k == "levels":
+                if not (isinstance(v, list) and v and all(isinstance(q, (int, float)) and not isinstance(q, bool) and 0 < q <= 1 for q in v)):
+                    raise ParameterError(f"{where} [map]: levels must be a list of probabilities in (0, 1]; got {v!r}")
+                out[k] = tuple(sorted(float(q) for q in v))
+                continue
+            lo, hi = cls.BOUNDS[k]
+            integer = isinstance(getattr(cls, k), int)
+            ok = not isinstance(v, bool) and isinstance(v, int if integer else (int, float)) and lo <= v <= hi
+            if not ok:
+                raise ParameterError(f"{where} [map]: {k} must be {'an integer' if integer else 'a number'} in [{lo:g}, {hi:g}]; got {v!r}")
+            out[k] = int(v) if integer else float(v)
+        return cls(**out)
+
+
+def _case_table(case: str) -> dict | None:
+    """The ``[map]`` table of a case file (None for a built-in case)."""
+    if not str(case).endswith(".toml"):
+        return None
+    from ..io import read_toml
+
+    return read_toml(FsPath(case), "case file").get("map")
+
+
+@dataclass
+class _Member:
+    profile: object
+    E: np.ndarray
+    N: np.ndarray
+    route_end: int
+    start_EN: tuple
+
+
+class MapRun:
+    """A map request, checked before anything runs (every refusal names the fault)."""
+
+    def __init__(self, case: str, model: str = "general", n: int = 1000, seed: int = 0, paths: str = "routed", posterior=None, spec=None,
+                 overrides: dict | None = None):
+        from .. import rheology, terrain
+        from ..cases import resolve
+        from ..ensemble import parse_spec
+        from ..io import read_toml
+
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10**7:
+            raise ParameterError(f"--n must be an integer in [1, 1e7]; got {n!r}")
+        if paths not in ("routed", "steepest"):
+            raise ParameterError(f"--paths must be routed or steepest; got {paths!r}")
+        if posterior is not None and spec is not None:
+            raise ParameterError("give --posterior or --spec, not both")
+        rheology.get(model)
+        self.case, self.model, self.n, self.seed, self.paths = str(case), model, n, seed, paths
+        self.scenario = resolve(self.case, overrides or None)
+        path = self.scenario.path
+        if not getattr(path, "dem", ""):
+            raise ParameterError(f"runout map needs a DEM case (a case file with kind = \"dem\", or frank-1903-dem); {self.case!r} is a {path.kind!r} path")
+        self.settings = MapSettings.from_table(_case_table(self.case), repr(self.case))
+        self.dem = terrain.read_grid(path.dem, "DEM")
+        self.release = terrain.read_grid(path.release, "release raster") if path.release else None
+        table = dict(path.built_from)
+        self.spacing = float(table.get("spacing", 2.0 * self.dem.cell))
+        self.smooth = int(table.get("smooth", 5))
+        self.runup = (float(table.get("runup_length", 5000.0)), float(table.get("runup_height", 300.0)))
+        if self.release is not None:
+            t = np.nan_to_num(self.release.values, nan=0.0)
+            if not (t > 0).any():
+                raise ParameterError(f"{self.release.source}: no cell with a positive thickness (an empty release)")
+            self.release_cells = np.flatnonzero(t.reshape(-1) > 0)
+            w = t.reshape(-1)[self.release_cells]
+            self.release_cdf = np.cumsum(w) / w.sum()
+        # the materials: an ensemble spec (fixed --set values, a posterior, or a spec file's distributions)
+        data = {"case": self.case, "models": [model], "n": n, "seed": seed, "chunk": min(n, self.settings.chunk)}
+        fixed = {}
+        if overrides:
+            given = self.scenario.values
+            fixed = {k: {"dist": "fixed", "value": given[k]} for k in overrides}
+        if spec is not None:
+            raw = read_toml(FsPath(spec), "ensemble spec")
+            for key in ("case", "model", "models", "n", "seed", "chunk"):
+                if key in raw:
+                    raise ParameterError(f"--spec {str(spec)!r}: {key!r} comes from the map command (the case, --model, --n, --seed), not the spec")
+            extra = set(raw) - {"params", "sampling", "rtol", "posterior"}
+            if extra:
+                raise ParameterError(f"--spec {str(spec)!r}: a map takes only [params], sampling, rtol and posterior from a spec; not {', '.join(sorted(extra))}")
+            data.update(raw)
+            if "posterior" in raw:
+                data["posterior"] = str((FsPath(spec).parent / raw["posterior"]).resolve())
+        if posterior is not None:
+            data["posterior"] = str(posterior)
+        data["params"] = {**(data.get("params") or {}), **fixed}
+        self.spec = parse_spec(data, FsPath(spec) if spec is not None else None, fixed_ok=True)
+        if self.spec.posterior is not None and self.spec.posterior.settings["model"] != model:
+            raise ParameterError(f"the posterior was fitted with --model {self.spec.posterior.settings['model']}; "
+                                 f"this map runs --model {model}: give --model {self.spec.posterior.settings['model']}")
+        self.spec_raw = data
+
+    @property
+    def name(self) -> str:
+        """Hash of everything that decides the result: the map's folder of chunks."""
+        path = self.scenario.path
+        digest = hashlib.sha256()
+        for f in (path.dem, path.release):
+            if f:
+                digest.update(FsPath(f).read_bytes())
+        text = json.dumps({"format": MAP_FORMAT, "spec": self.spec.name, "paths": self.paths, "settings": asdict(self.settings),
+                           "path": sorted((k, str(v)) for k, v in path.built_from), "params": self.scenario.values}, sort_keys=True, default=str)
+        digest.update(text.encode())
+        return digest.hexdigest()[:12]
+
+    # -- one chunk ---------------------------------------------------------------------
+    def _starts(self, members: np.ndarray) -> np.ndarray:
+        """Start points ``(E, N)`` of the members: drawn in the release by thickness, or the case's start."""
+        if self.release is None or self.paths == "steepest":
+            path = self.scenario.path
+            prof = self.scenario.profile()
+            hh = float(prof.point(np.array([prof.start]))[0][0])
+            E0, N0 = float(np.interp(hh, prof.h, path.E)), float(np.interp(hh, prof.h, path.N))
+            return np.tile([E0, N0], (members.size, 1))
+        out = np.empty((members.size, 2))
+        ny, nx = self.release.values.shape
+        for i, m in enumerate(members):
+            u = np.random.default_rng([self.seed, 7, int(m)]).random(3)
+            k = int(self.release_cells[min(int(np.searchsorted(self.release_cdf, u[0], side="right")), self.release_cells.size - 1)])
+            r, c = divmod(k, nx)
+            out[i] = (self.dem.x0 + (c + u[1]) * self.dem.dx, self.dem.y0 - (r + u[2]) * self.dem.dy)
+        return out
+
+    def _member_path(self, m: int, E0: float, N0: float, l: float, bufE, bufN):
+        """The member's routed path as a :class:`_Member` (or a str: why it has none)."""
+        from .. import terrain
+        from ..geometry import Profile
+        from .route import route
+
+        g = self.dem
+        seed = int(np.random.default_rng([self.seed, 5, m]).integers(0, 2**31 - 1))
+        n_pts, end = route(g.values, g.x0, g.y0, g.dx, g.dy, E0, N0, self.settings.exponent, self.settings.persistence,
+                           self.runup[1], self.runup[0], seed, bufE, bufN)
+        if n_pts < 2:
+            return "no lower neighbour at the start"
+        E, N = bufE[:n_pts].copy(), bufN[:n_pts].copy()
+        # behind the start: straight on up-slope, against the first moves, for l/2 and two cells
+        k = min(4, n_pts - 1)
+        dE, dN = E[0] - E[k], N[0] - N[k]
+        norm = math.hypot(dE, dN)
+        dE, dN = dE / norm, dN / norm
+        j = np.arange(int(math.ceil((0.5 * l + 2 * g.cell) / g.cell)), 0, -1, dtype=float)
+        Eq, Nq = E0 + j * g.cell * dE, N0 + j * g.cell * dN
+        cq, rq = (Eq - g.x0) / g.dx - 0.5, (g.y0 - Nq) / g.dy - 0.5
+        inside = (cq >= 0) & (cq <= g.values.shape[1] - 1) & (rq >= 0) & (rq <= g.values.shape[0] - 1)
+        first = int(np.argmax(inside)) if inside.any() else j.size  # the far points off the grid are dropped
+        Eb, Nb = np.concatenate([Eq[first:], E]), np.concatenate([Nq[first:], N])
+        h_start = float(j[first] * g.cell) if first < j.size else 0.0
+        try:
+            tr = terrain.transect(g, Eb, Nb, self.spacing, self.smooth)
+        except ParameterError as exc:
+            return str(exc)
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(tr.h), np.diff(tr.z)))])
+        start = min(max(float(np.interp(h_start, tr.h, s)), 0.5 * l), float(s[-1]) - 0.5 * l)  # on the path (moved down-path at the grid's edge)
+        if not 0.5 * l <= start:
+            return "path shorter than the block"
+        prof = Profile.from_points(tr.h, tr.z, start=start, curvature=self.scenario.path.curvature, bounded=True)
+        return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end), (E0, N0))
+
+    def run_chunk(self, c: int) -> dict:
+        """Chunk ``c``: its members' counts on the grid and a row per member."""
+        from ..batch import run_columns
+        from ..ensemble.sampling import members_for, unit_sample
+        from .route import stamp
+
+        spec = self.spec
+        start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
+        cols, _sampled = members_for(spec, unit_sample(spec, start, stop), offset=start)
+        m_ids = np.arange(start, stop)
+        ncol = {k: (np.broadcast_to(np.asarray(v), m_ids.shape) if np.ndim(v) else v) for k, v in cols.items()}
+        l_all = np.asarray(np.broadcast_to(np.asarray(ncol["l"], float), m_ids.shape))
+        starts = self._starts(m_ids)
+        bufE, bufN = np.empty(self.settings.max_points), np.empty(self.settings.max_points)
+        members, why = [], {}
+        if self.paths == "steepest":
+            sc = self.scenario
+            members = [_Member(sc.profile(), np.asarray(sc.path.E), np.asarray(sc.path.N), -1, tuple(starts[0]))] * m_ids.size
+        else:
+            for i, m in enumerate(m_ids):
+                res = self._member_path(int(m), float(starts[i, 0]), float(starts[i, 1]), float(l_all[i]), bufE, bufN)
+                if isinstance(res, str):
+                    why[int(m)] = res
+                    members.append(None)
+                else:
+                    members.append(res)
+        ok = np.array([mb is not None for mb in members], dtype=bool)
+        shape = self.dem.values.shape
+        reach, deposit = np.zeros(shape, np.int32), np.zeros(shape, np.int32)
+        rows = {"member": m_ids, "start_E": starts[:, 0], "start_N": starts[:, 1], "route_end": np.full(m_ids.size, -1, np.int64),
+                "end_code": np.full(m_ids.size, -1, np.int64), "travel_m": np.full(m_ids.size, np.nan), "front_E": np.full(m_ids.size, np.nan),
+                "front_N": np.full(m_ids.size, np.nan), "vmax_ms": np.full(m_ids.size, np.nan), "stopped": np.zeros(m_ids.size, bool)}
+        if ok.any():
+            idx = np.flatnonzero(ok)
+            sub = {k: (np.asarray(v)[idx] if np.ndim(v) else v) for k, v in ncol.items()}
+            profiles = [members[i].profile for i in idx]
+            out = run_columns(sub, self.model, rtol=spec.rtol, path=profiles, path_index=np.arange(idx.size))
+            mark_r, mark_d = np.full(shape, -1, np.int64), np.full(shape, -1, np.int64)
+            Omega = np.broadcast_to(np.asarray(sub["Omega"], float), idx.shape)
+            for j, i in enumerate(idx):
+                mb, prof, l = members[i], profiles[j], float(l_all[i])
+                x0 = prof.start
+                h_of = lambda s: float(np.interp(s, prof.s, prof.h))  # noqa: E731
+                x_end = x0 + float(out["travel_m"][j])
+                width = float(Omega[j]) / l
+                stamp(reach, mark_r, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x0 + float(out["rearmost_m"][j]) - 0.5 * l),
+                      h_of(x0 + float(out["furthest_m"][j]) + 0.5 * l), width, self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
+                stamp(deposit, mark_d, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x_end - 0.5 * l), h_of(x_end + 0.5 * l), width,
+                      self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
+                hf = h_of(x_end + 0.5 * l)
+                rows["front_E"][i], rows["front_N"][i] = float(np.interp(hf, prof.h, mb.E)), float(np.interp(hf, prof.h, mb.N))
+                rows["route_end"][i] = mb.route_end
+            for key in ("end_code", "travel_m", "vmax_ms", "stopped"):
+                rows[key][idx] = np.asarray(out[key])
+        n_sample = max(0, min(self.settings.sample_paths - start, stop - start))
+        sample = [(int(m_ids[i]), members[i].E, members[i].N) for i in range(n_sample) if members[i] is not None]
+        return {"reach": reach, "deposit": deposit, "rows": rows, "why": why, "sample": sample}
+
+
+def _save_chunk(path: FsPath, res: dict) -> None:
+    """A chunk's results, written to a temporary name and renamed (a killed run leaves no half file)."""
+    tmp = path.with_suffix(".tmp.npz")
+    sample = res["sample"]
+    np.savez_compressed(tmp, reach=res["reach"], deposit=res["deposit"], **{f"row_{k}": v for k, v in res["rows"].items()},
+                        why=np.array(json.dumps(res["why"])), sample_ids=np.array([s[0] for s in sample], np.int64),
+                        sample_len=np.array([len(s[1]) for s in sample], np.int64),
+                        sample_E=np.concatenate([s[1] for s in sample]) if sample else np.zeros(0),
+                        sample_N=np.concatenate([s[2] for s in sample]) if sample else np.zeros(0))
+    tmp.replace(path)
+
+
+def _load_chunk(path: FsPath) -> dict:
+    with np.load(path) as f:
+        rows = {k[4:]: f[k] for k in f.files if k.startswith("row_")}
+        lens = f["sample_len"]
+        cuts = np.concatenate([[0], np.cumsum(lens)])
+        sample = [(int(f["sample_ids"][i]), f["sample_E"][cuts[i]:cuts[i + 1]], f["sample_N"][cuts[i]:cuts[i + 1]]) for i in range(lens.size)]
+        return {"reach": f["reach"], "deposit": f["deposit"], "rows": rows, "why": json.loads(str(f["why"])), "sample": sample}
+
+
+def _worker_init():
+    """A map worker process: one thread for the compiled stepper (the processes share the cores)."""
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def _chunk_job(request: "MapRun", c: int, path: str) -> int:
+    res = request.run_chunk(c)
+    _save_chunk(FsPath(path), res)
+    return len(res["rows"]["member"])
+
+
+def run_map(request: MapRun, out, progress: bool = True, workers: int | None = None) -> dict:
+    """Run (or resume) the map ``request`` into the folder ``out``; returns ``map.json``'s content.
+
+    ``workers``: processes that run chunks side by side (default: the cores, at most the
+    chunks left; 1 runs them in this process).  Each writes its own chunk files."""
+    import os
+
+    from ..progress import Progress
+    from .outputs import write_outputs
+
+    out = FsPath(out)
+    chunks_dir = out / f"chunks-{request.name}"
+    chunks_dir.mkdir(parents=True, exist_ok=True)
+    n_chunks = request.spec.n_chunks
+    done = [c for c in range(n_chunks) if (chunks_dir / f"chunk-{c:06d}.npz").exists()]
+    bar = Progress(request.n, done=sum(min(request.n, (c + 1) * request.spec.chunk) - c * request.spec.chunk for c in done), enabled=progress,
+                   unit="members", min_interval=0.2)
+    t0 = time.perf_counter()
+    todo = [c for c in range(n_chunks) if c not in done]
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ParameterError(f"--workers must be a positive integer; got {workers!r}")
+    workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
+    timings = {"chunks_run": len(todo), "workers": workers}
+    if workers == 1:
+        for c in todo:
+            bar.update(_chunk_job(request, c, str(chunks_dir / f"chunk-{c:06d}.npz")))
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        ctx = multiprocessing.get_context("spawn")  # not fork: the parent may hold Numba's threads
+        with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init) as pool:
+            jobs = [pool.submit(_chunk_job, request, c, str(chunks_dir / f"chunk-{c:06d}.npz")) for c in todo]
+            for job in as_completed(jobs):
+                bar.update(job.result())
+    if progress:
+        print(file=sys.stderr)
+    t_run = time.perf_counter() - t0
+    shape = request.dem.values.shape
+    reach, deposit = np.zeros(shape, np.int64), np.zeros(shape, np.int64)
+    rows: dict[str, list] = {}
+    why: dict = {}
+    sample = []
+    for c in range(n_chunks):
+        res = _load_chunk(chunks_dir / f"chunk-{c:06d}.npz")
+        reach += res["reach"]
+        deposit += res["deposit"]
+        for k, v in res["rows"].items():
+            rows.setdefault(k, []).append(v)
+        why.update(res["why"])
+        sample += res["sample"]
+    rows = {k: np.concatenate(v) for k, v in rows.items()}
+    timings.update({"run_s": round(t_run, 3), "resumed_chunks": len(done), "chunks": n_chunks})
+    return write_outputs(request, out, reach, deposit, rows, why, sample, timings)

@@ -1,0 +1,120 @@
+"""The files of a hazard map: GeoTIFF rasters, zones and paths as GeoPackages, a figure, map.json."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from .. import outcome
+from ..io import json_text
+from .route import END_WORDS
+
+NODATA = -9999.0
+
+
+def _write_raster(path: FsPath, values: np.ndarray, dem, units: str, meaning: str) -> FsPath:
+    """A float32 GeoTIFF on the DEM's grid and CRS, LZW-compressed, ``nodata`` set, units in its tags."""
+    import rasterio
+    from rasterio.transform import from_origin
+
+    a = np.where(np.isfinite(values), values, NODATA).astype("float32")
+    profile = dict(driver="GTiff", height=a.shape[0], width=a.shape[1], count=1, dtype="float32", compress="lzw", nodata=NODATA,
+                   transform=from_origin(dem.x0, dem.y0, dem.dx, dem.dy))
+    if dem.crs is not None:
+        profile["crs"] = dem.crs
+    with warnings.catch_warnings():  # no CRS: said in map.json
+        warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
+        with rasterio.open(path, "w", **profile) as ds:
+            ds.write(a, 1)
+            ds.update_tags(units=units, meaning=meaning, software="runout")
+            ds.update_tags(1, units=units)
+    return path
+
+
+def zone_polygons(p: np.ndarray, dem, levels) -> list[tuple[float, object]]:
+    """Polygons of ``p >= level`` for each level (rasterio.features.shapes on the cells), as shapely geometries."""
+    import shapely
+    from rasterio import features
+    from rasterio.transform import from_origin
+
+    transform = from_origin(dem.x0, dem.y0, dem.dx, dem.dy)
+    out = []
+    for level in levels:
+        mask = np.isfinite(p) & (p >= level)
+        if not mask.any():
+            continue
+        polys = [shapely.geometry.shape(geom) for geom, v in features.shapes(mask.astype(np.uint8), mask=mask, transform=transform) if v == 1]
+        out.append((float(level), shapely.union_all(polys)))
+    return out
+
+
+def write_outputs(request, out: FsPath, reach, deposit, rows, why, sample, timings) -> dict:
+    """Every output of the map in ``out`` (docs/maps.md); returns map.json's content."""
+    import shapely
+    from pyogrio.raw import write
+
+    dem = request.dem
+    n_run = int(np.sum(rows["end_code"] >= 0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p_reach = np.where(np.isfinite(dem.values), reach / n_run if n_run else np.nan, np.nan)
+        p_deposit = np.where(np.isfinite(dem.values), deposit / n_run if n_run else np.nan, np.nan)
+    written = [
+        _write_raster(out / "p_reach.tif", p_reach, dem, "1", "fraction of members whose block covered the cell"),
+        _write_raster(out / "p_deposit.tif", p_deposit, dem, "1", "fraction of members whose block at rest covers the cell"),
+    ]
+    crs = None if dem.crs is None else dem.crs.to_wkt()
+    zones = zone_polygons(p_reach, dem, request.settings.levels)
+    gz = out / "zones.gpkg"
+    gp = out / "paths.gpkg"
+    for f in (gz, gp):
+        if f.exists():
+            f.unlink()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a DEM without a CRS gives GeoPackages without one (map.json says so)
+        if zones:
+            write(gz, shapely.to_wkb(np.array([g for _, g in zones], dtype=object)), [np.array([q for q, _ in zones])], ["p_reach_min"],
+                  geometry_type="MultiPolygon" if any(g.geom_type == "MultiPolygon" for _, g in zones) else "Polygon", crs=crs, layer="zones",
+                  driver="GPKG", promote_to_multi=True)
+        else:
+            write(gz, shapely.to_wkb(np.array([], dtype=object)), [np.array([], dtype=float)], ["p_reach_min"], geometry_type="MultiPolygon", crs=crs,
+                  layer="zones", driver="GPKG")
+        by_member = {int(m): i for i, m in enumerate(rows["member"])}
+        lines = [shapely.LineString(np.stack([E, N], axis=1)) for _, E, N in sample]
+        codes = np.array([int(rows["end_code"][by_member[m]]) for m, _, _ in sample], dtype=np.int64)
+        ends = np.array([END_WORDS.get(int(rows["route_end"][by_member[m]]), "the case's path") for m, _, _ in sample], dtype=object)
+        write(gp, shapely.to_wkb(np.array(lines, dtype=object)), [np.array([m for m, _, _ in sample], np.int64), codes, ends],
+              ["member", "end_code", "route_end"], geometry_type="LineString", crs=crs, layer="paths", driver="GPKG")
+    written += [gz, gp]
+    codes = rows["end_code"][rows["end_code"] >= 0]
+    route_end = rows["route_end"][rows["end_code"] >= 0]
+    left_grid = (codes == outcome.OFF_PATH) & np.isin(route_end, [1, 2])
+    notes = []
+    if dem.crs is None:
+        notes.append("the DEM has no CRS: the rasters and GeoPackages carry none (coordinates are the DEM's own, in metres)")
+    if left_grid.any():
+        notes.append(f"{int(left_grid.sum())} members reached the end of a path that met the grid's edge or nodata before they stopped: "
+                     "their footprints end there, so p_reach near the edge is a lower bound")
+    if why:
+        notes.append(f"{len(why)} members got no path (their reasons are in map.json 'no_path') and are not counted in the fractions")
+    result = {
+        "case": request.case, "model": request.model, "paths": request.paths, "n": request.n, "seed": request.seed,
+        "members_run": n_run, "no_path": {str(k): v for k, v in sorted(why.items())[:50]}, "no_path_count": len(why),
+        "stopped": int(np.sum(rows["stopped"])),
+        "end_codes": {outcome.MESSAGES[int(k)].split(" (")[0] or str(int(k)): int(np.sum(codes == k)) for k in np.unique(codes)},
+        "left_grid_unstopped": int(left_grid.sum()),
+        "route_ends": {END_WORDS[int(k)]: int(np.sum(route_end == k)) for k in np.unique(route_end) if int(k) in END_WORDS},
+        "settings": {**{k: getattr(request.settings, k) for k in request.settings.__dataclass_fields__}, "spacing_m": request.spacing,
+                     "smooth": request.smooth, "runup_length_m": request.runup[0], "runup_height_m": request.runup[1]},
+        "materials": request.spec_raw, "block": {k: request.scenario.values[k] for k in ("l", "H", "Omega")},
+        "cells": {"reached_any": int(np.sum(reach > 0)), "shape": list(dem.values.shape), "cell_m": dem.cell},
+        "crs": None if dem.crs is None else dem.crs.to_string(), "timings": timings, "notes": notes,
+        "not_yet": "speed_p50/p90 and arrival_p50 rasters (issue 16, open)",
+    }
+    from ..plots.maps import plot_map
+
+    written.append(plot_map(request, p_reach, zones, out / "map.png"))
+    (out / "map.json").write_text(json_text(result, indent=2))
+    result["written"] = [str(w) for w in written] + [str(out / "map.json")]
+    return result

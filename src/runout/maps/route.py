@@ -1,0 +1,207 @@
+"""Compiled kernels of the hazard map: stochastic flow routing on a DEM, and footprints.
+
+**Routing** (:func:`route`).  A member's plan path is a walk between the centres of the DEM's
+cells.  From a cell, each of the eight neighbours lower than it is a candidate, weighted by
+
+    w_k = tan(beta_k)^x * max(0, 1 + p cos(gamma_k))
+
+* ``tan(beta_k)``: the drop to neighbour ``k`` over the distance between the centres; the
+  exponent ``x`` is Holmgren's (1994): ``x = 1`` spreads the flow over every lower
+  neighbour, and as ``x`` grows the walk tends to the steepest descent (D8).
+* ``gamma_k``: the angle between the move to ``k`` and the direction of travel (the mean
+  of the recent moves); ``p >= 0`` is the persistence.  It keeps the direction of travel, as
+  the persistence function of Flow-Py does (D'Amboise et al. 2022, GMD 15:2423), but in
+  this simpler form: ``p = 0`` ignores the direction, ``p = 1`` gives a straight-on move
+  twice the weight of a sideways one and a reversal none.
+
+The next cell is drawn with probability ``w_k / sum(w)``, from a seeded generator.  Where no
+neighbour is lower (the valley floor, or a pit), the walk goes on straight in the direction
+of travel until the terrain has risen ``runup_height`` above the floor, or it has covered
+``runup_length``, as the deterministic trace does (:func:`runout.terrain.trace`).  A walk
+ends early at the grid's edge, or next to nodata.
+
+**Footprints** (:func:`stamp`).  The cells a block covers between two positions along its
+path: the block's plan rectangle, ``width`` across the path, swept along it.  A cell counts
+when its centre lies inside, once per member.
+
+Units: metres (plan coordinates of the DEM's CRS).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_NJ = dict(cache=True, error_model="numpy")
+
+# the eight neighbours: row and column offsets (rows go south)
+_DR = np.array([-1, -1, 0, 1, 1, 1, 0, -1], dtype=np.int64)
+_DC = np.array([0, 1, 1, 1, 0, -1, -1, -1], dtype=np.int64)
+
+END_FLOOR, END_EDGE, END_NODATA, END_STEPS = 0, 1, 2, 3
+END_WORDS = {END_FLOOR: "floor and run-up", END_EDGE: "grid edge", END_NODATA: "nodata", END_STEPS: "step limit"}
+
+
+@numba.njit(**_NJ)
+def bilinear(z, x0, y0, dx, dy, E, N):
+    """Bilinear value of the grid ``z`` (west edge ``x0``, north edge ``y0``, cells ``dx`` by
+    ``dy`` [m]) between cell centres at ``(E, N)``; NaN outside the centres or next to nodata."""
+    ny, nx = z.shape
+    c = (E - x0) / dx - 0.5
+    r = (y0 - N) / dy - 0.5
+    if not (c >= 0.0 and r >= 0.0 and c <= nx - 1 and r <= ny - 1):
+        return np.nan
+    c0 = min(int(math.floor(c)), nx - 2)
+    r0 = min(int(math.floor(r)), ny - 2)
+    fc, fr = c - c0, r - r0
+    return (z[r0, c0] * (1 - fc) * (1 - fr) + z[r0, c0 + 1] * fc * (1 - fr) + z[r0 + 1, c0] * (1 - fc) * fr
+            + z[r0 + 1, c0 + 1] * fc * fr)
+
+
+@numba.njit(**_NJ)
+def route(z, x0, y0, dx, dy, E0, N0, exponent, persistence, runup_height, runup_length, seed, outE, outN):
+    """One routed walk from ``(E0, N0)`` (module docstring); the points go to ``outE, outN``.
+
+    Returns ``(n_points, end)``: ``end`` is one of ``END_FLOOR`` (it reached the floor and
+    ran up, or covered ``runup_length``), ``END_EDGE``, ``END_NODATA``, ``END_STEPS`` (the
+    output arrays are full)."""
+    np.random.seed(seed)
+    ny, nx = z.shape
+    cap = outE.shape[0]
+    outE[0], outN[0] = E0, N0
+    n = 1
+    r = int(math.floor((y0 - N0) / dy))
+    c = int(math.floor((E0 - x0) / dx))
+    if r < 0 or c < 0 or r >= ny or c >= nx or not math.isfinite(z[r, c]):
+        return n, END_NODATA if (0 <= r < ny and 0 <= c < nx) else END_EDGE
+    tE, tN = 0.0, 0.0  # direction of travel (unit, or zero before the first move)
+    w = np.zeros(8)
+    while True:
+        if n >= cap:
+            return n, END_STEPS
+        if r == 0 or c == 0 or r == ny - 1 or c == nx - 1:
+            return n, END_EDGE
+        zc = z[r, c]
+        total = 0.0
+        for k in range(8):
+            zn = z[r + _DR[k], c + _DC[k]]
+            if not math.isfinite(zn):
+                return n, END_NODATA
+            w[k] = 0.0
+            mE, mN = _DC[k] * dx, -_DR[k] * dy
+            dist = math.hypot(mE, mN)
+            drop = zc - zn
+            if drop > 0.0:
+                wk = (drop / dist) ** exponent
+                if tE != 0.0 or tN != 0.0:
+                    wk *= max(0.0, 1.0 + persistence * (mE * tE + mN * tN) / dist)
+                w[k] = wk
+                total += wk
+        if not total > 0.0:
+            break  # the floor (or a pit): on straight, below
+        u = np.random.random() * total
+        k = 7
+        acc = 0.0
+        for j in range(8):
+            acc += w[j]
+            if u < acc:
+                k = j
+                break
+        r += _DR[k]
+        c += _DC[k]
+        mE, mN = _DC[k] * dx, -_DR[k] * dy
+        dist = math.hypot(mE, mN)
+        # the direction of travel: the mean of the moves, the last weighted by one half
+        aE, aN = 0.5 * tE + 0.5 * mE / dist, 0.5 * tN + 0.5 * mN / dist
+        norm = math.hypot(aE, aN)
+        tE, tN = (aE / norm, aN / norm) if norm > 0.0 else (mE / dist, mN / dist)
+        outE[n] = x0 + (c + 0.5) * dx
+        outN[n] = y0 - (r + 0.5) * dy
+        n += 1
+    if tE == 0.0 and tN == 0.0:
+        return n, END_FLOOR  # no move at all: the caller refuses a start on flat ground
+    # on straight in the direction of travel, up the opposite side
+    step = min(dx, dy)
+    E, N = outE[n - 1], outN[n - 1]
+    z_floor = bilinear(z, x0, y0, dx, dy, E, N)
+    covered = 0.0
+    while covered < runup_length:
+        if n >= cap:
+            return n, END_STEPS
+        E += step * tE
+        N += step * tN
+        zq = bilinear(z, x0, y0, dx, dy, E, N)
+        if not math.isfinite(zq):
+            cc, rr = (E - x0) / dx - 0.5, (y0 - N) / dy - 0.5
+            return n, END_EDGE if (cc < 0 or rr < 0 or cc > nx - 1 or rr > ny - 1) else END_NODATA
+        outE[n], outN[n] = E, N
+        n += 1
+        covered += step
+        if zq - z_floor >= runup_height:
+            break
+    return n, END_FLOOR
+
+
+@numba.njit(**_NJ)
+def _project(E, N, h, j0, qE, qN):
+    """Horizontal position along the polyline and signed offset [m] of the point ``(qE, qN)``,
+    from the segments near ``j0`` (the nearest of them)."""
+    best, hq, off = np.inf, 0.0, 0.0
+    for j in range(max(0, j0 - 3), min(h.shape[0] - 1, j0 + 4)):
+        tE, tN = E[j + 1] - E[j], N[j + 1] - N[j]
+        L2 = tE * tE + tN * tN
+        if L2 <= 0.0:
+            continue
+        f = min(1.0, max(0.0, ((qE - E[j]) * tE + (qN - N[j]) * tN) / L2))
+        pE, pN = E[j] + f * tE, N[j] + f * tN
+        d = math.hypot(qE - pE, qN - pN)
+        if d < best:
+            L = math.sqrt(L2)
+            best, hq, off = d, h[j] + f * (h[j + 1] - h[j]), ((qN - N[j]) * tE - (qE - E[j]) * tN) / L
+    return hq, off
+
+
+@numba.njit(**_NJ)
+def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
+    """Add one to ``count`` on every cell whose centre lies in the plan rectangle of ``width``
+    [m] swept along the polyline ``(E, N)`` (horizontal distance ``h`` [m] at its vertices)
+    from ``h_a`` to ``h_b`` [m]: the centre's nearest point on the polyline lies between them,
+    and its offset from it is at most ``width / 2``.  Candidate cells come from points half a
+    cell apart along and across the rectangle; ``mark`` holds the last member that tested
+    each cell, so a cell is tested and counted once per ``member_id``.  Because a cell counts
+    by its centre, the footprint of a longer sweep contains that of a shorter one.  Positions
+    beyond the polyline's ends are clipped to them.  Returns the number of cells counted."""
+    ny, nx = count.shape
+    ds = 0.5 * min(dx, dy)
+    lo, hi = max(min(h_a, h_b), h[0]), min(max(h_a, h_b), h[-1])
+    half = 0.5 * width * (1.0 + 1e-12)
+    k0, k1 = int(math.ceil(lo / ds)), int(math.floor(hi / ds))
+    n_across = max(1, int(math.ceil(width / ds)))
+    j = 0
+    added = 0
+    for i in range(k0 - 1, k1 + 2):  # the lattice of multiples of ds, and the two ends
+        hh = lo if i < k0 else hi if i > k1 else i * ds
+        while j < h.shape[0] - 2 and h[j + 1] < hh:
+            j += 1
+        seg = h[j + 1] - h[j]
+        f = (hh - h[j]) / seg if seg > 0 else 0.0
+        pE = E[j] + f * (E[j + 1] - E[j])
+        pN = N[j] + f * (N[j + 1] - N[j])
+        tE, tN = E[j + 1] - E[j], N[j + 1] - N[j]
+        tl = math.hypot(tE, tN)
+        if tl > 0:
+            tE, tN = tE / tl, tN / tl
+        for q in range(n_across + 1):
+            off = width * (q / n_across - 0.5)
+            qE, qN = pE - off * tN, pN + off * tE
+            cc = int(math.floor((qE - x0) / dx))
+            rr = int(math.floor((y0 - qN) / dy))
+            if 0 <= rr < ny and 0 <= cc < nx and mark[rr, cc] != member_id:
+                mark[rr, cc] = member_id
+                hc, oc = _project(E, N, h, j, x0 + (cc + 0.5) * dx, y0 - (rr + 0.5) * dy)
+                if lo - 1e-9 <= hc <= hi + 1e-9 and abs(oc) <= half:
+                    count[rr, cc] += 1
+                    added += 1
+    return added
