@@ -207,3 +207,19 @@ def test_the_map_outputs_are_georeferenced_and_map_json_is_strict(tmp_path):
     assert data["members_run"] == 50 and data["seed"] == 0 and "the DEM has no CRS" in " ".join(data["notes"])
     assert (tmp_path / "o" / "map.png").stat().st_size > 10_000
 
+
+
+def test_the_furthest_travel_of_a_block_that_slides_back_agrees_in_both_solvers():
+    """The footprint's far end: a block that runs up a 40 deg counter-slope and slides back
+    reached further than where it rests (furthest_m > travel_m), in the engine and the batch alike."""
+    from runout import simulate
+    from runout.batch import run_columns
+    from runout.cases import get_case
+
+    sc = get_case("paper-fig8").scenario().replace(alpha=40.0)
+    for model in ("coulomb", "general"):
+        e = simulate(sc, model).summary
+        assert e["reversals"] >= 1 and e["furthest_m"] > e["travel_m"] + 1.0 and e["rearmost_m"] == 0.0, (model, e["message"])
+        b = run_columns(sc.values, model)
+        assert b["furthest_m"][0] == pytest.approx(e["furthest_m"], rel=1e-4)
+        assert b["travel_m"][0] == pytest.approx(e["travel_m"], rel=1e-4)

@@ -21,8 +21,9 @@ of travel until the terrain has risen ``runup_height`` above the floor, or it ha
 ends early at the grid's edge, or next to nodata.
 
 **Footprints** (:func:`stamp`).  The cells a block covers between two positions along its
-path: the block's plan rectangle, ``width`` across the path, swept along it.  A cell counts
-when its centre lies inside, once per member.
+path: the block's plan rectangle, ``width`` across the path, swept along it, sampled on a
+lattice of 0.7 cell fixed along the path (so longer sweeps contain shorter ones).  A
+cell counts once per member.
 
 Units: metres (plan coordinates of the DEM's CRS).
 """
@@ -145,44 +146,28 @@ def route(z, x0, y0, dx, dy, E0, N0, exponent, persistence, runup_height, runup_
 
 
 @numba.njit(**_NJ)
-def _project(E, N, h, j0, qE, qN):
-    """Horizontal position along the polyline and signed offset [m] of the point ``(qE, qN)``,
-    from the segments near ``j0`` (the nearest of them)."""
-    best, hq, off = np.inf, 0.0, 0.0
-    for j in range(max(0, j0 - 3), min(h.shape[0] - 1, j0 + 4)):
-        tE, tN = E[j + 1] - E[j], N[j + 1] - N[j]
-        L2 = tE * tE + tN * tN
-        if L2 <= 0.0:
-            continue
-        f = min(1.0, max(0.0, ((qE - E[j]) * tE + (qN - N[j]) * tN) / L2))
-        pE, pN = E[j] + f * tE, N[j] + f * tN
-        d = math.hypot(qE - pE, qN - pN)
-        if d < best:
-            L = math.sqrt(L2)
-            best, hq, off = d, h[j] + f * (h[j + 1] - h[j]), ((qN - N[j]) * tE - (qE - E[j]) * tN) / L
-    return hq, off
-
-
-@numba.njit(**_NJ)
 def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
-    """Add one to ``count`` on every cell whose centre lies in the plan rectangle of ``width``
-    [m] swept along the polyline ``(E, N)`` (horizontal distance ``h`` [m] at its vertices)
-    from ``h_a`` to ``h_b`` [m]: the centre's nearest point on the polyline lies between them,
-    and its offset from it is at most ``width / 2``.  Candidate cells come from points half a
-    cell apart along and across the rectangle; ``mark`` holds the last member that tested
-    each cell, so a cell is tested and counted once per ``member_id``.  Because a cell counts
-    by its centre, the footprint of a longer sweep contains that of a shorter one.  Positions
-    beyond the polyline's ends are clipped to them.  Returns the number of cells counted."""
+    """Add one to ``count`` on every cell that the plan rectangle of ``width`` [m] covers while
+    it sweeps along the polyline ``(E, N)`` (horizontal distance ``h`` [m] at its vertices) from
+    ``h_a`` to ``h_b`` [m].  The rectangle is sampled on a fixed lattice: along the path at the
+    multiples of 0.7 cell of ``h`` inside ``[h_a, h_b]``, across it at ``width / n`` for the
+    least ``n`` that makes the spacing at most 0.7 cell (below 1/sqrt(2): a cell wholly inside
+    the rectangle, at any orientation, holds a lattice point).  A cell counts when a lattice point
+    falls in it, once per member (``mark`` holds the last member that counted each cell).
+    Because the lattice does not depend on the sweep's ends, the footprint of a longer sweep
+    contains that of a shorter one.  Positions beyond the polyline's ends are clipped to
+    them.  Returns the number of cells counted."""
     ny, nx = count.shape
-    ds = 0.5 * min(dx, dy)
+    ds = 0.7 * min(dx, dy)
     lo, hi = max(min(h_a, h_b), h[0]), min(max(h_a, h_b), h[-1])
-    half = 0.5 * width * (1.0 + 1e-12)
     k0, k1 = int(math.ceil(lo / ds)), int(math.floor(hi / ds))
+    if k1 < k0:  # a sweep shorter than the lattice's step: its nearest lattice point
+        k0 = k1 = int(round(0.5 * (lo + hi) / ds))
     n_across = max(1, int(math.ceil(width / ds)))
     j = 0
     added = 0
-    for i in range(k0 - 1, k1 + 2):  # the lattice of multiples of ds, and the two ends
-        hh = lo if i < k0 else hi if i > k1 else i * ds
+    for i in range(k0, k1 + 1):
+        hh = min(max(i * ds, h[0]), h[-1])
         while j < h.shape[0] - 2 and h[j + 1] < hh:
             j += 1
         seg = h[j + 1] - h[j]
@@ -195,13 +180,10 @@ def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
             tE, tN = tE / tl, tN / tl
         for q in range(n_across + 1):
             off = width * (q / n_across - 0.5)
-            qE, qN = pE - off * tN, pN + off * tE
-            cc = int(math.floor((qE - x0) / dx))
-            rr = int(math.floor((y0 - qN) / dy))
+            cc = int(math.floor((pE - off * tN - x0) / dx))
+            rr = int(math.floor((y0 - pN - off * tE) / dy))
             if 0 <= rr < ny and 0 <= cc < nx and mark[rr, cc] != member_id:
                 mark[rr, cc] = member_id
-                hc, oc = _project(E, N, h, j, x0 + (cc + 0.5) * dx, y0 - (rr + 0.5) * dy)
-                if lo - 1e-9 <= hc <= hi + 1e-9 and abs(oc) <= half:
-                    count[rr, cc] += 1
-                    added += 1
+                count[rr, cc] += 1
+                added += 1
     return added

@@ -1,0 +1,258 @@
+"""A hostile round on terrain, DEMs, catalogues and maps: many generated inputs, each run
+through the command line with a time limit, classified by what came back.
+
+    python bench/hostile_round.py [--out DIR] [--limit 120] [--only KIND] [--seed S]
+
+Classes:
+
+* ``ok``: exit 0, and the JSON it printed is strict and its numbers plausible (finite
+  runouts no longer than the path allows, speeds below 1000 m/s, energy residuals below
+  1e-3, an unstopped run with a message);
+* ``refused``: exit 2 with one line ``runout: error: ...``;
+* ``internal``: any other exit, or a traceback;
+* ``hang``: the time limit was reached;
+* ``wrong``: exit 0 with an implausible answer (the reason is recorded);
+* ``unclear``: a refusal of more than one line.
+
+Writes ``hostile.json`` (every input, its command, class and the first line of stderr) and
+prints the counts per class and kind.  Generated inputs use a seeded generator.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def asc(path, z, cell=10.0, x0=0.0, y0=0.0, nodata=-9999.0):
+    ny, nx = z.shape
+    head = f"ncols {nx}\nnrows {ny}\nxllcorner {x0}\nyllcorner {y0}\ncellsize {cell}\nNODATA_value {nodata}\n"
+    path.write_text(head + "\n".join(" ".join(f"{v:.4f}" for v in row) for row in np.where(np.isfinite(z), z, nodata)) + "\n")
+    return path
+
+
+def geotiff(path, z, crs, cell=10.0, dtype="float32", nodata=None, x0=500000.0, y0=5500000.0):
+    import rasterio
+    from rasterio.transform import from_origin
+
+    prof = dict(driver="GTiff", height=z.shape[0], width=z.shape[1], count=1, dtype=dtype, transform=from_origin(x0, y0, cell, cell))
+    if crs:
+        prof["crs"] = crs
+    if nodata is not None:
+        prof["nodata"] = nodata
+    with rasterio.open(path, "w", **prof) as ds:
+        ds.write(z.astype(dtype), 1)
+    return path
+
+
+def surfaces(rng, n=120, cell=10.0):
+    """Named synthetic DEMs (rows go south) and a release disc near the top of each."""
+    E = (np.arange(n) + 0.5) * cell
+    N = (n - np.arange(n) - 0.5) * cell
+    EE, NN = np.meshgrid(E, N)
+    out = {
+        "plane": 0.6 * (n * cell - EE),
+        "plane-flat": np.maximum(0.0, 0.7 * (700.0 - EE)),
+        "vvalley": 0.4 * np.abs(EE - 600.0) + 0.02 * NN,
+        "cone": np.maximum(0.0, 500.0 - 0.7 * np.hypot(EE - 600.0, NN - 600.0)),
+        "bowl": 0.0008 * ((EE - 600.0) ** 2 + (NN - 600.0) ** 2),
+        "noise": 0.5 * (n * cell - EE) + rng.normal(0.0, 5.0, EE.shape),
+        "steps": 100.0 * np.floor((n * cell - EE) / 200.0),
+        "flat": np.zeros_like(EE),
+        "cliff": np.where(EE < 400.0, 800.0, 0.0) + 0.01 * (n * cell - EE),
+        "hump": 0.6 * np.maximum(0.0, 500.0 - EE) + 60.0 * np.exp(-((EE - 700.0) / 40.0) ** 2),
+    }
+    return out
+
+
+def plausible(data, limit_path=1e7):
+    """Why a printed result is implausible, or None."""
+    rows = data if isinstance(data, list) else [data]
+    for r in rows:
+        if not isinstance(r, dict):
+            continue
+        for key in ("travel_m", "horizontal_m", "vmax_ms", "duration_s", "energy_residual"):
+            v = r.get(key)
+            if v is None:
+                continue
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                return f"{key} = {v!r}"
+        if abs(r.get("travel_m") or 0.0) > limit_path:
+            return f"travel_m = {r['travel_m']} beyond the path"
+        if (r.get("vmax_ms") or 0.0) > 1000.0:
+            return f"vmax_ms = {r['vmax_ms']}"
+        if (r.get("energy_residual") or 0.0) > 1e-3:
+            return f"energy_residual = {r['energy_residual']}"
+        if r.get("stopped") is False and not r.get("message"):
+            return "unstopped without a message"
+    return None
+
+
+def cases(root: Path, rng):
+    """(kind, name, argv, path length bound) for every input."""
+    out = []
+    cli = ["runout"]
+    dems = surfaces(rng)
+    # -- profiles -------------------------------------------------------------------
+    for i in range(60):
+        n = int(rng.choice([2, 3, 5, 50, 500, 3000]))
+        x = np.sort(rng.uniform(0, rng.choice([100.0, 3000.0, 2e4]), n))
+        style = rng.integers(0, 6)
+        if style == 0:
+            z = np.maximum(0, 1000 - 0.7 * x)
+        elif style == 1:
+            z = rng.uniform(0, 2000, n)
+        elif style == 2:
+            z = 1000 * np.exp(-x / 800.0) + rng.normal(0, 3, n)
+        elif style == 3:
+            z = np.full(n, 100.0)
+        elif style == 4:
+            z = 1000 - 1.5 * x  # steeper than any friction, to the end
+        else:
+            z = np.where(x < x.max() / 2, 1000 - x, 1000 - x.max() / 2 + 0.3 * (x - x.max() / 2))
+        if rng.random() < 0.1:
+            x[min(1, n - 1)] = x[0]  # a repeated x
+        f = root / f"prof{i}.csv"
+        f.write_text("x,z\n" + "\n".join(f"{a:.6f},{b:.6f}" for a, b in zip(x, z)) + "\n")
+        start = float(rng.choice([0.0, 50.0, 200.0, float(x.max()) * 0.3, -10.0, 1e9]))
+        params = rng.choice(["", "l = 20.0\nH = 10.0\nOmega = 400.0\n", "l = 2000.0\n", 'd_w = "dry"\n', "phi_b = 5.0\nv0 = 300.0\n"])
+        c = root / f"prof{i}.toml"
+        c.write_text(f'{params}[path]\nkind = "profile"\nprofile = "{f.name}"\nstart = {start}\ncurvature = {str(bool(rng.random() < 0.7)).lower()}\n')
+        out.append(("profile", f"prof{i}", cli + ["run", str(c), "--model", "all", "--json", "--out", str(root / f"o-prof{i}")], 3 * float(x.max() - x.min()) + 1e4))
+    # -- DEMs -----------------------------------------------------------------------
+    k = 0
+    for name, z in dems.items():
+        for variant in ("asc", "hole", "int16", "geographic", "utm", "release-shift", "release-empty", "start-edge", "spacing", "huge"):
+            k += 1
+            zz = z.copy()
+            d = root / f"dem{k}"
+            d.mkdir(exist_ok=True)
+            rel = np.where(np.hypot(*np.meshgrid(np.arange(120) - 20, np.arange(120) - 60)) < 6, 5.0, 0.0)
+            extra = ""
+            if variant == "hole":
+                zz[55:65, 30:90] = np.nan
+            if variant == "huge":
+                zz[5, 5] = 1e33
+            if variant == "int16":
+                demf = geotiff(d / "dem.tif", np.where(np.isfinite(zz), np.round(zz), -32768), "EPSG:32611", dtype="int16", nodata=-32768)
+                relf = geotiff(d / "rel.tif", rel, "EPSG:32611")
+            elif variant == "geographic":
+                demf = geotiff(d / "dem.tif", zz, "EPSG:4326", cell=0.0001, x0=-114.4, y0=49.6)
+                relf = geotiff(d / "rel.tif", rel, "EPSG:4326", cell=0.0001, x0=-114.4, y0=49.6)
+            elif variant == "utm":
+                demf = geotiff(d / "dem.tif", zz, "EPSG:32611")
+                relf = geotiff(d / "rel.tif", rel, "EPSG:32611")
+            else:
+                demf = asc(d / "dem.asc", zz)
+                if variant == "release-shift":
+                    relf = asc(d / "rel.asc", rel, x0=25.0)
+                elif variant == "release-empty":
+                    relf = asc(d / "rel.asc", np.zeros_like(rel))
+                else:
+                    relf = asc(d / "rel.asc", rel)
+            if variant == "start-edge":
+                path = f'start = [1.0, 600.0]\n'
+            else:
+                path = f'release = "{relf.name}"\n'
+            if variant == "spacing":
+                extra = f"spacing = {rng.choice([1e9, 0.5, 10.0, 300.0])}\n"
+            c = d / "case.toml"
+            c.write_text(f'[path]\nkind = "dem"\ndem = "{demf.name}"\n{path}{extra}')
+            out.append(("dem", f"{name}-{variant}", cli + ["run", str(c), "--model", "all", "--json", "--out", str(d / "out")], 5e4))
+            if variant in ("asc", "utm", "hole", "release-shift", "release-empty", "start-edge"):
+                n = int(rng.choice([1, 20, 200]))
+                out.append(("map", f"{name}-{variant}", cli + ["map", str(c), "--n", str(n), "--model", str(rng.choice(["general", "coulomb", "voellmy"])),
+                                                            "--quiet", "--json", "--workers", "1", "--out", str(d / "map")], 5e4))
+    # -- maps with settings ---------------------------------------------------------
+    d = root / "dem1"
+    for i in range(20):
+        table = rng.choice(["exponent = 0.0", "exponent = 50.0", "persistence = 10.0", "chunk = 1", "levels = [1.0]", "levels = []",
+                            "exponent = -1.0", "bogus = 1", "max_points = 10", "sample_paths = 0"])
+        c = d / f"map{i}.toml"
+        c.write_text((d / "case.toml").read_text() + f"[map]\n{table}\n")
+        out.append(("map", f"settings-{i}", cli + ["map", str(c), "--n", str(int(rng.choice([0, 1, 5, 30]))), "--quiet", "--json", "--workers", "1",
+                                                 "--out", str(d / f"m{i}")], 5e4))
+    # -- catalogues -----------------------------------------------------------------
+    head = "Event Name,H,L,Volume"
+    rows = ["A,500,1500,2.0", "B,800,3000,10", "C,300,900,0.5", "D,1000,4500,30", "E,600,2000,3"]
+    bad = {
+        "negative-volume": rows[:4] + ["X,500,1500,-1"],
+        "H-over-L": rows[:4] + ["X,2000,1000,1"],
+        "text": rows[:4] + ["X,abc,1500,1"],
+        "duplicate": rows[:4] + [rows[0]],
+        "huge": rows[:4] + ["X,5000,1e6,1e9"],
+        "missing-column": ["A,500,1500"],
+        "one": rows[:1],
+        "three": rows[:3],
+        "five": rows,
+        "empty": [],
+    }
+    for name, rr in bad.items():
+        f = root / f"cat-{name}.csv"
+        f.write_text((head if name != "missing-column" else "Event Name,H,L") + "\n" + "\n".join(rr) + "\n")
+        for cmd in (["backanalyze", str(f), "--model", "coulomb", "--fit", "phi_b", "--steps", "200", "--burn", "50", "--quiet", "--out", str(root / f"ba-{name}")],
+                    ["crossvalidate", str(f), "--model", "coulomb", "--fit", "phi_b", "--steps", "120", "--burn", "40", "--quiet"],
+                    ["empirical", str(f)] if False else ["backanalyze", str(f), "--model", "voellmy", "--fit", "phi_b,xi", "--steps", "150", "--burn", "50",
+                                                             "--quiet", "--out", str(root / f"bav-{name}")]):
+            out.append(("catalogue", f"{name}-{cmd[0]}", cli + cmd, 1e7))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default="hostile-round")
+    ap.add_argument("--limit", type=float, default=120.0)
+    ap.add_argument("--only", default=None)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    root = Path(args.out).resolve()
+    root.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(args.seed)
+    todo = [c for c in cases(root, rng) if args.only in (None, c[0])]
+    results = []
+    t0 = time.perf_counter()
+    for i, (kind, name, argv, bound) in enumerate(todo):
+        cmd = [sys.executable, "-m", "runout.cli", *argv[1:]]
+        t = time.perf_counter()
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=args.limit)
+            rc, err, stdout = proc.returncode, proc.stderr, proc.stdout
+        except subprocess.TimeoutExpired:
+            rc, err, stdout = None, "", ""
+        lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("\r[") and "members," not in ln]
+        if rc is None:
+            cls, why = "hang", f"over {args.limit:g} s"
+        elif "Traceback" in err or rc not in (0, 2):
+            cls, why = "internal", (lines[-1] if lines else f"exit {rc}")
+        elif rc == 2:
+            errs = [ln for ln in lines if ln.startswith("runout: error:") or "error:" in ln]
+            cls, why = ("refused" if len(errs) == 1 and len([ln for ln in lines if not ln.startswith("runout:")]) == 0 else "unclear"), (lines[0] if lines else "")
+        else:
+            why = None
+            if "--json" in argv:
+                try:
+                    data = json.loads(stdout, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
+                    why = plausible(data, bound)
+                except ValueError as exc:
+                    why = f"not strict JSON: {exc}"
+            cls = "wrong" if why else "ok"
+            why = why or ""
+        results.append({"kind": kind, "name": name, "argv": argv, "class": cls, "why": why, "seconds": round(time.perf_counter() - t, 2)})
+        print(f"[{i + 1}/{len(todo)}] {kind:9s} {name:28s} {cls:8s} {why[:110]}", flush=True)
+    counts = {}
+    for r in results:
+        counts.setdefault(r["kind"], {}).setdefault(r["class"], 0)
+        counts[r["kind"]][r["class"]] += 1
+    (root / "hostile.json").write_text(json.dumps({"counts": counts, "seconds": round(time.perf_counter() - t0, 1), "results": results}, indent=1))
+    print(json.dumps(counts, indent=1))
+
+
+if __name__ == "__main__":
+    main()
