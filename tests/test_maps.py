@@ -223,3 +223,16 @@ def test_the_furthest_travel_of_a_block_that_slides_back_agrees_in_both_solvers(
         b = run_columns(sc.values, model)
         assert b["furthest_m"][0] == pytest.approx(e["furthest_m"], rel=1e-4)
         assert b["travel_m"][0] == pytest.approx(e["travel_m"], rel=1e-4)
+
+
+def test_a_map_on_a_dask_scheduler_equals_the_local_map(tmp_path):
+    """--scheduler: the chunks run on Dask workers (the ensembles' driver) and give the same map."""
+    from dask.distributed import LocalCluster
+
+    dem, rel = _cone(tmp_path)
+    case = _case(tmp_path, dem, f'release = "{rel}"', 'phi_b = 28.0\nd_w = "dry"', "[map]\nchunk = 20")
+    run_map(MapRun(case, "coulomb", n=60, seed=6), tmp_path / "local", progress=False, workers=1)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        res = run_map(MapRun(case, "coulomb", n=60, seed=6), tmp_path / "dask", progress=False, scheduler=cluster.scheduler_address)
+    assert res["timings"]["workers"] == "dask" and res["timings"]["chunks_run"] == 3
+    assert np.array_equal(_read(tmp_path / "dask" / "p_reach.tif")[0], _read(tmp_path / "local" / "p_reach.tif")[0], equal_nan=True)

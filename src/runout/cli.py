@@ -346,7 +346,7 @@ def cmd_map(args):
 
     out = prepare_out(args.out)
     request = MapRun(args.case, args.model, args.n, args.seed, args.paths, posterior=args.posterior, spec=args.spec, overrides=_parse_set(args.set))
-    res = run_map(request, out, progress=not args.quiet, workers=args.workers)
+    res = run_map(request, out, progress=not args.quiet, workers=args.workers, scheduler=args.scheduler)
     if args.json:
         print_json({k: v for k, v in res.items() if k != "written"})
     else:
@@ -499,7 +499,9 @@ def build_parser():
     mp.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed, >= 0 (the map is deterministic under it)")
     mp.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter of the case, the same for every member (repeatable)")
     mp.add_argument("--paths", default="routed", choices=["routed", "steepest"], help="routed (default): a stochastic path per member; steepest: the case's path")
-    mp.add_argument("--workers", type=int, metavar="N", help="processes running chunks side by side (default: the cores)")
+    where = mp.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N", help="processes running chunks side by side (default: the cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on the workers of a running Dask scheduler")
     mp.add_argument("--out", default="runout-map", metavar="DIR", help="output folder (default runout-map); a killed run resumes in it")
     mp.add_argument("--quiet", action="store_true", help="no progress bar")
     mp.add_argument("--json", action="store_true", help="print map.json")

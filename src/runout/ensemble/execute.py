@@ -161,9 +161,9 @@ def _plots(spec: Spec, root: FsPath) -> list[FsPath]:
     return written
 
 
-def _run_chunk_on_worker(spec: Spec, c: int) -> dict[str, np.ndarray]:
-    """:func:`run_chunk` on a Dask worker, its compiled loop on as many threads as the worker
-    has (Numba would otherwise start one thread per core in every worker process)."""
+def worker_threads() -> None:
+    """On a Dask worker: the compiled loops on as many threads as the worker has (Numba
+    would otherwise start one thread per core in every worker process)."""
     import numba
     from dask.distributed import get_worker
 
@@ -172,6 +172,11 @@ def _run_chunk_on_worker(spec: Spec, c: int) -> dict[str, np.ndarray]:
     except (ValueError, AttributeError):  # not on a worker, or an older distributed
         n = numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
+
+
+def _run_chunk_on_worker(spec: Spec, c: int) -> dict[str, np.ndarray]:
+    """:func:`run_chunk` on a Dask worker (:func:`worker_threads`)."""
+    worker_threads()
     return run_chunk(spec, c)
 
 
@@ -179,8 +184,21 @@ SCHEDULER_TIMEOUT_S = 10
 
 
 def _run_dask(spec, todo, chunks_dir, bar, workers, scheduler):
-    """The chunks on Dask workers, a bounded number in flight (so that memory and the task
-    graph do not grow with ``n``)."""
+    """The ensemble's chunks on Dask workers (:func:`run_on_dask`)."""
+
+    def done(c, table):
+        io.write_chunk(table, chunk_path(chunks_dir, c))
+        if bar:
+            bar.update(len(table["member"]))
+
+    run_on_dask(_run_chunk_on_worker, spec, todo, done, workers, scheduler)
+
+
+def run_on_dask(job, request, todo, done, workers, scheduler):
+    """``job(request, c)`` for every chunk ``c`` of ``todo`` on Dask workers, a bounded number
+    in flight (so that memory and the task graph do not grow with ``n``); ``done(c, result)``
+    runs here, in the client, as each finishes (it writes the chunk).  ``scheduler``: the
+    address of a running scheduler; otherwise a LocalCluster of ``workers`` processes."""
     import itertools
 
     from dask.distributed import Client, LocalCluster, as_completed
@@ -197,16 +215,13 @@ def _run_dask(spec, todo, chunks_dir, bar, workers, scheduler):
     try:
         window = 4 * max(1, len(client.scheduler_info().get("workers", {})) or (workers or 1))
         todo = iter(todo)
-        futures = {client.submit(_run_chunk_on_worker, spec, c, retries=5, pure=False): c for c in itertools.islice(todo, window)}
+        futures = {client.submit(job, request, c, retries=5, pure=False): c for c in itertools.islice(todo, window)}
         pending = as_completed(list(futures))
         for fut in pending:
             c = futures.pop(fut)
-            table = fut.result()
-            io.write_chunk(table, chunk_path(chunks_dir, c))
-            if bar:
-                bar.update(len(table["member"]))
+            done(c, fut.result())
             for nxt in itertools.islice(todo, 1):
-                f2 = client.submit(_run_chunk_on_worker, spec, nxt, retries=5, pure=False)
+                f2 = client.submit(job, request, nxt, retries=5, pure=False)
                 futures[f2] = nxt
                 pending.add(f2)
     finally:

@@ -308,17 +308,27 @@ def _worker_init():
     numba.set_num_threads(1)
 
 
+def _chunk_on_worker(request: "MapRun", c: int) -> dict:
+    """:meth:`MapRun.run_chunk` on a Dask worker; the client writes the chunk."""
+    from ..ensemble.execute import worker_threads
+
+    worker_threads()
+    return request.run_chunk(c)
+
+
 def _chunk_job(request: "MapRun", c: int, path: str) -> int:
     res = request.run_chunk(c)
     _save_chunk(FsPath(path), res)
     return len(res["rows"]["member"])
 
 
-def run_map(request: MapRun, out, progress: bool = True, workers: int | None = None) -> dict:
+def run_map(request: MapRun, out, progress: bool = True, workers: int | None = None, scheduler: str | None = None) -> dict:
     """Run (or resume) the map ``request`` into the folder ``out``; returns ``map.json``'s content.
 
     ``workers``: processes that run chunks side by side (default: the cores, at most the
-    chunks left; 1 runs them in this process).  Each writes its own chunk files."""
+    chunks left; 1 runs them in this process).  Each writes its own chunk files.
+    ``scheduler``: the address of a Dask scheduler whose workers run the chunks (through the
+    ensembles' driver, :func:`runout.ensemble.execute.run_on_dask`); this process writes them."""
     import os
 
     from ..progress import Progress
@@ -337,7 +347,16 @@ def run_map(request: MapRun, out, progress: bool = True, workers: int | None = N
         raise ParameterError(f"--workers must be a positive integer; got {workers!r}")
     workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
     timings = {"chunks_run": len(todo), "workers": workers}
-    if workers == 1:
+    if scheduler:
+        from ..ensemble.execute import run_on_dask
+
+        def write(c, res):
+            _save_chunk(chunks_dir / f"chunk-{c:06d}.npz", res)
+            bar.update(len(res["rows"]["member"]))
+
+        timings["workers"] = "dask"
+        run_on_dask(_chunk_on_worker, request, todo, write, None, scheduler)
+    elif workers == 1:
         for c in todo:
             bar.update(_chunk_job(request, c, str(chunks_dir / f"chunk-{c:06d}.npz")))
     else:
