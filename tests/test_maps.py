@@ -70,6 +70,46 @@ def test_on_a_plane_and_flat_p_reach_is_one_to_the_energy_line_reach_and_zero_be
     dep, _ = _read(tmp_path / "out" / "p_deposit.tif")
     drow = dep[int(N_mid // 10)]
     assert np.all(drow[(Ec > front - 40.0) & (Ec < front - 10.0)] == 1.0) and np.all(drow[Ec < front - 60.0] == 0.0)
+    # speed and first arrival where the front reaches a cell on the plane (the block wholly on
+    # it): v^2 = 2 a d and t = sqrt(2 d / a), a = g (sin - mu cos), d the centroid's travel
+    # along the slope; a cell is credited to the first lattice line (0.7 cell apart) that
+    # covers it, and the rasters' bins are about 15 % wide
+    th, mu = math.radians(30.0), math.tan(math.radians(20.0))
+    a = 9.80665 * (math.sin(th) - mu * math.cos(th))
+    prof, path = req.scenario.profile(), req.scenario.path
+    E_start = float(np.interp(prof.point(np.array([prof.start]))[0][0], prof.h, path.E))  # the path's vertex nearest to [300, N]
+    front0 = E_start + 25.0 * math.cos(th)
+    v50, vt = _read(tmp_path / "out" / "speed_p50.tif")
+    t50, tt = _read(tmp_path / "out" / "arrival_p50.tif")
+    assert vt["units"] == "m/s" and tt["units"] == "s"
+    on = (Ec - 5.0 > front0 + 20.0) & (Ec + 5.0 < 950.0)
+    d_lo = (Ec[on] - 5.0 - front0) / math.cos(th)
+    d_hi = (Ec[on] - 5.0 + 7.0 - front0) / math.cos(th)
+    v = v50[int(N_mid // 10)][on]
+    t = t50[int(N_mid // 10)][on]
+    assert on.sum() > 30
+    assert np.all(v >= 0.84 * np.sqrt(2 * a * d_lo)) and np.all(v <= 1.16 * np.sqrt(2 * a * d_hi))
+    assert np.all(t >= 0.84 * np.sqrt(2 * d_lo / a)) and np.all(t <= 1.16 * np.sqrt(2 * d_hi / a))
+
+
+def test_the_stepper_records_passages_as_the_engine_moves():
+    """The speed and first-arrival rasters rest on the stepper's passages: the first passage
+    time and greatest passage speed at given centroid positions, on the step's interpolant.
+    They agree with the engine's time series (a run-up and slide-back case: two passages)."""
+    from runout import simulate
+    from runout.batch import passages_of, run_columns
+    from runout.cases import get_case
+
+    sc = get_case("paper-fig8").scenario().replace(alpha=40.0)
+    px = np.linspace(50.0, 2500.0, 25)
+    for model in ("coulomb", "general", "voellmy"):
+        out = run_columns(sc.values, model, passages=[px])
+        e = simulate(sc, model)
+        te, ve = passages_of(e.t, e.x, e.v, px)
+        t, v = out["passages"][0][0], out["passages"][1][0]
+        assert np.array_equal(np.isnan(t), np.isnan(te)) and np.all(np.isfinite(t[:10]))
+        ok = np.isfinite(te)
+        assert np.allclose(t[ok], te[ok], rtol=1e-4, atol=1e-3) and np.allclose(v[ok], ve[ok], rtol=1e-4, atol=1e-3), model
 
 
 def _cone(tmp_path, n=161, cell=10.0):
@@ -103,7 +143,7 @@ def test_steepest_paths_and_one_material_give_the_footprint_of_runout_run():
     `runout run` block; the map is its footprint (the engine's run stamped on the same grid),
     up to the cells on the footprint's edge where the batch and the engine differ."""
     from runout import simulate
-    from runout.maps.route import stamp
+    from runout.maps.route import stamp_counts
 
     req = MapRun("frank-1903-dem", "coulomb", n=3, seed=0, paths="steepest")
     chunk = req.run_chunk(0)
@@ -115,7 +155,7 @@ def test_steepest_paths_and_one_material_give_the_footprint_of_runout_run():
     E, N = np.asarray(sc.path.E), np.asarray(sc.path.N)
     h = lambda x: float(np.interp(x, prof.s, prof.h))  # noqa: E731
     mine = np.zeros(req.dem.values.shape, np.int32)
-    stamp(mine, np.full(mine.shape, -1, np.int64), 0, E, N, prof.h, h(x0 + s["rearmost_m"] - p.l / 2), h(x0 + s["furthest_m"] + p.l / 2),
+    stamp_counts(mine, np.full(mine.shape, -1, np.int64), 0, E, N, prof.h, h(x0 + s["rearmost_m"] - p.l / 2), h(x0 + s["furthest_m"] + p.l / 2),
           p.Omega / p.l, req.dem.x0, req.dem.y0, req.dem.dx, req.dem.dy)
     differ = np.sum((chunk["reach"] > 0) != (mine > 0))
     assert (mine > 0).sum() > 1000 and differ <= 2 * (p.Omega / p.l / req.dem.cell + 2)

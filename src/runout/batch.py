@@ -80,7 +80,7 @@ def simulate_batch(members: Sequence, model: str = "general", rtol: float | None
 
 
 def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int | None = None, path=None,
-                path_index=None) -> dict[str, np.ndarray]:
+                path_index=None, passages=None) -> dict[str, np.ndarray]:
     """Run ``model`` on many parameter sets given as columns; return the summaries as columns.
 
     ``values`` maps parameter names to arrays over members (or scalars shared by all), in
@@ -91,6 +91,9 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     ``i`` runs on ``path[path_index[i]]``.
     Every member is validated before anything runs.  Returns one array per summary key
     (those of ``runout run --json`` except the time-series ones), ``end_code`` and
+    ``passages``: per member, centroid positions [m] (ascending) at which the first passage
+    time and the greatest passage speed are recorded, returned as ``out["passages"] =
+    (times, speeds)``, lists of arrays (the hazard map's speed and arrival).
     ``handed_off``: a member that needs more than ``step_budget`` steps (by default
     :data:`runout.numerics.STEP_BUDGET`; a stiff member whose drag relaxes the speed much faster
     than the motion changes) is finished by the single-run engine (LSODA).  ``rtol``: the
@@ -115,7 +118,8 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     Mbar = np.broadcast_to(np.asarray(derived["Mbar"], dtype=float), p_all.l.shape)
     profiles, index = _paths(cols, path, path_index)
     P = rheology.pack(p_all, Mbar, np.array([pr.curvature for pr in profiles])[index], dilation=rh.can("shear_zone"))
-    rf, ri = stepper.integrate(rh, P, profiles, index, rtol, step_budget)
+    rec = stepper.integrate(rh, P, profiles, index, rtol, step_budget, passages)
+    rf, ri = rec[0], rec[1]
     source = derived.get("Mbar_source")
     x0 = np.array([pr.start for pr in profiles], dtype=float)[index]
     rf[:, stepper.F_GEO + 5] += np.array([pr.z_datum for pr in profiles], dtype=float)[index]  # front elevation in the profile's datum
@@ -131,7 +135,29 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
             for k in out:
                 if k in res.summary:
                     out[k][i] = res.summary[k]
+            if passages is not None:
+                rec[2][0][i][:], rec[2][1][i][:] = passages_of(res.t, res.x, res.v, passages[i])
+    if passages is not None:
+        out["passages"] = rec[2]
     return out
+
+
+def passages_of(t, x, v, px):
+    """First passage time [s] and greatest passage speed [m/s] at each centroid position of
+    ``px`` from a time series ``(t, x, v)`` (linear between samples; NaN and 0: never passed),
+    as the stepper records them (:func:`runout.stepper.integrate`)."""
+    px = np.asarray(px, dtype=float)
+    times, speeds = np.full(px.size, np.nan), np.zeros(px.size)
+    for a in range(len(t) - 1):
+        xa, xb = x[a], x[a + 1]
+        if xa == xb:
+            continue
+        k = np.flatnonzero((px > min(xa, xb)) & (px <= max(xa, xb)))
+        th = (px[k] - xa) / (xb - xa)
+        first = k[np.isnan(times[k])]
+        times[first] = t[a] + ((px[first] - xa) / (xb - xa)) * (t[a + 1] - t[a])
+        speeds[k] = np.maximum(speeds[k], np.abs(v[a] + th * (v[a + 1] - v[a])))
+    return times, speeds
 
 
 def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source) -> dict:

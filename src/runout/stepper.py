@@ -174,8 +174,12 @@ def _never_stops(kid, x_on_last, v_entry, c, T):
 
 
 @numba.njit(**_NJ)
-def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget, res_f, res_i, i):
-    """Dormand-Prince 5(4) for one member with the batch rules (module docstring)."""
+def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget, res_f, res_i, i, PX, PT, PV):
+    """Dormand-Prince 5(4) for one member with the batch rules (module docstring).
+
+    ``PX``: centroid positions [m], ascending, where the member's passages are recorded: the
+    time of the first passage goes to ``PT`` (NaN: never) and the greatest speed of any
+    passage to ``PV`` [m/s], both on the step's Hermite interpolant (empty: none)."""
     numba.literally(kid)
     l, H, g, m0 = c[rheo.C_l], c[rheo.C_H], c[rheo.C_g], c[rheo.C_m0]
     t_max, v0 = c[rheo.C_t_max], c[rheo.C_v0]
@@ -343,6 +347,17 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
                 max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + 0.5 * m0 * y[1] * y[1] + y[2] + y[3] - E0))
                 code = outcome.NEVER_STOPS
                 break
+        if PX.shape[0] > 0:  # the passages of this step (x is monotone within it)
+            xa, xb = y[0], y_new[0]
+            ka = np.searchsorted(PX, min(xa, xb), side="right")
+            kb = np.searchsorted(PX, max(xa, xb), side="right")
+            for k in range(ka, kb):  # on the step's Hermite interpolant, as the boundaries are found
+                d0, d1 = xa - PX[k], xb - PX[k]
+                sg = 1.0 if d1 > 0.0 else -1.0
+                th = _first_root(-sg * d0, -sg * K[0, 0], -sg * d1, -sg * K[6, 0], hh)
+                if not PT[k] == PT[k]:  # NaN: the first passage
+                    PT[k] = t + th * hh
+                PV[k] = max(PV[k], abs(_herm(y[1], K[0, 1], y_new[1], K[6, 1], hh, th)))
         for cc in range(4):
             y[cc] = y_new[cc]
             K[0, cc] = K[6, cc]
@@ -397,12 +412,13 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
 
 
 @numba.njit(parallel=True, **_NJ)
-def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, LASTB, XLO, XHI, X0, TOE, rtol, step_budget, res_f, res_i):
+def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, LASTB, XLO, XHI, X0, TOE, rtol, step_budget, res_f, res_i, PXS, PTS, PVS, POFF, PNN):
     numba.literally(kid)
     for i in numba.prange(P.shape[0]):
         T = TAB[:, TOFF[i]:TOFF[i] + TNV[i]]
         B = BND[BOFF[i]:BOFF[i] + BNB[i]]
-        _member(kid, track, P[i], T, B, LASTB[i], XLO[i], XHI[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i)
+        a, b = POFF[i], POFF[i] + PNN[i]
+        _member(kid, track, P[i], T, B, LASTB[i], XLO[i], XHI[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i, PXS[a:b], PTS[a:b], PVS[a:b])
 
 
 _ENTRY: dict = {}
@@ -424,13 +440,17 @@ def _run_members(kid, *args):
     return None
 
 
-def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_budget: int):
+def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_budget: int, passages=None):
     """Every member (rows of the constants ``P``, :func:`runout.rheology.pack`) on its path
     ``profiles[index[i]]`` (:class:`runout.geometry.Profile`), by the compiled stepper.
 
     Returns ``(res_f, res_i)``: per member the float outputs ``t, x, v, E_coll, E_fr, vmax,
     tracked maximum, energy residual`` and the six rows of :func:`runout.outcome.end_geometry`;
     the integer outputs ``end code, reversals, handed_off, steps, rejected steps, final phase``.
+
+    ``passages``: per member, centroid positions [m] (ascending) at which to record the first
+    passage time [s] and the greatest passage speed [m/s]; then a third value is returned,
+    ``(times, speeds)`` as lists of arrays (NaN and 0 where the member never passed).
     """
     n = P.shape[0]
     index = np.asarray(index, dtype=np.int64)
@@ -458,12 +478,22 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     TOE = np.array([p.toe for p in profiles], dtype=float)[index]
     res_f = np.zeros((n, N_F))
     res_i = np.zeros((n, N_I), dtype=np.int64)
+    if passages is None:
+        PXS, PNN = np.zeros(0), np.zeros(n, dtype=np.int64)
+    else:
+        PXS = np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=float) for p in passages]) if n else np.zeros(0))
+        PNN = np.array([len(p) for p in passages], dtype=np.int64)
+    POFF = np.concatenate([[0], np.cumsum(PNN)[:-1]]).astype(np.int64)
+    PTS, PVS = np.full(PXS.size, np.nan), np.zeros(PXS.size)
     track = next(iter(rh.maxima.values())).term if rh.maxima else -1  # at most one (runout.rheology.register)
     _run_members(rh.dispatch_id, track, np.ascontiguousarray(P, dtype=float), TAB, np.ascontiguousarray(toff[index]), np.ascontiguousarray(nv[index]),
                  np.ascontiguousarray(BND, dtype=float), np.ascontiguousarray(offs[inverse]), np.ascontiguousarray(sizes[inverse]),
                  np.ascontiguousarray(last[inverse]), np.ascontiguousarray(XLO[inverse]), np.ascontiguousarray(XHI[inverse]), X0, TOE,
-                 float(rtol), int(step_budget), res_f, res_i)
-    return res_f, res_i
+                 float(rtol), int(step_budget), res_f, res_i, PXS, PTS, PVS, POFF, PNN)
+    if passages is None:
+        return res_f, res_i
+    cuts = np.concatenate([[0], np.cumsum(PNN)])
+    return res_f, res_i, ([PTS[cuts[k]:cuts[k + 1]] for k in range(n)], [PVS[cuts[k]:cuts[k + 1]] for k in range(n)])
 
 
 def motion_function(rh, c, T):

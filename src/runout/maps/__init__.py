@@ -35,7 +35,11 @@ import numpy as np
 
 from ..params import ParameterError
 
-MAP_FORMAT = 1  # the chunk files' layout; part of the map's name
+MAP_FORMAT = 2  # the chunk files' layout; part of the map's name
+# the bins of the speed [m/s] and arrival [s] histograms of every cell (about 15 % wide: the
+# percentiles are interpolated within a bin); the first bin holds 0, the last everything above
+SPEED_EDGES = np.concatenate([[0.0], np.geomspace(0.25, 250.0, 48)])
+ARRIVAL_EDGES = np.concatenate([[0.0], np.geomspace(0.5, 7200.0, 48)])
 
 
 @dataclass(frozen=True)
@@ -225,7 +229,7 @@ class MapRun:
         """Chunk ``c``: its members' counts on the grid and a row per member."""
         from ..batch import run_columns
         from ..ensemble.sampling import members_for, unit_sample
-        from .route import stamp
+        from .route import LATTICE, stamp, stamp_counts
 
         spec = self.spec
         start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
@@ -250,6 +254,9 @@ class MapRun:
         ok = np.array([mb is not None for mb in members], dtype=bool)
         shape = self.dem.values.shape
         reach, deposit = np.zeros(shape, np.int32), np.zeros(shape, np.int32)
+        hist_v = np.zeros(shape + (SPEED_EDGES.size - 1,), np.uint32)
+        hist_t = np.zeros(shape + (ARRIVAL_EDGES.size - 1,), np.uint32)
+        ds = LATTICE * self.dem.cell
         rows = {"member": m_ids, "start_E": starts[:, 0], "start_N": starts[:, 1], "route_end": np.full(m_ids.size, -1, np.int64),
                 "end_code": np.full(m_ids.size, -1, np.int64), "travel_m": np.full(m_ids.size, np.nan), "front_E": np.full(m_ids.size, np.nan),
                 "front_N": np.full(m_ids.size, np.nan), "vmax_ms": np.full(m_ids.size, np.nan), "stopped": np.zeros(m_ids.size, bool)}
@@ -257,7 +264,10 @@ class MapRun:
             idx = np.flatnonzero(ok)
             sub = {k: (np.asarray(v)[idx] if np.ndim(v) else v) for k, v in ncol.items()}
             profiles = [members[i].profile for i in idx]
-            out = run_columns(sub, self.model, rtol=spec.rtol, path=profiles, path_index=np.arange(idx.size))
+            # the centroid positions at which the front reaches each line of the footprint lattice
+            lines = [np.interp(np.arange(int(pr.h[-1] // ds) + 1) * ds, pr.h, pr.s) - 0.5 * float(l_all[i]) for pr, i in zip(profiles, idx)]
+            out = run_columns(sub, self.model, rtol=spec.rtol, path=profiles, path_index=np.arange(idx.size), passages=lines)
+            v0 = np.broadcast_to(np.asarray(sub["v0"], float), idx.shape)
             mark_r, mark_d = np.full(shape, -1, np.int64), np.full(shape, -1, np.int64)
             Omega = np.broadcast_to(np.asarray(sub["Omega"], float), idx.shape)
             for j, i in enumerate(idx):
@@ -266,10 +276,17 @@ class MapRun:
                 h_of = lambda s: float(np.interp(s, prof.s, prof.h))  # noqa: E731
                 x_end = x0 + float(out["travel_m"][j])
                 width = float(Omega[j]) / l
+                # the front's first arrival at each lattice line, and the block's speed then (lines
+                # under the block at the start: t = 0, v = v0; lines never reached: none)
+                t_line, v_line = out["passages"][0][j].copy(), out["passages"][1][j].copy()
+                ahead = lines[j] <= x0
+                t_line[ahead], v_line[ahead] = 0.0, abs(float(v0[j]))
+                v_line[np.isnan(t_line)] = np.nan
                 stamp(reach, mark_r, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x0 + float(out["rearmost_m"][j]) - 0.5 * l),
-                      h_of(x0 + float(out["furthest_m"][j]) + 0.5 * l), width, self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
-                stamp(deposit, mark_d, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x_end - 0.5 * l), h_of(x_end + 0.5 * l), width,
-                      self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
+                      h_of(x0 + float(out["furthest_m"][j]) + 0.5 * l), width, self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy,
+                      v_line, t_line, SPEED_EDGES, ARRIVAL_EDGES, hist_v, hist_t)
+                stamp_counts(deposit, mark_d, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x_end - 0.5 * l), h_of(x_end + 0.5 * l), width,
+                             self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
                 hf = h_of(x_end + 0.5 * l)
                 rows["front_E"][i], rows["front_N"][i] = float(np.interp(hf, prof.h, mb.E)), float(np.interp(hf, prof.h, mb.N))
                 rows["route_end"][i] = mb.route_end
@@ -277,14 +294,14 @@ class MapRun:
                 rows[key][idx] = np.asarray(out[key])
         n_sample = max(0, min(self.settings.sample_paths - start, stop - start))
         sample = [(int(m_ids[i]), members[i].E, members[i].N) for i in range(n_sample) if members[i] is not None]
-        return {"reach": reach, "deposit": deposit, "rows": rows, "why": why, "sample": sample}
+        return {"reach": reach, "deposit": deposit, "hist_v": hist_v, "hist_t": hist_t, "rows": rows, "why": why, "sample": sample}
 
 
 def _save_chunk(path: FsPath, res: dict) -> None:
     """A chunk's results, written to a temporary name and renamed (a killed run leaves no half file)."""
     tmp = path.with_suffix(".tmp.npz")
     sample = res["sample"]
-    np.savez_compressed(tmp, reach=res["reach"], deposit=res["deposit"], **{f"row_{k}": v for k, v in res["rows"].items()},
+    np.savez_compressed(tmp, reach=res["reach"], deposit=res["deposit"], hist_v=res["hist_v"], hist_t=res["hist_t"], **{f"row_{k}": v for k, v in res["rows"].items()},
                         why=np.array(json.dumps(res["why"])), sample_ids=np.array([s[0] for s in sample], np.int64),
                         sample_len=np.array([len(s[1]) for s in sample], np.int64),
                         sample_E=np.concatenate([s[1] for s in sample]) if sample else np.zeros(0),
@@ -298,7 +315,7 @@ def _load_chunk(path: FsPath) -> dict:
         lens = f["sample_len"]
         cuts = np.concatenate([[0], np.cumsum(lens)])
         sample = [(int(f["sample_ids"][i]), f["sample_E"][cuts[i]:cuts[i + 1]], f["sample_N"][cuts[i]:cuts[i + 1]]) for i in range(lens.size)]
-        return {"reach": f["reach"], "deposit": f["deposit"], "rows": rows, "why": json.loads(str(f["why"])), "sample": sample}
+        return {"reach": f["reach"], "deposit": f["deposit"], "hist_v": f["hist_v"], "hist_t": f["hist_t"], "rows": rows, "why": json.loads(str(f["why"])), "sample": sample}
 
 
 def _worker_init():
@@ -373,6 +390,8 @@ def run_map(request: MapRun, out, progress: bool = True, workers: int | None = N
     t_run = time.perf_counter() - t0
     shape = request.dem.values.shape
     reach, deposit = np.zeros(shape, np.int64), np.zeros(shape, np.int64)
+    hist_v = np.zeros(shape + (SPEED_EDGES.size - 1,), np.int64)
+    hist_t = np.zeros(shape + (ARRIVAL_EDGES.size - 1,), np.int64)
     rows: dict[str, list] = {}
     why: dict = {}
     sample = []
@@ -380,10 +399,12 @@ def run_map(request: MapRun, out, progress: bool = True, workers: int | None = N
         res = _load_chunk(chunks_dir / f"chunk-{c:06d}.npz")
         reach += res["reach"]
         deposit += res["deposit"]
+        hist_v += res["hist_v"]
+        hist_t += res["hist_t"]
         for k, v in res["rows"].items():
             rows.setdefault(k, []).append(v)
         why.update(res["why"])
         sample += res["sample"]
     rows = {k: np.concatenate(v) for k, v in rows.items()}
     timings.update({"run_s": round(t_run, 3), "resumed_chunks": len(done), "chunks": n_chunks})
-    return write_outputs(request, out, reach, deposit, rows, why, sample, timings)
+    return write_outputs(request, out, reach, deposit, (hist_v, hist_t), rows, why, sample, timings)

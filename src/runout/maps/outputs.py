@@ -50,7 +50,22 @@ def zone_polygons(p: np.ndarray, dem, levels) -> list[tuple[float, object]]:
     return out
 
 
-def write_outputs(request, out: FsPath, reach, deposit, rows, why, sample, timings) -> dict:
+def percentile_of_histogram(hist: np.ndarray, edges: np.ndarray, q: float) -> np.ndarray:
+    """The ``q``-th percentile (0-100) of the values binned in ``hist[..., k]`` (bin ``k`` from
+    ``edges[k]`` to ``edges[k + 1]``), linear within its bin; NaN where a histogram is empty."""
+    n = hist.sum(axis=-1)
+    cum = np.cumsum(hist, axis=-1)
+    target = q / 100.0 * n
+    k = np.minimum((cum < target[..., None]).sum(axis=-1), hist.shape[-1] - 1)
+    below = np.take_along_axis(cum, k[..., None], axis=-1)[..., 0] - np.take_along_axis(hist, k[..., None], axis=-1)[..., 0]
+    inside = np.take_along_axis(hist, k[..., None], axis=-1)[..., 0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.clip(np.where(inside > 0, (target - below) / inside, 0.0), 0.0, 1.0)
+    value = edges[k] + f * (edges[k + 1] - edges[k])
+    return np.where(n > 0, value, np.nan)
+
+
+def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample, timings) -> dict:
     """Every output of the map in ``out`` (docs/maps.md); returns map.json's content."""
     import shapely
     from pyogrio.raw import write
@@ -64,6 +79,14 @@ def write_outputs(request, out: FsPath, reach, deposit, rows, why, sample, timin
         _write_raster(out / "p_reach.tif", p_reach, dem, "1", "fraction of members whose block covered the cell"),
         _write_raster(out / "p_deposit.tif", p_deposit, dem, "1", "fraction of members whose block at rest covers the cell"),
     ]
+    from . import ARRIVAL_EDGES, SPEED_EDGES
+
+    hist_v, hist_t = hists
+    for q in (50, 90):
+        written.append(_write_raster(out / f"speed_p{q}.tif", percentile_of_histogram(hist_v, SPEED_EDGES, q), dem, "m/s",
+                                     f"P{q} over the members that reach the cell of the block's speed when its front reached it (bins of about 15 %)"))
+    written.append(_write_raster(out / "arrival_p50.tif", percentile_of_histogram(hist_t, ARRIVAL_EDGES, 50), dem, "s",
+                                 "median over the members that reach the cell of the time its front first reached it (bins of about 15 %)"))
     crs = None if dem.crs is None else dem.crs.to_wkt()
     zones = zone_polygons(p_reach, dem, request.settings.levels)
     gz = out / "zones.gpkg"
@@ -110,7 +133,6 @@ def write_outputs(request, out: FsPath, reach, deposit, rows, why, sample, timin
         "materials": request.spec_raw, "block": {k: request.scenario.values[k] for k in ("l", "H", "Omega")},
         "cells": {"reached_any": int(np.sum(reach > 0)), "shape": list(dem.values.shape), "cell_m": dem.cell},
         "crs": None if dem.crs is None else dem.crs.to_string(), "timings": timings, "notes": notes,
-        "not_yet": "speed_p50/p90 and arrival_p50 rasters (issue 16, open)",
     }
     from ..plots.maps import plot_map
 

@@ -145,8 +145,11 @@ def route(z, x0, y0, dx, dy, E0, N0, exponent, persistence, runup_height, runup_
     return n, END_FLOOR
 
 
+LATTICE = 0.7  # the footprint lattice's spacing, in cells (below 1/sqrt(2): docstring of stamp)
+
+
 @numba.njit(**_NJ)
-def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
+def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, line_v, line_t, edges_v, edges_t, hist_v, hist_t):
     """Add one to ``count`` on every cell that the plan rectangle of ``width`` [m] covers while
     it sweeps along the polyline ``(E, N)`` (horizontal distance ``h`` [m] at its vertices) from
     ``h_a`` to ``h_b`` [m].  The rectangle is sampled on a fixed lattice: along the path at the
@@ -156,9 +159,15 @@ def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
     falls in it, once per member (``mark`` holds the last member that counted each cell).
     Because the lattice does not depend on the sweep's ends, the footprint of a longer sweep
     contains that of a shorter one.  Positions beyond the polyline's ends are clipped to
-    them.  Returns the number of cells counted."""
+    them.  Returns the number of cells counted.
+
+    With values: ``line_v[i]``, ``line_t[i]`` are the speed [m/s] and time [s] of lattice line
+    ``i`` (at ``h = i * LATTICE * cell``; NaN: none), and each counted cell adds one to the bin
+    of ``hist_v[r, c, :]`` (edges ``edges_v``) and of ``hist_t`` that holds the values of the
+    first line that covered it.  Empty ``line_v``: counts only."""
     ny, nx = count.shape
-    ds = 0.7 * min(dx, dy)
+    ds = LATTICE * min(dx, dy)
+    nbv, nbt = edges_v.shape[0] - 1, edges_t.shape[0] - 1
     lo, hi = max(min(h_a, h_b), h[0]), min(max(h_a, h_b), h[-1])
     k0, k1 = int(math.ceil(lo / ds)), int(math.floor(hi / ds))
     if k1 < k0:  # a sweep shorter than the lattice's step: its nearest lattice point
@@ -186,4 +195,19 @@ def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
                 mark[rr, cc] = member_id
                 count[rr, cc] += 1
                 added += 1
+                if 0 <= i < line_v.shape[0] and line_v[i] == line_v[i]:
+                    bv = min(max(np.searchsorted(edges_v, line_v[i], side="right") - 1, 0), nbv - 1)
+                    hist_v[rr, cc, bv] += 1
+                if 0 <= i < line_t.shape[0] and line_t[i] == line_t[i]:
+                    bt = min(max(np.searchsorted(edges_t, line_t[i], side="right") - 1, 0), nbt - 1)
+                    hist_t[rr, cc, bt] += 1
     return added
+
+
+_NO_LINES, _NO_HIST = np.zeros(0), np.zeros((1, 1, 0), np.uint32)
+_NO_EDGES = np.zeros(2)
+
+
+def stamp_counts(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
+    """:func:`stamp` without values: the cells only."""
+    return stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, _NO_LINES, _NO_LINES, _NO_EDGES, _NO_EDGES, _NO_HIST, _NO_HIST)
