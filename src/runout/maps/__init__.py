@@ -229,7 +229,7 @@ class MapRun:
         """Chunk ``c``: its members' counts on the grid and a row per member."""
         from ..batch import run_columns
         from ..ensemble.sampling import members_for, unit_sample
-        from .route import LATTICE, stamp, stamp_counts
+        from .route import LATTICE, bins_of, stamp, stamp_counts
 
         spec = self.spec
         start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
@@ -284,7 +284,7 @@ class MapRun:
                 v_line[np.isnan(t_line)] = np.nan
                 stamp(reach, mark_r, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x0 + float(out["rearmost_m"][j]) - 0.5 * l),
                       h_of(x0 + float(out["furthest_m"][j]) + 0.5 * l), width, self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy,
-                      v_line, t_line, SPEED_EDGES, ARRIVAL_EDGES, hist_v, hist_t)
+                      bins_of(v_line, SPEED_EDGES), bins_of(t_line, ARRIVAL_EDGES), hist_v, hist_t)
                 stamp_counts(deposit, mark_d, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x_end - 0.5 * l), h_of(x_end + 0.5 * l), width,
                              self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
                 hf = h_of(x_end + 0.5 * l)

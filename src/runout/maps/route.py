@@ -149,7 +149,7 @@ LATTICE = 0.7  # the footprint lattice's spacing, in cells (below 1/sqrt(2): doc
 
 
 @numba.njit(**_NJ)
-def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, line_v, line_t, edges_v, edges_t, hist_v, hist_t):
+def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, line_bv, line_bt, hist_v, hist_t):
     """Add one to ``count`` on every cell that the plan rectangle of ``width`` [m] covers while
     it sweeps along the polyline ``(E, N)`` (horizontal distance ``h`` [m] at its vertices) from
     ``h_a`` to ``h_b`` [m].  The rectangle is sampled on a fixed lattice: along the path at the
@@ -161,13 +161,12 @@ def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, line
     contains that of a shorter one.  Positions beyond the polyline's ends are clipped to
     them.  Returns the number of cells counted.
 
-    With values: ``line_v[i]``, ``line_t[i]`` are the speed [m/s] and time [s] of lattice line
-    ``i`` (at ``h = i * LATTICE * cell``; NaN: none), and each counted cell adds one to the bin
-    of ``hist_v[r, c, :]`` (edges ``edges_v``) and of ``hist_t`` that holds the values of the
-    first line that covered it.  Empty ``line_v``: counts only."""
+    With values: ``line_bv[i]``, ``line_bt[i]`` are the histogram bins of the speed and the
+    time of lattice line ``i`` (at ``h = i * LATTICE * cell``; -1: none, :func:`bins_of`), and
+    each counted cell adds one to those bins of ``hist_v[r, c, :]`` and ``hist_t[r, c, :]``
+    for the first line that covered it.  Empty ``line_bv``: counts only."""
     ny, nx = count.shape
     ds = LATTICE * min(dx, dy)
-    nbv, nbt = edges_v.shape[0] - 1, edges_t.shape[0] - 1
     lo, hi = max(min(h_a, h_b), h[0]), min(max(h_a, h_b), h[-1])
     k0, k1 = int(math.ceil(lo / ds)), int(math.floor(hi / ds))
     if k1 < k0:  # a sweep shorter than the lattice's step: its nearest lattice point
@@ -195,19 +194,24 @@ def stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, line
                 mark[rr, cc] = member_id
                 count[rr, cc] += 1
                 added += 1
-                if 0 <= i < line_v.shape[0] and line_v[i] == line_v[i]:
-                    bv = min(max(np.searchsorted(edges_v, line_v[i], side="right") - 1, 0), nbv - 1)
-                    hist_v[rr, cc, bv] += 1
-                if 0 <= i < line_t.shape[0] and line_t[i] == line_t[i]:
-                    bt = min(max(np.searchsorted(edges_t, line_t[i], side="right") - 1, 0), nbt - 1)
-                    hist_t[rr, cc, bt] += 1
+                if 0 <= i < line_bv.shape[0]:
+                    if line_bv[i] >= 0:
+                        hist_v[rr, cc, line_bv[i]] += 1
+                    if line_bt[i] >= 0:
+                        hist_t[rr, cc, line_bt[i]] += 1
     return added
 
 
-_NO_LINES, _NO_HIST = np.zeros(0), np.zeros((1, 1, 0), np.uint32)
-_NO_EDGES = np.zeros(2)
+_NO_LINES, _NO_HIST = np.zeros(0, np.int64), np.zeros((1, 1, 0), np.uint32)
+
+
+def bins_of(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """The histogram bin of each value (bin ``k``: ``edges[k] <= v < edges[k + 1]``; the last
+    bin also takes everything above); -1 for NaN."""
+    k = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, edges.size - 2)
+    return np.where(np.isnan(values), -1, k).astype(np.int64)
 
 
 def stamp_counts(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy):
     """:func:`stamp` without values: the cells only."""
-    return stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, _NO_LINES, _NO_LINES, _NO_EDGES, _NO_EDGES, _NO_HIST, _NO_HIST)
+    return stamp(count, mark, member_id, E, N, h, h_a, h_b, width, x0, y0, dx, dy, _NO_LINES, _NO_LINES, _NO_HIST, _NO_HIST)
