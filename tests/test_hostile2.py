@@ -95,3 +95,11 @@ def test_crossvalidate_refuses_too_few_events_before_announcing_a_run(tmp_path):
     proc = cli("crossvalidate", str(tmp_path / "one.csv"), "--model", "coulomb", "--fit", "phi_b", "--quiet")
     assert proc.returncode == 2 and "leave-one-out needs at least 4 events; the catalogue has 1" in proc.stderr
     assert "back-analyses of" not in proc.stderr  # before: it announced the run, then refused it
+
+
+def test_an_event_without_its_runout_is_named(tmp_path):
+    """Issue 18, unclear messages: a catalogue row with a blank L is refused naming the event."""
+    f = tmp_path / "cat.csv"
+    f.write_text("Event Name,H,L,Volume\nAlpha,500,,2\nBeta,800,3000,10\n")
+    proc = cli("backanalyze", str(f), "--model", "coulomb", "--fit", "phi_b", "--quiet", "--out", str(tmp_path / "ba"))
+    assert proc.returncode == 2 and "1 have none: 'Alpha'" in proc.stderr, proc.stderr

@@ -276,3 +276,21 @@ def test_a_map_on_a_dask_scheduler_equals_the_local_map(tmp_path):
         res = run_map(MapRun(case, "coulomb", n=60, seed=6), tmp_path / "dask", progress=False, scheduler=cluster.scheduler_address)
     assert res["timings"]["workers"] == "dask" and res["timings"]["chunks_run"] == 3
     assert np.array_equal(_read(tmp_path / "dask" / "p_reach.tif")[0], _read(tmp_path / "local" / "p_reach.tif")[0], equal_nan=True)
+
+
+def test_materials_from_an_ensemble_spec(tmp_path):
+    """--spec: the members draw phi_b from the spec's distribution; a spec that names the case is refused."""
+    dem, rel = _cone(tmp_path)
+    case = _case(tmp_path, dem, f'release = "{rel}"', 'd_w = "dry"')
+    spec = tmp_path / "mat.toml"
+    spec.write_text('[params.phi_b]\ndist = "uniform"\nlow = 22.0\nhigh = 30.0\n')
+    res = run_map(MapRun(case, "coulomb", n=40, seed=1, spec=str(spec)), tmp_path / "o", progress=False, workers=1)
+    assert res["materials"]["params"]["phi_b"]["dist"] == "uniform"
+    fixed = run_map(MapRun(case, "coulomb", n=40, seed=1, overrides={"phi_b": 22.0}), tmp_path / "f", progress=False, workers=1)
+    assert res["cells"]["reached_any"] <= fixed["cells"]["reached_any"]  # phi_b >= 22 on the same paths
+    bad = tmp_path / "bad.toml"
+    bad.write_text('case = "paper-fig8"\n[params.phi_b]\ndist = "uniform"\nlow = 22.0\nhigh = 30.0\n')
+    from runout.params import ParameterError
+
+    with pytest.raises(ParameterError, match="'case' comes from the map command"):
+        MapRun(case, "coulomb", n=4, spec=str(bad))

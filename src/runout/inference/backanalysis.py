@@ -92,8 +92,10 @@ class Problem:
     def observed(self) -> np.ndarray:
         """log10 of the observations, one per event."""
         ev = [s.event for s in self.events]
-        if any(e.L is None for e in ev):
-            raise ParameterError("every event of a back-analysis needs its observed runout L")
+        missing = [e.name for e in ev if e.L is None]
+        if missing:
+            raise ParameterError(f"every event of a back-analysis needs its observed runout L; {len(missing)} have none: "
+                                 + ", ".join(repr(m) for m in missing[:5]) + (" ..." if len(missing) > 5 else ""))
         L = np.array([e.L for e in ev])
         if self.observable == "L":
             return np.log10(L)
