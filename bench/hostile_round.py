@@ -158,7 +158,7 @@ def cases(root: Path, rng):
                 else:
                     relf = asc(d / "rel.asc", rel)
             if variant == "start-edge":
-                path = f'start = [1.0, 600.0]\n'
+                path = 'start = [1.0, 600.0]\n'
             else:
                 path = f'release = "{relf.name}"\n'
             if variant == "spacing":

@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path as FsPath
 import subprocess
 import sys
 
@@ -238,9 +239,11 @@ def test_the_map_outputs_are_georeferenced_and_map_json_is_strict(tmp_path):
     dem, rel = _cone(tmp_path)
     case = _case(tmp_path, dem, f'release = "{rel}"', 'phi_b = 28.0\nd_w = "dry"')
     res = run_map(MapRun(case, "coulomb", n=50, seed=0), tmp_path / "o", progress=False, workers=1)
-    for f in ("p_reach.tif", "p_deposit.tif"):
+    assert sorted(FsPath(w).name for w in res["written"]) == sorted(
+        ["p_reach.tif", "p_deposit.tif", "speed_p50.tif", "speed_p90.tif", "arrival_p50.tif", "zones.gpkg", "paths.gpkg", "map.png", "map.json"])
+    for f in ("p_reach.tif", "p_deposit.tif", "speed_p50.tif", "arrival_p50.tif"):
         with rasterio.open(tmp_path / "o" / f) as ds:
-            assert ds.compression.name.lower() == "lzw" and ds.nodata == -9999.0 and ds.tags()["units"] == "1"
+            assert ds.compression.name.lower() == "lzw" and ds.nodata == -9999.0 and ds.tags()["units"] in ("1", "m/s", "s")
     assert pyogrio.read_info(tmp_path / "o" / "zones.gpkg")["features"] >= 1
     assert pyogrio.read_info(tmp_path / "o" / "paths.gpkg")["features"] == 50
     data = json.loads((tmp_path / "o" / "map.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-strict JSON: {c}"))
