@@ -285,7 +285,8 @@ def test_materials_from_an_ensemble_spec(tmp_path):
     """--spec: the members draw phi_b from the spec's distribution; a spec that names the case is refused."""
     dem, rel = _cone(tmp_path)
     case = _case(tmp_path, dem, f'release = "{rel}"', 'd_w = "dry"')
-    spec = tmp_path / "mat.toml"
+    (tmp_path / "specs").mkdir()
+    spec = tmp_path / "specs" / "mat.toml"  # in another folder than the case file
     spec.write_text('[params.phi_b]\ndist = "uniform"\nlow = 22.0\nhigh = 30.0\n')
     res = run_map(MapRun(case, "coulomb", n=40, seed=1, spec=str(spec)), tmp_path / "o", progress=False, workers=1)
     assert res["materials"]["params"]["phi_b"]["dist"] == "uniform"

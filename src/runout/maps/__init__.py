@@ -133,7 +133,8 @@ class MapRun:
             w = t.reshape(-1)[self.release_cells]
             self.release_cdf = np.cumsum(w) / w.sum()
         # the materials: an ensemble spec (fixed --set values, a posterior, or a spec file's distributions)
-        data = {"case": self.case, "models": [model], "n": n, "seed": seed, "chunk": min(n, self.settings.chunk)}
+        case_ref = str(FsPath(self.case).resolve()) if self.case.endswith(".toml") else self.case  # not relative to a --spec file's folder
+        data = {"case": case_ref, "models": [model], "n": n, "seed": seed, "chunk": min(n, self.settings.chunk)}
         fixed = {}
         if overrides:
             given = self.scenario.values
