@@ -199,8 +199,8 @@ def cases(root: Path, rng):
         f.write_text((head if name != "missing-column" else "Event Name,H,L") + "\n" + "\n".join(rr) + "\n")
         for cmd in (["backanalyze", str(f), "--model", "coulomb", "--fit", "phi_b", "--steps", "200", "--burn", "50", "--quiet", "--out", str(root / f"ba-{name}")],
                     ["crossvalidate", str(f), "--model", "coulomb", "--fit", "phi_b", "--steps", "120", "--burn", "40", "--quiet"],
-                    ["empirical", str(f)] if False else ["backanalyze", str(f), "--model", "voellmy", "--fit", "phi_b,xi", "--steps", "150", "--burn", "50",
-                                                             "--quiet", "--out", str(root / f"bav-{name}")]):
+                    ["backanalyze", str(f), "--model", "voellmy", "--fit", "phi_b,xi", "--steps", "150", "--burn", "50", "--quiet",
+                     "--out", str(root / f"bav-{name}")]):
             out.append(("catalogue", f"{name}-{cmd[0]}", cli + cmd, 1e7))
     return out
 

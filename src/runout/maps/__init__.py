@@ -93,7 +93,6 @@ class _Member:
     E: np.ndarray
     N: np.ndarray
     route_end: int
-    start_EN: tuple
 
 
 class MapRun:
@@ -228,7 +227,7 @@ class MapRun:
         if not 0.5 * l <= start:
             return "path shorter than the block"
         prof = Profile.from_points(tr.h, tr.z, start=start, curvature=self.scenario.path.curvature, bounded=True)
-        return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end), (E0, N0))
+        return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end))
 
     def run_chunk(self, c: int) -> dict:
         """Chunk ``c``: its members' counts on the grid and a row per member."""
@@ -238,7 +237,7 @@ class MapRun:
 
         spec = self.spec
         start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
-        cols, _sampled = members_for(spec, unit_sample(spec, start, stop), offset=start)
+        cols, _ = members_for(spec, unit_sample(spec, start, stop), offset=start)
         m_ids = np.arange(start, stop)
         ncol = {k: (np.broadcast_to(np.asarray(v), m_ids.shape) if np.ndim(v) else v) for k, v in cols.items()}
         l_all = np.asarray(np.broadcast_to(np.asarray(ncol["l"], float), m_ids.shape))
@@ -247,7 +246,7 @@ class MapRun:
         members, why = [], {}
         if self.paths == "steepest":
             sc = self.scenario
-            members = [_Member(sc.profile(), np.asarray(sc.path.E), np.asarray(sc.path.N), -1, tuple(starts[0]))] * m_ids.size
+            members = [_Member(sc.profile(), np.asarray(sc.path.E), np.asarray(sc.path.N), -1)] * m_ids.size
         else:
             for i, m in enumerate(m_ids):
                 res = self._member_path(int(m), float(starts[i, 0]), float(starts[i, 1]), float(l_all[i]), bufE, bufN)
