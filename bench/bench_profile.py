@@ -1,14 +1,20 @@
-"""Batch throughput on a 1000-vertex profile against two planes, in the same run.
+"""Batch throughput on 1000-vertex paths against two planes, in the same run.
 
-    python bench/bench_profile.py [--members N] [--repeat R]
+    python bench/bench_profile.py [--members N] [--repeat R] [--bend-width W] [--paths profile,dem]
 
-Members: the paper-fig8 materials with e ~ U(0.1, 0.9), d_p ~ U(0.02, 0.15) m,
-phi_b ~ U(12, 24) deg.  Paths: the fig8 two planes (theta 30 deg, flat beyond the toe), and
-a profile of 1000 vertices drawn from a smooth curve of the same relief (30 deg at the top,
-curving down to the flat over 1 km, a gentle counter-slope beyond), with the centripetal
-load on.  Reported: G-M (and C-M, V-M) members per second of `run_columns` on each path,
-their ratio, and the worst deviation of the profile members from the single-run engine
-(LSODA at rtol 1e-10) on a subsample.
+Members: the materials of the path's case with e ~ U(0.1, 0.9), d_p ~ U(0.02, 0.15) m,
+phi_b ~ U(12, 24) deg.  Paths, each with the centripetal load on:
+
+* ``profile``: 1000 vertices drawn from a smooth curve of the fig8 relief (30 deg at the
+  top, curving down to the flat over 1 km, a gentle counter-slope beyond);
+* ``dem``: the Frank DEM (20 m) resampled bilinearly to 5 m, the path traced from the
+  release as the built-in case does, at 5 m spacing (767 vertices), with Frank's materials and block.
+
+The baseline is the same members on the fig8 two planes (theta 30 deg, flat beyond the toe).
+Reported: G-M (and C-M, V-M) members per second of `run_columns` on each path, their
+ratio, and the worst deviation of the path members from the single-run engine (LSODA at
+rtol 1e-10) on a subsample.  ``--bend-width``: the paths' bend window [m] (default: the
+paths' default, docs/paths.md; 0: the turning at the vertices, as before 2026-12-17).
 """
 
 from __future__ import annotations
@@ -20,8 +26,13 @@ import math
 import numpy as np
 from bench_batch import best_rate  # noqa: E402  (bench/ is the script's folder)
 
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
 from runout import simulate
 from runout.batch import run_columns
+from runout.casefile import load_toml
 from runout.cases import ProfilePath, Scenario, get_case
 
 
@@ -33,39 +44,77 @@ def smooth_profile(n=1000):
     return x, z
 
 
-def columns(n, seed=0):
-    base = get_case("paper-fig8").scenario()
+def columns(n, seed=0, base=None):
+    """``n`` members of ``base`` (a scenario; default paper-fig8) with e, d_p and phi_b drawn."""
+    base = base or get_case("paper-fig8").scenario()
     rng = np.random.default_rng(seed)
-    return {**base.params.values, "e": rng.uniform(0.1, 0.9, n), "d_p": rng.uniform(0.02, 0.15, n), "phi_b": rng.uniform(12, 24, n)}
+    return {**base.values, "e": rng.uniform(0.1, 0.9, n), "d_p": rng.uniform(0.02, 0.15, n), "phi_b": rng.uniform(12, 24, n)}
+
+
+def dem_scenario(folder: Path) -> Scenario:
+    """The Frank DEM and release resampled to 5 m (bilinear; the release by nearest cell), traced as the built-in case."""
+    from scipy.ndimage import zoom
+
+    from runout import cases, terrain
+
+    data = Path(cases.__file__).parent / "data" / "frank-dem"
+    dem = terrain.read_grid(data / "Frankslide_topography.asc", "DEM")
+    rel = terrain.read_grid(data / "Frankslide_pile.asc", "release")
+    f = 4
+
+    def write(name, values, order):
+        v = zoom(np.nan_to_num(values, nan=0.0 if order == 0 else float(np.nanmean(values))), f, order=order)
+        ny, nx = v.shape
+        cell = dem.dx / f
+        # the corner of the first cell stays put; cell centres move by a fraction of a coarse cell (a bench, not a survey)
+        x0, y_top = dem.x0, dem.y0  # read_grid's origin: the grid's west and north edges
+        (folder / name).write_text(f"ncols {nx}\nnrows {ny}\nxllcorner {x0!r}\nyllcorner {y_top - ny * cell!r}\ncellsize {cell!r}\n"
+                                   "NODATA_value -9999\n" + "\n".join(" ".join(f"{a:.3f}" for a in row) for row in v) + "\n")
+
+    write("dem.asc", dem.values, 1)
+    write("release.asc", rel.values, 0)
+    (folder / "case.toml").write_text('case = "frank-1903-dem"\n[path]\nkind = "dem"\ndem = "dem.asc"\nrelease = "release.asc"\nspacing = 5.0\n')
+    return load_toml(folder / "case.toml")
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--members", type=int, default=8000)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--check", type=int, default=20, help="profile members checked against the engine")
+    ap.add_argument("--check", type=int, default=20, help="path members checked against the engine")
+    ap.add_argument("--bend-width", type=float, default=None, help="bend window of the paths [m] (default: the paths' default)")
+    ap.add_argument("--paths", default="profile,dem")
     args = ap.parse_args()
-    x, z = smooth_profile()
     base = get_case("paper-fig8").scenario()
-    sc = Scenario(ProfilePath(tuple(x), tuple(z), 200.0, True), base.params)
-    prof = sc.profile()
-    cols = columns(args.members, 2)
-    planes_cols = {**cols, "theta": 30.0, "alpha": 0.0, "L": 1000.0}
-    report = {"vertices": int(prof.s.size), "kinks": int(prof.kinks().size)}
-    for model in ("general", "coulomb", "voellmy"):
-        run_columns(columns(10), model, path=prof)  # compile / load the stepper
-        run_columns({**columns(10), "theta": 30.0}, model)
-        r_planes = best_rate(lambda: run_columns(planes_cols, model), args.members, args.repeat)
-        r_prof = best_rate(lambda: run_columns(cols, model, path=prof), args.members, args.repeat)
-        sub = {k: (v[: args.check] if np.ndim(v) else v) for k, v in cols.items()}
-        b = run_columns(sub, model, path=prof)
-        worst = 0.0
-        for i in range(args.check):
-            e = simulate(sc.replace(e=float(sub["e"][i]), d_p=float(sub["d_p"][i]), phi_b=float(sub["phi_b"][i])), model).summary
-            worst = max(worst, abs(b["travel_m"][i] - e["travel_m"]) / e["travel_m"])
-        report[model] = {"planes_members_per_s": r_planes, "profile_members_per_s": r_prof, "ratio": r_prof / r_planes, "worst_travel_dev": worst}
-        print(f"{model:8s} planes {r_planes:8.0f}/s   profile (1000 vertices) {r_prof:8.0f}/s   ratio {r_prof / r_planes:5.2f}   "
-              f"worst travel deviation from the engine ({args.check} members) {worst:.1e}", flush=True)
+    x, z = smooth_profile()
+    scenarios = {"profile": lambda tmp: Scenario(ProfilePath(tuple(x), tuple(z), 200.0, True), base.params), "dem": dem_scenario}
+    report = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.paths.split(","):
+            sc = scenarios[name](Path(tmp))
+            if args.bend_width is not None:
+                sc = Scenario(replace(sc.path, bend_width=args.bend_width), sc.params)
+            prof = sc.profile()
+            cols = columns(args.members, 2, sc)  # the path's own case: fig8 on the profile, Frank on its DEM
+            planes_cols = {**cols, "theta": 30.0, "alpha": 0.0, "L": 1000.0}
+            report[name] = {"vertices": int(prof.s.size), "kinks": int(prof.kinks().size), "bend_width": sc.path.bend_width}
+            print(f"{name}: {prof.s.size} vertices, bend_width {sc.path.bend_width:g} m", flush=True)
+            for model in ("general", "coulomb", "voellmy"):
+                small = {k: (v[:10] if np.ndim(v) else v) for k, v in cols.items()}
+                run_columns(small, model, path=prof)  # compile / load the stepper
+                run_columns({**small, "theta": 30.0, "alpha": 0.0, "L": 1000.0}, model)
+                r_planes = best_rate(lambda: run_columns(planes_cols, model), args.members, args.repeat)
+                r_prof = best_rate(lambda: run_columns(cols, model, path=prof), args.members, args.repeat)
+                sub = {k: (v[: args.check] if np.ndim(v) else v) for k, v in cols.items()}
+                b = run_columns(sub, model, path=prof)
+                worst = 0.0
+                for i in range(args.check):
+                    e = simulate(sc.replace(e=float(sub["e"][i]), d_p=float(sub["d_p"][i]), phi_b=float(sub["phi_b"][i])), model).summary
+                    worst = max(worst, abs(b["travel_m"][i] - e["travel_m"]) / e["travel_m"])
+                report[name][model] = {"planes_members_per_s": r_planes, "path_members_per_s": r_prof, "ratio": r_prof / r_planes,
+                                       "worst_travel_dev": worst}
+                print(f"  {model:8s} planes {r_planes:8.0f}/s   {name} {r_prof:8.0f}/s   ratio {r_prof / r_planes:5.2f}   "
+                      f"worst travel deviation from the engine ({args.check} members) {worst:.1e}", flush=True)
     print(json.dumps(report, indent=2))
 
 

@@ -105,3 +105,60 @@ def test_the_same_function_serves_scalars_and_arrays():
         sc = block_average(float(x), 50.0, prof.table)
         for k in range(6):
             assert float(sc[k]) == pytest.approx(float(arr[k][i]), rel=1e-15, abs=1e-12)
+
+
+def _turning(prof, s):
+    from runout.geometry import _segment, slope_angle
+
+    s = np.asarray(s, dtype=float)
+    return slope_angle(prof.table, _segment(prof.table, s), s)
+
+
+def test_bend_windows_make_the_slope_angle_linear_between_segment_midpoints():
+    """On a uniformly resampled polyline the windows tile the path: psi is the straight line
+    between the segment angles placed at the segment midpoints; it is continuous, kbar is too,
+    and the mean curvature under a block is the turning between its ends over l (eq. of docs/paths.md)."""
+    rng = np.random.default_rng(5)
+    d = 7.0
+    ang = np.radians(np.concatenate([[35.0], 35.0 + np.cumsum(rng.uniform(-4.0, 2.0, 59))]))
+    h = np.concatenate([[0.0], np.cumsum(d * np.cos(ang))])
+    z = 2000.0 - np.concatenate([[0.0], np.cumsum(d * np.sin(ang))])
+    prof = Profile.from_points(h, z, bend_width=math.inf)
+    mid = 0.5 * (prof.s[1:] + prof.s[:-1])
+    u = np.linspace(mid[0], mid[-1], 5001)
+    np.testing.assert_allclose(_turning(prof, u), np.interp(u, mid, ang), atol=1e-12)
+    # beyond the first and last midpoints the end segments are straight
+    np.testing.assert_allclose(_turning(prof, np.array([-50.0, 0.2 * d, prof.s[-1] - 0.2 * d, prof.s[-1] + 50.0])),
+                               ang[[0, 0, -1, -1]], atol=1e-12)
+    l = 30.0
+    x = np.linspace(l, prof.s[-1] - l, 3001)
+    kbar = prof.block(x, l)[5]
+    np.testing.assert_allclose(kbar, (np.interp(x - l / 2, mid, ang) - np.interp(x + l / 2, mid, ang)) / l, atol=1e-12)
+    sharp = Profile.from_points(h, z).block(x, l)[5]  # bend_width 0: steps of turn / l at the vertices
+    assert np.max(np.abs(np.diff(kbar))) < 0.05 * np.max(np.abs(np.diff(sharp)))
+    # the windows move the curvature, not the mean turning: over a long block both agree
+    np.testing.assert_allclose(prof.block(200.0, 300.0)[5], (np.interp(50.0, mid, ang) - np.interp(350.0, mid, ang)) / 300.0, atol=1e-12)
+
+
+def test_bend_width_caps_the_window_and_zero_keeps_the_vertices_sharp():
+    """A single bend of 40 deg between two long segments: bend_width w spreads it over [-w/2, w/2]
+    about the vertex (a ramp in psi); w = 0 gives the literal polyline, whose kbar is the
+    turning under the block over l (the step the two planes have)."""
+    th, al = math.radians(30.0), math.radians(-10.0)
+    h = np.array([0.0, 1000.0 * math.cos(th), 1000.0 * math.cos(th) + 2000.0 * math.cos(al)])
+    z = np.array([1000.0 * math.sin(th), 0.0, -2000.0 * math.sin(al)])
+    for w in (0.0, 60.0, math.inf):
+        prof = Profile.from_points(h, z, bend_width=w)
+        half = min(w, 1000.0) / 2
+        u = np.array([1000.0 - half - 1.0, 1000.0 - half / 2, 1000.0, 1000.0 + half / 2, 1000.0 + half + 1.0])
+        expect = [th, th - 0.25 * (th - al), 0.5 * (th + al), al + 0.25 * (th - al), al] if w > 0 else [th, al, al, al, al]
+        np.testing.assert_allclose(_turning(prof, u), expect, atol=1e-12)
+        l = 10.0
+        kbar = prof.block(np.array([1000.0 - 100.0, 1000.0]), l)[5]
+        rate = (th - al) / (2 * half) if w > 0 else 0.0  # the window's curvature [1/m]
+        assert kbar[0] == pytest.approx(rate if half > 105.0 else 0.0, abs=1e-15)  # the block [895, 905] m: in the ramp or before it
+        assert kbar[1] == pytest.approx((th - al) / l if w == 0 else rate, rel=1e-12)
+    with pytest.raises(ValueError, match=r"bend_width must be in \[0, inf\] m"):
+        Profile.from_points(h, z, bend_width=-1.0)
+    # the paper's two planes keep their sharp toe
+    assert planes(th, al, 1000.0).bend_width == 0.0

@@ -22,9 +22,9 @@ def _write(tmp_path, x, z, start, extra="", name="slope"):
     return case
 
 
-def _on_profile(x, z, start, curvature, base="paper-fig8", toe=None, **materials):
+def _on_profile(x, z, start, curvature, base="paper-fig8", toe=None, bend_width=math.inf, **materials):
     sc = get_case(base).scenario().replace(**materials)
-    return Scenario(ProfilePath(tuple(x), tuple(z), start, curvature, toe), sc.params)
+    return Scenario(ProfilePath(tuple(x), tuple(z), start, curvature, toe, bend_width=bend_width), sc.params)
 
 
 def test_a_profile_that_is_two_planes_gives_the_two_plane_result(tmp_path):
@@ -106,7 +106,7 @@ def test_sharp_bend_limit_of_the_centripetal_load():
     for l, tol in ((1.0, 2e-2), (0.01, 2e-4)):
         ratios = {}
         for curv in (True, False):
-            sc = _on_profile(x, z, 400.0, curv, l=l, H=1.0, Omega=1.0, d_w=1.0, d_p=0.01)
+            sc = _on_profile(x, z, 400.0, curv, bend_width=0.0, l=l, H=1.0, Omega=1.0, d_w=1.0, d_p=0.01)
             res = simulate(sc, "coulomb")
             v_before, v_after = _speeds_straddling_the_kink(res, sc, theta, alpha, mu, l)
             ratios[curv] = v_after / v_before
@@ -150,7 +150,11 @@ def _arc_run(n, l=2.0, R=300.0):
     res = simulate(sc, "coulomb")
     g = sc.si().g
     k = res.profile.kinks()
-    s_in, s_out = k[0] - l / 2, k[-1] + l / 2  # block wholly on the entry, then wholly on the exit
+    # the block wholly on the entry and clear of the first vertex's bend window (the
+    # turning at a vertex is spread over a window centred on it, as wide as the shorter of
+    # its segments: here a chord), then wholly on the exit and clear of the last window
+    half = 0.5 * float(np.diff(res.profile.s)[1])
+    s_in, s_out = k[0] - half - l / 2, k[-1] + half + l / 2
     mu = math.tan(math.radians(20.0))
     a_in, a_out = (g * (math.sin(q) - mu * math.cos(q)) for q in (psi0, psi1))  # on the straights
     # v^2 where the block is last wholly on the entry and first wholly on the exit, carried
@@ -159,9 +163,9 @@ def _arc_run(n, l=2.0, R=300.0):
     i0 = int(np.flatnonzero(res.x[:i1] < s_in)[-1])
     w_in = res.v[i0] ** 2 + 2 * a_in * (s_in - res.x[i0])
     w_num = res.v[i1] ** 2 - 2 * a_out * (res.x[i1] - s_out)
-    w = w_in + 2 * a_in * l / 2
+    w = w_in + 2 * a_in * (half + l / 2)
     w = _w_exact(psi1, psi0, w, R, mu, g)
-    w += 2 * a_out * l / 2
+    w += 2 * a_out * (half + l / 2)
     return res, w_num, w
 
 
@@ -169,12 +173,12 @@ def test_point_block_on_a_concave_circular_arc_matches_the_closed_form_and_conve
     """The classical rough circular track: v^2 where the block leaves the arc against the closed
     form, the error falling as the arc is drawn with more chords and as the block shrinks."""
     errs = []
-    for n in (25, 50, 100, 200):
+    for n in (25, 50, 100, 200, 400):
         res, w_num, w_ex = _arc_run(n, l=0.5)
         errs.append(abs(w_num - w_ex) / w_ex)
         assert res.summary["energy_residual"] < 1e-6  # the centripetal load does no work
-    assert errs[0] > errs[1] > errs[2] > errs[3]
-    assert errs[-1] < 5e-5 and errs[0] > 4 * errs[-1]
+    assert all(a > 3 * b for a, b in zip(errs, errs[1:]))  # second order in the chord
+    assert errs[-1] < 1e-5
     coarse = [abs(w - we) / we for _, w, we in (_arc_run(100, l=ll) for ll in (10.0, 2.0))]
     assert coarse[0] > coarse[1] > errs[2]  # and the finite block converges to the point as l -> 0
 
@@ -196,13 +200,18 @@ def test_the_batch_follows_the_engine_on_a_curved_profile():
 
 
 def test_a_fast_mass_over_a_convex_crest_leaves_the_ground_and_says_so():
-    """A convex bend taken fast: the normal load would be negative, it is clipped to zero (no friction)."""
+    """A convex bend taken fast: the normal load would be negative, it is clipped to zero (no
+    friction).  It turns by 5.6 deg (0.098 rad) at x = 800 m, where the block (l = 5 m) moves
+    at about 70 m/s: sharp, or spread over a 20 m window (curvature 4.9e-3 1/m, so
+    v^2 kappa ~ 24 m/s2 against g cos(37 deg) = 7.8 m/s2), it leaves the ground; spread over
+    its default window, as wide as its shorter segment (943 m: v^2 kappa ~ 0.5 m/s2), it does not."""
     x = np.array([0.0, 800.0, 1600.0, 4000.0])
     z = np.array([1500.0, 1000.0, 400.0, 300.0])  # 32 deg, then 37 deg (convex at x = 800), then gentle
-    sc = _on_profile(x, z, 100.0, True, l=5.0)
-    s = simulate(sc, "coulomb").summary
-    assert s["detached"] and "left the ground" in s["message"]
-    off = simulate(_on_profile(x, z, 100.0, False, l=5.0), "coulomb").summary
+    for width in (0.0, 20.0):
+        s = simulate(_on_profile(x, z, 100.0, True, l=5.0, bend_width=width), "coulomb").summary
+        assert s["detached"] and "left the ground" in s["message"], width
+    assert not simulate(_on_profile(x, z, 100.0, True, l=5.0), "coulomb").summary["detached"]
+    off = simulate(_on_profile(x, z, 100.0, False, l=5.0, bend_width=0.0), "coulomb").summary
     assert not off["detached"]
 
 
@@ -416,7 +425,7 @@ def test_sharp_bend_with_pore_pressure_scales_the_effective_friction():
     theta, alpha = 35.0, 10.0
     x, z = _bend(theta, alpha)
     l = 0.01
-    sc = _on_profile(x, z, 400.0, True, l=l, H=1.0, Omega=1.0, d_w=0.0, d_p=0.01)
+    sc = _on_profile(x, z, 400.0, True, bend_width=0.0, l=l, H=1.0, Omega=1.0, d_w=0.0, d_p=0.01)
     res = simulate(sc, "coulomb")
     p = sc.si()
     mu_eff = p.tan_phi_b * (1 - p.gamma_w * p.H / (p.rho_b * p.g * p.H))
@@ -435,7 +444,7 @@ def test_gm_dispersive_thickness_carries_the_centripetal_load():
     x, z = _bend(35.0, 10.0)
     out = {}
     for curv in (True, False):
-        sc = _on_profile(x, z, 400.0, curv, l=100.0, H=25.0, Omega=750.0)
+        sc = _on_profile(x, z, 400.0, curv, bend_width=0.0, l=100.0, H=25.0, Omega=750.0)
         prof, p = sc.profile(), sc.si()
         c = rheo.pack(p, 0.0, curv)[0]
         xk = prof.kinks()[0]  # the block straddles the bend

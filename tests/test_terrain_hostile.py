@@ -37,9 +37,11 @@ def _hump(steep_deg=56.0):
 
 
 def test_the_general_model_off_the_ground_stays_finite_and_says_so():
-    """A G-M block that leaves the ground at the crest: finite outputs, its real maximum speed, detached."""
+    """A G-M block that leaves the ground at the crest: finite outputs, its real maximum speed, detached.
+    The crest is sharp (bend_width = 0): the G-M's block reaches it at a speed near the threshold,
+    and with the crest's 50 deg spread over its 3 m windows it stays (just) on the ground."""
     x, z = _hump()
-    sc = Scenario(ProfilePath(tuple(x), tuple(z), 60.0, True), get_case("paper-fig8").scenario().params.replace(l=20.0, H=25.0, Omega=500.0, d_w="dry"))
+    sc = Scenario(ProfilePath(tuple(x), tuple(z), 60.0, True, bend_width=0.0), get_case("paper-fig8").scenario().params.replace(l=20.0, H=25.0, Omega=500.0, d_w="dry"))
     for model in ("general", "coulomb"):
         s = simulate(sc, model).summary
         assert s["detached"], model
@@ -345,3 +347,48 @@ def test_dem_cases_that_cannot_make_a_path_say_why(tmp_path):
     f, _ = _frank_case(tmp_path, polyline=str(tmp_path / "same.csv"), start=0.0)
     with pytest.raises(ParameterError, match=r"same.csv'?: all its 3 points are the same point"):
         resolve(str(f))
+
+
+@pytest.mark.parametrize("value", ["-1.0", "nan", "true", '"wide"'])
+def test_a_bad_bend_width_is_refused_naming_it_and_its_range(tmp_path, value):
+    from runout.casefile import load_toml
+    from runout.params import ParameterError
+
+    (tmp_path / "p.csv").write_text("x,z\n0,1000\n1000,400\n3000,300\n")
+    case = tmp_path / "c.toml"
+    case.write_text(f'case = "paper-fig8"\n[path]\nprofile = "p.csv"\nstart = 200.0\nbend_width = {value}\n')
+    with pytest.raises(ParameterError, match=r"bend_width = .* must be a number in \[0, inf\] m"):
+        load_toml(case)
+
+
+def test_the_default_bend_width_is_written_to_inputs_toml_and_runs_again(tmp_path):
+    """inputs.toml records bend_width = inf (TOML 1.0 has inf; it was written as the string "nan")
+    and running it again gives the same result."""
+    import tomllib
+
+    from runout.casefile import load_toml
+
+    (tmp_path / "p.csv").write_text("x,z\n0,1000\n500,700\n1000,450\n3000,300\n")
+    case = tmp_path / "c.toml"
+    case.write_text('case = "paper-fig8"\n[path]\nprofile = "p.csv"\nstart = 200.0\n')
+    out = tmp_path / "out"
+    subprocess.run([sys.executable, "-m", "runout.cli", "run", str(case), "--model", "coulomb", "--out", str(out)], check=True, capture_output=True)
+    path = tomllib.loads((out / "inputs.toml").read_text())["path"]
+    assert path["bend_width"] == math.inf
+    again = simulate(load_toml(out / "inputs.toml"), "coulomb").summary
+    assert again["travel_m"] == pytest.approx(simulate(load_toml(case), "coulomb").summary["travel_m"], rel=1e-12)
+
+
+def test_a_release_with_a_gap_across_the_trace_still_gets_its_whole_block_on_the_path(tmp_path):
+    """Step 1 of the trace ran up-path only to the first cell outside the release: a gap of two
+    cells across the release cut the path short, and the block (whose length is the release's
+    whole extent) did not fit on it."""
+    from runout.casefile import load_toml
+
+    z, rel = _v()
+    rel[15:25, 18:30] = 20.0
+    rel[15:25, 22:24] = 0.0  # a gap two cells wide, across the line up the slope
+    sc = load_toml(_dem_case(tmp_path, z, rel))
+    prof = sc.profile()
+    assert prof.s[0] <= sc.path.start - 0.5 * sc.values["l"]
+    assert sc.values["l"] > 11 * 20.0  # the block spans the release beyond the gap (12 columns of 20 m)

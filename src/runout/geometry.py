@@ -12,8 +12,12 @@ covers ``[x - l/2, x + l/2]`` and
 * ``hbar(x)``: mean horizontal position of the base [m];
 * ``kbar(x) = (psi(rear) - psi(front)) / l`` [1/m]: the mean curvature of the path under
   the block, ``psi`` the slope angle (positive descending), so ``kbar > 0`` where the
-  path is concave (turns upward).  On a polyline the curvature sits at the vertices: the
-  mean is the turning of the vertices under the block divided by ``l``.
+  path is concave (turns upward).  A polyline turns only at its vertices; the turning of
+  each interior vertex is spread evenly over a window centred on it, ``bend_width`` wide at
+  most and no wider than the shorter of its two segments (:attr:`Profile.bend_width`;
+  ``0``: at the vertex, a sharp bend).  ``psi`` is then continuous, and so is ``kbar``.
+  Only the curvature is spread: the elevation, the slope and the cosine terms stay those
+  of the polyline, exactly.
 
 A :class:`Profile` stores the vertices (arc length ``s``, horizontal ``h``, elevation
 ``z``), the slope of every segment and the cumulative integrals ``int z ds`` and
@@ -40,8 +44,8 @@ import numpy as np
 from ._jit import jitable
 
 # rows of the table of a profile (Profile.table), one column per vertex
-ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH, ROW_PSI, ROW_LUT, ROW_META = range(10)
-N_ROWS = 10
+ROW_S, ROW_H, ROW_Z, ROW_IZ, ROW_IH, ROW_DZ, ROW_DH, ROW_PSI, ROW_LUT, ROW_META, ROW_BEND_START, ROW_BEND_END, ROW_BEND_RATE = range(13)
+N_ROWS = 13
 # Segment lookup: a profile of at least LUT_MIN vertices whose equal buckets (as many as
 # vertices) each hold at most LUT_STEPS of them finds a segment in O(1) (ROW_LUT: the
 # segment at each bucket's start; ROW_META: flag, first s, buckets per m); else bisection.
@@ -82,6 +86,23 @@ def _segment(T, s):
     return np.minimum(np.maximum(i, 0), n_seg - 1)
 
 
+@jitable
+def slope_angle(T, i, s):
+    """The slope angle [rad] (positive descending) at path coordinate ``s`` [m] on segment ``i``,
+    with the turning of each interior vertex spread evenly over its window ``[ROW_BEND_START,
+    ROW_BEND_END]`` (:attr:`Profile.bend_width`): the segment's own angle, less what is left of
+    the ramp of its first vertex, plus what has begun of the ramp of its last (``ROW_BEND_RATE``:
+    the vertex's turning per metre of window, ``0`` at the path's ends and at sharp vertices).
+
+    References
+    ----------
+    .. [1] docs/paths.md (the centripetal load at bends: polylines).
+    """
+    k = np.minimum(i + 1, T.shape[1] - 1)
+    return (T[ROW_PSI, i] + T[ROW_BEND_RATE, i] * np.maximum(T[ROW_BEND_END, i] - s, 0.0)
+            - T[ROW_BEND_RATE, k] * np.maximum(s - T[ROW_BEND_START, k], 0.0))
+
+
 @jitable(inline=False)
 def profile_point(T, s):
     """Horizontal position and elevation [m] of the path at path coordinate ``s`` [m]."""
@@ -104,7 +125,8 @@ def block_average(x, l, T):
     Returns ``(zbar, dzbar/dx, cbar, dcbar/dx, hbar, kbar)``: mean elevation of the base
     above the toe [m], its derivative (minus the weighted sine) [-], weighted cosine [-]
     and its derivative [1/m], mean horizontal position [m] (eq. 27-29 for two planes,
-    exact for any polyline), mean curvature [1/m] (positive where concave).  ``T`` is :attr:`Profile.table`.  Rear on segment ``i``, front on
+    exact for any polyline), mean curvature [1/m] (positive where concave; the turning of the
+    vertices spread over their windows, :func:`slope_angle`).  ``T`` is :attr:`Profile.table`.  Rear on segment ``i``, front on
     segment ``j``: the integral over the block is the part of segment ``i`` behind its
     end, the whole segments between (cumulative tables) and the part of segment ``j``
     before the front; on one segment, the values of a straight line.
@@ -136,7 +158,7 @@ def block_average(x, l, T):
     slope = same * dz_i + many * (dz_i * a + (z_j - z_1) + dz_j * df) / l
     cbar = same * dh_i + many * (dh_i * a + (h_j - h_1) + dh_j * df) / l
     dcbar = (dh_j - dh_i) / l
-    kbar = (T[ROW_PSI, i] - T[ROW_PSI, j]) / l
+    kbar = (slope_angle(T, i, rear) - slope_angle(T, j, front)) / l
     return zbar, slope, cbar, dcbar, hbar, kbar
 
 
@@ -158,6 +180,7 @@ class Profile:
     description: str = ""
     curvature: bool = False  # the centripetal load at bends (docs/paths.md); False: the paper's model
     bounded: bool = False  # the first and last vertices are the ends of the known terrain (a profile, a DEM); False: the end segments continue without end (two planes)
+    bend_width: float = 0.0  # [m] the window over which each vertex's turning is spread (at most its shorter segment); 0: sharp (two planes)
     table: np.ndarray = field(init=False, repr=False)
     z_datum: float = field(init=False, repr=False)
 
@@ -170,6 +193,9 @@ class Profile:
         ds = np.diff(s)
         if np.any(ds <= 0):
             raise ValueError("profile arc length must increase strictly")
+        w = float(self.bend_width)
+        if not w >= 0.0:
+            raise ValueError(f"bend_width must be in [0, inf] m; got {self.bend_width!r}")
         z_datum = float(np.interp(self.toe, s, z)) if s[0] <= self.toe <= s[-1] else float(z[0] + (z[1] - z[0]) / ds[0] * (self.toe - s[0]))
         zz = z - z_datum  # elevations above the toe
         dz, dh = np.diff(zz) / ds, np.diff(h) / ds
@@ -180,6 +206,16 @@ class Profile:
         T[ROW_DZ, :-1], T[ROW_DH, :-1] = dz, dh
         T[ROW_DZ, -1], T[ROW_DH, -1] = dz[-1], dh[-1]
         T[ROW_PSI] = np.arctan2(-T[ROW_DZ], T[ROW_DH])  # slope angle of each segment, positive descending
+        # the window of each interior vertex, centred on it: bend_width wide at most, and no
+        # wider than the shorter of its two segments (so windows never overlap, and a long
+        # straight next to a finely drawn bend stays straight); the ends have none
+        half = np.minimum(0.5 * w, 0.5 * np.minimum(ds[:-1], ds[1:]))
+        T[ROW_BEND_START], T[ROW_BEND_END] = s, s
+        T[ROW_BEND_START, 1:-1] -= half
+        T[ROW_BEND_END, 1:-1] += half
+        window = 2.0 * half
+        turn = T[ROW_PSI, :-2] - T[ROW_PSI, 1:-1]
+        T[ROW_BEND_RATE, 1:-1] = np.divide(turn, window, out=np.zeros_like(turn), where=window > 0.0)
         if s.size >= LUT_MIN:
             width = (s[-1] - s[0]) / s.size
             lut = np.clip(np.searchsorted(s, s[0] + width * np.arange(s.size), side="right") - 1, 0, s.size - 2)
@@ -196,12 +232,12 @@ class Profile:
 
     @classmethod
     def from_points(cls, h, z, toe: float | None = None, start: float = 0.0, description: str = "", curvature: bool = False,
-                    bounded: bool = False) -> "Profile":
+                    bounded: bool = False, bend_width: float = 0.0) -> "Profile":
         """A profile through points ``(h, z)`` [m]; arc length from the first point; the toe
         by default at the lowest vertex."""
         h, z = np.asarray(h, dtype=float), np.asarray(z, dtype=float)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(h), np.diff(z)))])
-        return cls(s, h, z, s[int(np.argmin(z))] if toe is None else toe, start, description, curvature, bounded)
+        return cls(s, h, z, s[int(np.argmin(z))] if toe is None else toe, start, description, curvature, bounded, bend_width)
 
     def centroid_range(self, l: float) -> tuple[float, float]:
         """The centroid positions [m] at which a block of length ``l`` lies wholly on a bounded
@@ -220,21 +256,36 @@ class Profile:
         """Horizontal position and elevation above the toe [m] of the path at path coordinate ``u``."""
         return profile_point(self.table, np.asarray(u, dtype=float))
 
-    def kinks(self, min_turn: float = 0.0) -> np.ndarray:
-        """Path coordinates of the interior vertices where the slope changes [m] (by more than
-        ``min_turn`` [rad], if given)."""
+    def _kink_mask(self, min_turn: float) -> np.ndarray:
         T = self.table
         d = np.abs(np.diff(T[ROW_DZ, :-1])) + np.abs(np.diff(T[ROW_DH, :-1]))
         keep = d > KINK_TOL
         if min_turn > 0.0:
             keep &= np.abs(np.diff(T[ROW_PSI, :-1])) >= min_turn
-        return T[ROW_S, 1:-1][keep]
+        return keep
+
+    def kinks(self, min_turn: float = 0.0) -> np.ndarray:
+        """Path coordinates of the interior vertices where the slope changes [m] (by more than
+        ``min_turn`` [rad], if given)."""
+        return self.table[ROW_S, 1:-1][self._kink_mask(min_turn)]
 
     def boundaries(self, l: float, min_turn: float = 0.0) -> np.ndarray:
         """Centroid positions [m] where the front or the rear of a block of length ``l`` is on a
         kink (turning by ``min_turn`` [rad] or more), sorted."""
         k = self.kinks(min_turn)
         return np.unique(np.concatenate([k - 0.5 * l, k + 0.5 * l]))
+
+    def landings(self, l: float, min_turn_sharp: float, min_turn_spread: float) -> np.ndarray:
+        """Centroid positions [m] where a force on a block of length ``l`` changes abruptly:
+        where its front or rear is on a kink (the slope's rate of change jumps; at a sharp
+        vertex, the mean curvature itself) or on an edge of the kink's bend window (the
+        curvature's rate of change jumps), for sharp kinks turning by ``min_turn_sharp`` [rad]
+        or more and spread ones turning by ``min_turn_spread`` or more; sorted."""
+        T = self.table
+        sharp = T[ROW_BEND_END, 1:-1] == T[ROW_BEND_START, 1:-1]
+        keep = np.where(sharp, self._kink_mask(min_turn_sharp), self._kink_mask(min_turn_spread))
+        at = np.concatenate([T[ROW_S, 1:-1][keep], T[ROW_BEND_START, 1:-1][keep & ~sharp], T[ROW_BEND_END, 1:-1][keep & ~sharp]])
+        return np.unique(np.concatenate([at - 0.5 * l, at + 0.5 * l]))
 
     def phase(self, x, l):
         """:func:`phase_at` at every position of ``x`` (block length ``l`` [m])."""

@@ -45,7 +45,12 @@ STIFF_HRHO = 1.5
 # fraction of rtol (measured: without it, members that stop a hundred times close their
 # energy budget only to ~2e-4 at rtol 1e-6).
 RESTART_TIGHTEN = 0.1
-# The stepper lands on the boundaries of kinks that turn the path by at least this angle
-# [rad]; the error control steps through smaller ones (a profile drawn finely from a smooth
-# curve has thousands, each a kink of well below a degree).  The engine restarts at all.
+# The stepper lands where the front or rear of the block meets a kink, or an edge of the
+# kink's bend window (runout.geometry.Profile.landings): at sharp kinks (the two planes'
+# toe, bend_width = 0) turning by LAND_TURN [rad] or more, and at spread ones whose turning
+# divided by the block length, the step it makes in the mean curvature under the block, is
+# LAND_KBAR [1/m] or more.  The error control steps through smaller ones (a DEM transect or
+# a profile drawn finely from a smooth curve has thousands; landing costs two step
+# computations a time).  The engine lands on none.
 LAND_TURN = 0.01
+LAND_KBAR = 3e-4

@@ -28,7 +28,9 @@ def toml_value(v: Any) -> str:
     if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
-        return repr(v) if v == v and abs(v) != float("inf") else '"nan"'
+        if v != v:
+            return '"nan"'
+        return repr(v) if abs(v) != float("inf") else ("inf" if v > 0 else "-inf")  # TOML 1.0 has inf
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     return json.dumps(str(v), ensure_ascii=False)  # a TOML basic string

@@ -149,7 +149,7 @@ def _integrate(rh, scenario, extra, rtol, si):
     every = profile.boundaries(p.l)  # where the front or rear meets a kink
     # The integrator does not restart at kinks: the forces are continuous there (only their
     # slope jumps) and LSODA's error control steps through them.  Measured on a noisy
-    # 10,000-point profile: restarting at every kink of LAND_TURN or more took 4-14 times
+    # 10,000-point profile: restarting at every kink of 0.01 rad or more took 4-14 times
     # as long and closed the energy budget 3-9 times less well.  It restarts where the block
     # starts the endless last segment (the never-stop rule) and at the path's ends.
     boundaries = [float(every[-1])] if every.size else []

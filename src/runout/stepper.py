@@ -50,7 +50,7 @@ numba.config.THREADING_LAYER = "workqueue"
 # harmless; the results are tested against the engine.
 warnings.filterwarnings("ignore", category=numba.core.errors.NumbaIRAssumptionWarning)
 
-from .numerics import LAND_TURN, RESTART_TIGHTEN, STIFF_HRHO  # noqa: E402  (runout.numerics: each with its reason)
+from .numerics import LAND_KBAR, LAND_TURN, RESTART_TIGHTEN, STIFF_HRHO  # noqa: E402  (runout.numerics: each with its reason)
 
 # outputs per member
 F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID, F_DETACHED, F_XMIN, F_XMAX = range(11)
@@ -463,7 +463,7 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     keys = np.stack([index.astype(float), l], axis=1)
     uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
     ends = [profiles[int(k)].centroid_range(float(lk)) for k, lk in uniq]  # (-inf, inf) where the path has no ends
-    lists = [np.unique(np.concatenate([profiles[int(k)].boundaries(float(lk), LAND_TURN), [e for e in end if np.isfinite(e)]]))
+    lists = [np.unique(np.concatenate([profiles[int(k)].landings(float(lk), LAND_TURN, LAND_KBAR * float(lk)), [e for e in end if np.isfinite(e)]]))
              for (k, lk), end in zip(uniq, ends)]
     # the never-stop rule holds on an endless last segment only: a bounded path's members end at its end
     last = np.array([(b[-1] if b.size and not profiles[int(k)].bounded else (np.inf if profiles[int(k)].bounded else -np.inf))

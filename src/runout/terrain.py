@@ -150,8 +150,8 @@ def _unit(vE, vN):
 
 def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_length: float = 5000.0, runup_height: float = 300.0,
           max_length: float = 50_000.0) -> tuple[np.ndarray, np.ndarray]:
-    """The plan path through ``(E0, N0)``: straight up-path, against the first descent, to the
-    top of the release (or ``runup_length / 10`` without one); the steepest descent (with some
+    """The plan path through ``(E0, N0)``: straight up-path, against the first descent, past the
+    release cell furthest up that line (or ``runup_length / 10`` without one); the steepest descent (with some
     inertia of direction, so it does not zigzag) to the valley floor; then on in the
     direction of the last descent until the terrain has risen ``runup_height`` [m] above the
     floor, ``runup_length`` [m] has been covered, or the grid ends."""
@@ -194,10 +194,17 @@ def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_le
     down = walk(E0, N0, -1.0, lambda E, N, z, z_old: z >= z_old - 1e-9)
     if not down:
         raise ParameterError(f"{dem.source}: no path of steepest descent from E = {E0:.1f}, N = {N0:.1f} m (flat terrain?)")
-    # up-path: straight on, against the first descent, to the top of the release (plus two
-    # cells, so the block's rear lies on the path) or, without a release, for runup_length / 10
+    # up-path: straight on, against the first descent, past the release cell furthest up that
+    # line (plus two cells, so the block's rear lies on the path; gaps in the release do not
+    # stop it) or, without a release, for runup_length / 10
     k = min(5, len(down))
     dE, dN = _unit(E0 - down[k - 1][0], N0 - down[k - 1][1])
+    if release is not None:
+        t = np.nan_to_num(release.values, nan=0.0) > 0.0
+        Ec, Nc = release.centres()
+        reach = max(float(np.max((Ec[t] - E0) * dE + (Nc[t] - N0) * dN, initial=0.0)), 0.0) + 2.0 * step
+    else:
+        reach = runup_length / 10
     up = []
     E, N = E0, N0
     for _ in range(int(max_length / step)):
@@ -206,15 +213,8 @@ def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_le
             dem.sample(E, N, "the traced path")
         except OutsideGrid:
             break
-        try:
-            inside = release is not None and float(release.sample(E, N)) > 0.0
-        except ParameterError:  # off the release raster, or on its nodata: outside the release
-            inside = False
         up.append((E, N))
-        if release is None and len(up) * step >= runup_length / 10:
-            break
-        if release is not None and not inside:
-            up += [(E + j * step * dE, N + j * step * dN) for j in (1, 2)]
+        if len(up) * step >= reach:
             break
     pts = up[::-1] + [(E0, N0)] + down
     if len(pts) < 3:

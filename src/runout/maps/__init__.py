@@ -226,7 +226,8 @@ class MapRun:
         start = min(max(float(np.interp(h_start, tr.h, s)), 0.5 * l), float(s[-1]) - 0.5 * l)  # on the path (moved down-path at the grid's edge)
         if not 0.5 * l <= start:
             return "path shorter than the block"
-        prof = Profile.from_points(tr.h, tr.z, start=start, curvature=self.scenario.path.curvature, bounded=True)
+        prof = Profile.from_points(tr.h, tr.z, start=start, curvature=self.scenario.path.curvature, bounded=True,
+                                   bend_width=self.scenario.path.bend_width)
         return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end))
 
     def run_chunk(self, c: int) -> dict:

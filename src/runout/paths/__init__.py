@@ -46,6 +46,8 @@ A path kind is a frozen dataclass with
 
 from __future__ import annotations
 
+import math
+
 import sys
 from pathlib import Path as FsPath
 from typing import Any
@@ -154,6 +156,22 @@ def curvature_of(table: dict, where: str, default: bool = True) -> bool:
     if not isinstance(value, bool):
         raise ParameterError(f"{where}: curvature must be true or false; got {value!r}")
     return value
+
+
+# The window over which the turning of a drawn path's vertices is spread (docs/paths.md, the
+# centripetal load at bends): a profile or a DEM transect is read as samples of a smooth
+# curve, so by default each vertex turns between the midpoints of its two segments.
+BEND_WIDTH = math.inf
+
+
+def bend_width_of(table: dict, where: str) -> float:
+    """The ``bend_width`` of a ``[path]`` table [m]: the window over which the turning at each
+    vertex is spread (at most to the midpoints of its segments), ``0`` for sharp vertices."""
+    value = table.get("bend_width", BEND_WIDTH)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0.0:
+        raise ParameterError(f"{where}: bend_width = {value!r} must be a number in [0, inf] m (0: sharp vertices; inf, the default: "
+                             f"to the midpoints of each vertex's two segments)")
+    return float(value)
 
 
 from .planes import Planes  # noqa: E402

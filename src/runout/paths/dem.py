@@ -27,7 +27,7 @@ class DemPath(ProfilePath):
     built_from: tuple = ()  # the [path] table, as (key, value) pairs, file names absolute
     kind = "dem"
     DATA_KEY = None  # a DEM path always names its kind
-    KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "curvature", "runup_length", "runup_height", "toe")
+    KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "curvature", "bend_width", "runup_length", "runup_height", "toe")
     outputs = ("profile.csv", "profile.png", "map.png", "path.gpkg", "path.geojson")
 
     @classmethod
@@ -35,12 +35,13 @@ class DemPath(ProfilePath):
         """A ``[path]`` table of kind ``dem``: ``dem`` (a raster), and ``release`` (a thickness
         raster on the same grid) or ``start = [E, N]``; optional ``polyline`` (a CSV of ``E,N``),
         ``spacing`` [m] (default twice the cell size, never finer than it), ``smooth`` (points
-        of the moving average, default 5), ``curvature`` (default true), ``runup_length`` and
+        of the moving average, default 5), ``curvature`` (default true), ``bend_width`` [m]
+        (:data:`runout.paths.BEND_WIDTH`), ``runup_length`` and
         ``runup_height`` [m] (how far the traced path goes on up the opposite side, default 5000
         and 300), ``toe`` [m].  Returns the path and the block parameters a release raster gives
         (``H``, ``Omega``, ``l``)."""
         from .. import terrain
-        from . import check_keys, curvature_of
+        from . import bend_width_of, check_keys, curvature_of
 
         check_keys(table, cls.KEYS, where, cls.kind)
         root = FsPath(root)
@@ -70,6 +71,7 @@ class DemPath(ProfilePath):
                                  f"cell {release.dx:g} x {release.dy:g} against {dem.dx:g} x {dem.dy:g} m, {crs(release)} against {crs(dem)} "
                                  "(the release raster must share the DEM's cells: the same CRS, cell size and origin to a thousandth of a cell)")
         curvature = curvature_of(table, where)
+        bend_width = bend_width_of(table, where)
         spacing = number("spacing", 2.0 * dem.cell, 0.0)
         smooth = int(number("smooth", 5, 1))
         if file_of("polyline") is not None:
@@ -120,13 +122,14 @@ class DemPath(ProfilePath):
         absolute = {k: (str(file_of(k)) if k in ("dem", "release", "polyline") else tuple(v) if isinstance(v, list) else v)
                     for k, v in table.items() if k != "kind"}
         path = cls(tuple(tr.h), tuple(tr.z), float(start), curvature, None if toe is None else number("toe", 0.0), str(file_of("dem")),
-                   E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
+                   bend_width=bend_width, E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
                    crs=None if dem.crs is None else dem.crs.to_string(), built_from=tuple(sorted(absolute.items())))
         return path, block
 
     def table(self) -> dict:
         t = {"kind": self.kind, **{k: list(v) if isinstance(v, tuple) else v for k, v in self.built_from}}
         t["curvature"] = self.curvature
+        t["bend_width"] = self.bend_width
         return t
 
     def files(self) -> list[str]:

@@ -36,7 +36,8 @@ class ProfilePath(_DataPath):
     """A path given as a terrain profile: points ``(x, z)`` [m] (horizontal distance,
     elevation), the initial centroid at path coordinate ``start`` [m] (arc length from the
     first point), the centripetal load at bends on or off, the toe (where
-    ``front_beyond_toe_m`` is measured; default the lowest point)."""
+    ``front_beyond_toe_m`` is measured; default the lowest point), and the window over which
+    each vertex's turning is spread (``bend_width`` [m], :data:`runout.paths.BEND_WIDTH`)."""
 
     x: tuple
     z: tuple
@@ -44,18 +45,19 @@ class ProfilePath(_DataPath):
     curvature: bool = True
     toe: float | None = None
     source: str = ""
+    bend_width: float = math.inf  # runout.paths.BEND_WIDTH (a module default cannot be imported here: the package imports this module)
     kind = "profile"
     DATA_KEY = "profile"  # a [path] table without kind but with this key is a profile
-    KEYS = ("profile", "start", "curvature", "toe")
+    KEYS = ("profile", "start", "curvature", "bend_width", "toe")
     outputs = ("profile.csv", "profile.png")
 
     @classmethod
     def from_table(cls, table: dict, where: str, root: FsPath, base) -> tuple["ProfilePath", dict]:
         """A ``[path]`` table of kind ``profile``: ``profile`` (a CSV file with the header
         ``x,z``, relative to the case file), ``start`` [m], optional ``curvature`` (default
-        true) and ``toe`` [m]."""
+        true), ``bend_width`` [m] and ``toe`` [m]."""
         from ..io import read_profile_csv
-        from . import check_keys, curvature_of
+        from . import bend_width_of, check_keys, curvature_of
 
         check_keys(table, cls.KEYS, where, cls.kind)
         if not isinstance(table.get("profile"), str):
@@ -69,22 +71,25 @@ class ProfilePath(_DataPath):
         csv_path = (FsPath(root) / table["profile"]).resolve()
         x, z = read_profile_csv(csv_path)
         toe = table.get("toe")
-        return cls(tuple(x), tuple(z), float(table["start"]), curvature_of(table, where), None if toe is None else float(toe), str(csv_path)), {}
+        return cls(tuple(x), tuple(z), float(table["start"]), curvature_of(table, where), None if toe is None else float(toe), str(csv_path),
+                   bend_width_of(table, where)), {}
 
     def amend(self, table: dict, where: str) -> "ProfilePath":
-        """The same profile with the centripetal load switched (``curvature``), the only key a
-        ``[path]`` table without ``kind`` may give it."""
-        from . import curvature_of
+        """The same profile with the centripetal load switched (``curvature``) or its bends
+        spread otherwise (``bend_width``), the only keys a ``[path]`` table without ``kind`` may give it."""
+        from . import bend_width_of, curvature_of
 
-        extra = set(table) - {"curvature"}
+        extra = set(table) - {"curvature", "bend_width"}
         if extra:
             raise ParameterError(f"{where}: {', '.join(sorted(extra))}: the base case's path is a {self.kind!r} path; a [path] table without "
-                                 f"kind can only switch its curvature; give kind and the whole path to replace it")
-        return replace(self, curvature=curvature_of(table, where))
+                                 f"kind can only switch its curvature and bend_width; give kind and the whole path to replace it")
+        return replace(self, curvature=curvature_of(table, where, self.curvature),
+                       bend_width=bend_width_of(table, where) if "bend_width" in table else self.bend_width)
 
     def profile(self, l: float) -> Profile:
         return Profile.from_points(np.array(self.x), np.array(self.z), toe=self.toe, start=self.start,
-                                   description=f"{self.kind} {self.source}" if self.source else self.kind, curvature=self.curvature, bounded=True)
+                                   description=f"{self.kind} {self.source}" if self.source else self.kind, curvature=self.curvature, bounded=True,
+                                   bend_width=self.bend_width)
 
     def check(self, l: float) -> None:
         """The block must lie on the profile at the start."""
@@ -100,7 +105,7 @@ class ProfilePath(_DataPath):
             raise ParameterError(f"[path] toe = {self.toe:g} m is outside the path{where}: [0, {s_end:.6g}] m")
 
     def table(self) -> dict:
-        t = {"kind": self.kind, "profile": self.source, "start": self.start, "curvature": self.curvature}
+        t = {"kind": self.kind, "profile": self.source, "start": self.start, "curvature": self.curvature, "bend_width": self.bend_width}
         if self.toe is not None:
             t["toe"] = self.toe
         return t
