@@ -256,13 +256,11 @@ class Profile:
         """Horizontal position and elevation above the toe [m] of the path at path coordinate ``u``."""
         return profile_point(self.table, np.asarray(u, dtype=float))
 
-    def _kink_mask(self, min_turn: float) -> np.ndarray:
+    def _kink_mask(self, min_turn) -> np.ndarray:
+        """Interior vertices that are kinks turning by ``min_turn`` [rad] or more (a number, or one per interior vertex)."""
         T = self.table
         d = np.abs(np.diff(T[ROW_DZ, :-1])) + np.abs(np.diff(T[ROW_DH, :-1]))
-        keep = d > KINK_TOL
-        if min_turn > 0.0:
-            keep &= np.abs(np.diff(T[ROW_PSI, :-1])) >= min_turn
-        return keep
+        return (d > KINK_TOL) & (np.abs(np.diff(T[ROW_PSI, :-1])) >= min_turn)
 
     def kinks(self, min_turn: float = 0.0) -> np.ndarray:
         """Path coordinates of the interior vertices where the slope changes [m] (by more than
@@ -283,7 +281,7 @@ class Profile:
         or more and spread ones turning by ``min_turn_spread`` or more; sorted."""
         T = self.table
         sharp = T[ROW_BEND_END, 1:-1] == T[ROW_BEND_START, 1:-1]
-        keep = np.where(sharp, self._kink_mask(min_turn_sharp), self._kink_mask(min_turn_spread))
+        keep = self._kink_mask(np.where(sharp, min_turn_sharp, min_turn_spread))
         at = np.concatenate([T[ROW_S, 1:-1][keep], T[ROW_BEND_START, 1:-1][keep & ~sharp], T[ROW_BEND_END, 1:-1][keep & ~sharp]])
         return np.unique(np.concatenate([at - 0.5 * l, at + 0.5 * l]))
 

@@ -466,8 +466,13 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     lists = [np.unique(np.concatenate([profiles[int(k)].landings(float(lk), LAND_TURN, LAND_KBAR * float(lk)), [e for e in end if np.isfinite(e)]]))
              for (k, lk), end in zip(uniq, ends)]
     # the never-stop rule holds on an endless last segment only: a bounded path's members end at its end
-    last = np.array([(b[-1] if b.size and not profiles[int(k)].bounded else (np.inf if profiles[int(k)].bounded else -np.inf))
-                     for (k, lk), b in zip(uniq, (profiles[int(k)].boundaries(float(lk)) for k, lk in uniq))], dtype=float)
+    def last_boundary(prof, lk):
+        if prof.bounded:
+            return np.inf
+        b = prof.boundaries(lk)
+        return b[-1] if b.size else -np.inf
+
+    last = np.array([last_boundary(profiles[int(k)], float(lk)) for k, lk in uniq], dtype=float)
     XLO = np.array([e[0] for e in ends], dtype=float)
     XHI = np.array([e[1] for e in ends], dtype=float)
     sizes = np.array([b.size for b in lists], dtype=np.int64)
