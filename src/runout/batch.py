@@ -123,7 +123,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     source = derived.get("Mbar_source")
     x0 = np.array([pr.start for pr in profiles], dtype=float)[index]
     rf[:, stepper.F_GEO + 5] += np.array([pr.z_datum for pr in profiles], dtype=float)[index]  # front elevation in the profile's datum
-    out = rheology_summary(rh, x0, rf, ri, Mbar if source is not None else None, source)
+    out = rheology_summary(rh, x0, rf, ri, Mbar if source is not None else None, source, np.broadcast_to(p_all.V, x0.shape))
     out["handed_off"] = ri[:, stepper.I_HANDOFF] == 1
     if out["handed_off"].any():
         from .solver import integrate
@@ -160,8 +160,9 @@ def passages_of(t, x, v, px):
     return times, speeds
 
 
-def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source) -> dict:
-    """Summary columns from the stepper's outputs (:func:`runout.stepper.integrate`); ``x0``: start positions [m]."""
+def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None) -> dict:
+    """Summary columns from the stepper's outputs (:func:`runout.stepper.integrate`); ``x0``: start positions [m];
+    ``V0``: initial volumes [m^3] (the batch keeps the mass constant)."""
     from . import outcome, stepper
 
     n = rf.shape[0]
@@ -170,5 +171,5 @@ def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source) -> dict:
         rh, x0, rf[:, stepper.F_X], rf[:, stepper.F_T], rf[:, stepper.F_VMAX], extra, ri[:, stepper.I_CODE], ri[:, stepper.I_REV],
         rf[:, stepper.F_RESID], rf[:, stepper.F_GEO:].T, ri[:, stepper.I_PHASE],
         np.full(n, None, dtype=object) if Mbar is None else Mbar.astype(object), Mbar_source, detached=rf[:, stepper.F_DETACHED] > 0.5,
-        x_range=(rf[:, stepper.F_XMIN], rf[:, stepper.F_XMAX]),
+        x_range=(rf[:, stepper.F_XMIN], rf[:, stepper.F_XMAX]), volumes=None if V0 is None else (V0, V0),
     )

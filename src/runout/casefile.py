@@ -40,6 +40,7 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
         raise ParameterError(f"'case' in {where} must be a case name string; built-in cases: {', '.join(CASES)}")
     base = get_case(base_name).scenario()
     path_table = data.pop("path", None)
+    zones = data.pop("entrainment", None)
     data.pop("map", None)  # the settings of runout map, read there (runout.maps.MapSettings)
     for k in data:
         if k in PLANES_SPECS:
@@ -52,6 +53,12 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
             raise ParameterError(f"{where}: {k} = {v!r} is a string; give a number{words} (or \"none\" to unset an optional parameter)")
     overrides = {**data, **{k: v for k, v in extra.items() if k not in PLANES_SPECS}}
     path_extra = {k: v for k, v in extra.items() if k in PLANES_SPECS}
+    if zones is not None:
+        from dataclasses import replace
+
+        from .entrainment import zones_from_tables
+
+        base = replace(base, entrainment=zones_from_tables(zones, where))
     if path_table is None:
         return base.replace(**overrides, **path_extra)
     kind = get_kind(path_table["kind"], f"{where} [path]") if isinstance(path_table, dict) and "kind" in path_table else None
@@ -59,6 +66,6 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
     own = {k: v for k, v in path_extra.items() if k in takes}  # --set corrects the [path] table's own parameters before they are checked
     path_obj, block = from_table({**path_table, **own} if own else path_table, f"{where} [path]", path.parent, base.path)
     params = base.params.replace(**{**block, **overrides})
-    scenario = Scenario(path_obj, params)
+    scenario = Scenario(path_obj, params, base.entrainment)
     rest = {k: v for k, v in path_extra.items() if k not in own}
     return scenario.replace(**rest) if rest else scenario

@@ -239,6 +239,22 @@ class Profile:
         s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(h), np.diff(z)))])
         return cls(s, h, z, s[int(np.argmin(z))] if toe is None else toe, start, description, curvature, bounded, bend_width)
 
+    def s_at_h(self, h: float, what: str = "position") -> float:
+        """The path coordinate [m] at horizontal position ``h`` [m] (as ``front_x_m`` is measured).
+        Beyond the ends of an unbounded path, along its end segments; beyond a bounded path's
+        ends, or where the path is vertical at ``h``, a ``ValueError`` naming ``what``."""
+        T = self.table
+        hs, ss = T[ROW_H], T[ROW_S]
+        lo, hi = float(hs[0]), float(hs[-1])
+        if lo <= h <= hi:
+            return float(np.interp(h, hs, ss))
+        if self.bounded:
+            raise ValueError(f"{what} = {h:g} m lies off the path: its horizontal positions run from {lo:g} to {hi:g} m")
+        k = 0 if h < lo else -1
+        if not T[ROW_DH, k] > 0.0:
+            raise ValueError(f"{what} = {h:g} m lies beyond a vertical end of the path")
+        return float(ss[k] + (h - hs[k]) / T[ROW_DH, k])
+
     def centroid_range(self, l: float) -> tuple[float, float]:
         """The centroid positions [m] at which a block of length ``l`` lies wholly on a bounded
         path, ``[s_0 + l/2, s_end - l/2]``; ``(-inf, inf)`` when the end segments continue

@@ -196,6 +196,8 @@ OUTPUTS: tuple[Output, ...] = (
     Output("crown_to_front_horizontal_m", "m", "crown to front, horizontal", observable=True),
     Output("crown_to_front_drop_m", "m", "crown to front, drop", observable=True, member=False),
     Output("detached", "", "left the ground", member=False),
+    Output("volume_final_m3", "m^3", "final volume", "{:.4g}", observable=True),
+    Output("entrained_m3", "m^3", "entrained volume", "{:.4g}"),
     Output("Mbar_kg_per_m", "kg/m", "Voellmy coefficient Mbar", member=False),
     Output("Mbar_source", "", "origin of Mbar", member=False),
     Output("message", "", "why the run ended", member=False),
@@ -206,7 +208,7 @@ OUTPUTS: tuple[Output, ...] = (
 
 
 def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, residual, geo, phase, Mbar, Mbar_source, details=None,
-                    detached=False, x_range=None) -> dict:
+                    detached=False, x_range=None, volumes=None) -> dict:
     """The summary of many runs as columns (one entry per member; the engine passes one):
     the outputs of :data:`OUTPUTS` computed by both solvers, then the rheology's maxima.
 
@@ -215,7 +217,8 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
     (:attr:`runout.rheology.Rheology.maxima`) as columns, by key; ``code``: end codes
     (:data:`MESSAGES`); ``detached``: whether the centripetal load lifted the mass off the
     ground at some time; ``x_range``: the least and the greatest centroid position over the
-    motion [m] (path coordinate; default: the start and end).
+    motion [m] (path coordinate; default: the start and end); ``volumes``: the initial and final
+    volumes [m^3] (entrainment, :mod:`runout.entrainment`; default: none known, NaN).
     """
     n = np.size(x_end)
 
@@ -250,6 +253,8 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
         "crown_to_front_horizontal_m": geo[6],
         "crown_to_front_drop_m": geo[7],
         "detached": detached,
+        "volume_final_m3": col(np.nan if volumes is None else volumes[1]),
+        "entrained_m3": col(np.nan if volumes is None else np.asarray(volumes[1]) - np.asarray(volumes[0])),
         "Mbar_kg_per_m": col(Mbar, object),
         "Mbar_source": col(Mbar_source, object),
         "message": messages,

@@ -81,6 +81,8 @@ def inputs_toml(scenario, origin: Mapping[str, str], header: Iterable[str] = ())
     for k, v in table.items():
         note = f"  # {origin[k]}" if k in origin else ""
         lines.append(f"{k} = {toml_value(v)}{note}")
+    for zone in getattr(scenario, "entrainment", ()):
+        lines += ["", "[[entrainment]]"] + [f"{k} = {toml_value(v)}" for k, v in zone.table().items()]
     return "\n".join(lines) + "\n"
 
 

@@ -12,10 +12,13 @@ from .params import ParameterError, Params
 class Scenario:
     """A path and the parameters.  The path's own parameters (two planes: ``theta``,
     ``alpha``, ``L``) act like the others: :meth:`replace` and :attr:`values` take and give
-    them with the materials.  The block must lie on the path at the start (checked here)."""
+    them with the materials.  The block must lie on the path at the start (checked here).
+    ``entrainment``: the erodible zones of the path (:class:`runout.entrainment.Zone`, in
+    order; none: the mass is constant, as in the paper)."""
 
     path: Any
     params: Params
+    entrainment: tuple = ()
 
     def __post_init__(self):
         self.path.check(self.params.l)
@@ -42,7 +45,7 @@ class Scenario:
                                  f"this case runs on a {self.path.kind!r} path")
         path = self.path.with_values(**path_changes) if path_changes else self.path
         mat = {k: v for k, v in changes.items() if k not in own}
-        return type(self)(path, self.params.replace(**mat) if mat else self.params)
+        return type(self)(path, self.params.replace(**mat) if mat else self.params, self.entrainment)
 
     @property
     def values(self) -> dict[str, Any]:

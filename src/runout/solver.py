@@ -17,13 +17,13 @@ right-hand side is the compiled kernel of :mod:`runout.stepper` (the same source
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from . import outcome
+from . import entrainment, outcome
 from . import rheology as rheo
 from .scenario import Scenario
 from .geometry import Profile, phase_at
@@ -146,6 +146,8 @@ def _integrate(rh, scenario, extra, rtol, si):
     T = profile.table
     c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature, dilation=rh.can("shear_zone"))[0]
     dilated = bool(c[rheo.C_dilated])
+    Z = entrainment.member_table(scenario, profile, p, dilated)  # None: the mass is constant
+    c0 = c.copy()
     every = profile.boundaries(p.l)  # where the front or rear meets a kink
     # The integrator does not restart at kinks: the forces are continuous there (only their
     # slope jumps) and LSODA's error control steps through them.  Measured on a noisy
@@ -153,19 +155,34 @@ def _integrate(rh, scenario, extra, rtol, si):
     # as long and closed the energy budget 3-9 times less well.  It restarts where the block
     # starts the endless last segment (the never-stop rule) and at the path's ends.
     boundaries = [float(every[-1])] if every.size else []
+    # with entrainment, the rate jumps where a zone's entrainment starts and ends: events too;
+    # the never-stop rule applies once the last zone lies behind
+    z_edges = [float(e) for e in entrainment.edges(Z)] if Z is not None else []
+    boundaries = sorted(set(boundaries + z_edges))
     x0 = profile.start
     zbar0 = float(profile.block(x0, p.l)[0])
     L_scale = max(abs(profile.toe - x0), p.l)
     E_scale = max(p.m0 * p.g * max(zbar0, p.H), 1.0)
-    atol = np.array([1e-3 * rtol * L_scale, 1e-3 * rtol * 10.0, rtol * 1e-2 * E_scale, rtol * 1e-2 * E_scale])
+    atol = np.array([1e-3 * rtol * L_scale, 1e-3 * rtol * 10.0] + [rtol * 1e-2 * E_scale] * (2 if Z is None else 4))
     v_floor = float(c[rheo.C_v_floor])
-    last_b = float(every[-1]) if every.size else -math.inf
+    last_b = max(float(every[-1]) if every.size else -math.inf, max(z_edges, default=-math.inf))
     x_lo, x_hi = profile.centroid_range(p.l)  # the path's ends (a bounded profile): the run ends there (OFF_PATH)
     check_never = profile.final_descends() and not profile.bounded  # an endless last segment only
     bnd_arr = np.asarray(boundaries, dtype=float)
 
     def terms(x, u):
         return rheo.evaluate(rh, x, u, c, T)
+
+    def along(x, u, xf):
+        """The terms at states ``(x, u)`` with the eroded ground ending at ``xf`` (arrays)."""
+        if Z is None:
+            return terms(x, u)
+        x, u, xf = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, u, xf)))
+        rows = []
+        for xi, ui, fi in zip(x.ravel(), u.ravel(), xf.ravel()):
+            entrainment.set_mass(Z, c, c0, float(xi), float(fi), 0.0)
+            rows.append(terms(xi, ui))
+        return rheo.Terms(*(np.array([getattr(r, f.name) for r in rows]).reshape(x.shape) for f in fields(rheo.Terms)))
 
     if T.shape[1] > COMPILED_VERTICES:
         # a long path: the same kernel and path averages, compiled (runout.stepper), since
@@ -175,20 +192,25 @@ def _integrate(rh, scenario, extra, rtol, si):
         compiled = stepper.motion_function(rh, c, T)
 
         def motion(x, u, s):
-            return compiled(x, s * u, s)[:3]
+            r = compiled(x, s * u, s)
+            return r[0], r[1], r[2], r[6], r[7]
     else:
         def motion(x, u, s):
             Tq = terms(x, u)
-            return float((Tq.F_drive - s * (Tq.F_fr + Tq.F_coll)) / Tq.inertia), float(Tq.F_coll) * u, float(Tq.F_fr) * u
+            return (float((Tq.F_drive - s * (Tq.F_fr + Tq.F_coll)) / Tq.inertia), float(Tq.F_coll) * u, float(Tq.F_fr) * u,
+                    float(Tq.inertia), float(Tq.Ep))
 
     budget = WORK_BUDGET + WORK_PER_BOUNDARY * len(every)
     work = {"n": 0, "t": 0.0, "y": None}
 
     def forces_at_rest(x):
+        if Z is not None:
+            entrainment.set_mass(Z, c, c0, x, x_f, 0.0)
         Tq = terms(x, 0.0)
         return float(Tq.F_drive), float(Tq.F_fr), float(Tq.F_coll)
 
     t, x = 0.0, x0
+    x_f = x0  # the furthest centroid position reached: the end of the eroded ground (runout.entrainment)
     v = max(p.v0, v_floor)
     code = outcome.RUNNING
     if v > 0.0:
@@ -200,7 +222,7 @@ def _integrate(rh, scenario, extra, rtol, si):
         v = s * v_floor
     if code == outcome.RUNNING and s > 0 and check_never and x >= last_b and _never_stops(terms, x, abs(v)):
         code = outcome.NEVER_STOPS  # the block starts wholly on the endless last segment
-    y = np.array([x, v, 0.0, 0.0])
+    y = np.array([x, v] + [0.0] * (atol.size - 2))
     pieces: list[tuple[float, float, object]] = []  # (t0, t1, dense solution)
     vmax_points: list[float] = [abs(v)]
     skip_boundary: float | None = None
@@ -211,7 +233,7 @@ def _integrate(rh, scenario, extra, rtol, si):
         if code != outcome.RUNNING:
             break
 
-        def rhs(_t, yy, s=s):
+        def rhs(_t, yy, s=s, x_f=x_f):
             work["n"] += 1
             if work["n"] > budget:
                 work["t"], work["y"] = _t, yy
@@ -220,11 +242,19 @@ def _integrate(rh, scenario, extra, rtol, si):
             if not (math.isfinite(x_) and math.isfinite(v_)):
                 work["t"], work["y"] = _t, yy
                 raise _NonFinite
-            a, p_coll, p_fr = motion(x_, abs(v_), s)
+            u = abs(v_)
+            if Z is None:
+                a, p_coll, p_fr, _i, _ep = motion(x_, u, s)
+                out = [v_, a, p_coll, p_fr]
+            else:
+                e_s = entrainment.set_mass(Z, c, c0, x_, x_f, s)
+                a, p_coll, p_fr, inertia, ep = motion(x_, u, s)
+                a, p_join, p_in = entrainment.joining(a, e_s, u, s, inertia, ep)
+                out = [v_, a, p_coll, p_fr, p_join, p_in]
             if not (math.isfinite(a) and math.isfinite(p_coll) and math.isfinite(p_fr)):
                 work["t"], work["y"] = _t, yy
                 raise _NonFinite
-            return np.array([v_, a, p_coll, p_fr])
+            return np.array(out)
 
         # the stop lies a hair below the restart speed s v_floor, so that a segment starting
         # at the floor never begins on its own stop event
@@ -242,6 +272,9 @@ def _integrate(rh, scenario, extra, rtol, si):
         if 0 <= k < bnd_arr.size and skip_boundary is not None and bnd_arr[k] == skip_boundary:
             k += 1 if s > 0 else -1
         bnames = [float(bnd_arr[k])] if 0 <= k < bnd_arr.size else []
+        if Z is not None and s > 0 and y[0] < x_f and skip_boundary != x_f and entrainment.rate(Z, x_f) > 0.0 \
+                and not (bnames and bnames[0] <= x_f):
+            bnames = [x_f]  # forward again over eroded ground: entrainment resumes at x_f
         end = x_hi if s > 0 else x_lo
         if math.isfinite(end) and not (bnames and (bnames[0] < end if s > 0 else bnames[0] > end)):
             bnames = [end]  # the path's end comes first (a boundary beyond it is never reached)
@@ -273,9 +306,10 @@ def _integrate(rh, scenario, extra, rtol, si):
             code, detail = outcome.FAILED, f" (at t = {sol.t[-1]:.6g} s: {sol.message})"
             t, y = float(sol.t[-1]), sol.y[:, -1].copy()
             break
-        pieces.append((t, float(sol.t[-1]), sol.sol))
+        pieces.append((t, float(sol.t[-1]), sol.sol, x_f))
         vmax_points.append(abs(sol.y[1, -1]))
         t, y = float(sol.t[-1]), sol.y[:, -1].copy()
+        x_f = max(x_f, float(np.max(sol.y[0])))
         skip_boundary = None
         if sol.status == 0:
             code, detail = outcome.T_MAX, f" (t_max = {p.t_max:g} s, v = {y[1]:.3g} m/s)"
@@ -295,6 +329,8 @@ def _integrate(rh, scenario, extra, rtol, si):
                 s = s_new
                 y[1] = s * v_floor
             continue
+        if Z is not None:
+            entrainment.set_mass(Z, c, c0, float(y[0]), x_f, 0.0)  # the mass now, for the rules below
         for i, bnd in enumerate(bnames):
             if sol.t_events[1 + i].size:
                 y[0] = bnd
@@ -307,27 +343,28 @@ def _integrate(rh, scenario, extra, rtol, si):
     else:
         code = outcome.SEGMENTS
 
-    series = _sample(terms, p, profile, pieces, y)
-    E = series["Ep"] + series["Ek"] + series["Egt"] + series["Ecoll"] + series["Efr"]
+    series = _sample(along, p, profile, pieces, y, x_f, Z)
+    E = series["Ep"] + series["Ek"] + series["Egt"] + series["Ecoll"] + series["Efr"] + series["Ejoin"] - series["Ein"]
     residual = outcome.energy_residual(float(np.max(np.abs(E - E[0]))), float(series["Ep"][0]), float(E[0] - series["Ep"][0]), p.m0 * p.g * p.H)
     maxima = {}
     for key, out in rh.maxima.items():
-        def of(Y, term=out.term):
-            return np.asarray(getattr(rheo.evaluate(rh, Y[0], np.abs(Y[1]), c, T), rheo.TERMS[term]), float)
+        def of(Y, xf, term=out.term):
+            return np.asarray(getattr(along(Y[0], np.abs(Y[1]), np.maximum(xf, Y[0])), rheo.TERMS[term]), float)
 
         # at the end state too: it is the only one when every piece has zero length
-        maxima[key] = max(_refined_max(pieces, of), float(np.reshape(of(y[:, None]), -1)[0]))
-    vmax = float(max(_refined_max(pieces, lambda Y: np.abs(Y[1])), max(vmax_points)))
+        maxima[key] = max(_refined_max(pieces, of), float(np.reshape(of(y[:, None], x_f), -1)[0]))
+    vmax = float(max(_refined_max(pieces, lambda Y, xf: np.abs(Y[1])), max(vmax_points)))
     Mbar = extra.get("Mbar") if extra.get("Mbar_source") else None
     geo = list(outcome.end_geometry(x0, float(y[0]), p.l, p.H, profile.toe, T))
     geo[5] += profile.z_datum  # the front's elevation, in the profile's own datum
     phase = phase_at(float(y[0]), p.l, T)
     cols = outcome.summary_columns(rh, x0, float(y[0]), t, vmax, maxima, code, n_reversals, residual, geo, phase, Mbar,
                                    extra.get("Mbar_source"), details=[detail], detached=bool(np.any(series["detached"])),
-                                   x_range=(min(float(np.min(series["x"])), x0), max(float(np.max(series["x"])), x0)))
+                                   x_range=(min(float(np.min(series["x"])), x0), max(float(np.max(series["x"])), x0)),
+                                   volumes=(float(p.V), float(series["V"][-1])))
     summary = outcome.row(cols)
     summary["shear_zone_bound_reached"] = bool(np.any(series["at_bound"]))
-    summary["energies_at_end_J"] = {k: float(series[k][-1]) for k in ("Ep", "Ek", "Egt", "Ecoll", "Efr")}
+    summary["energies_at_end_J"] = {k: float(series[k][-1]) for k in ("Ep", "Ek", "Egt", "Ecoll", "Efr", "Ejoin", "Ein")}
     return Result(rh.name, rh.label, scenario, series, summary, extra)
 
 
@@ -338,25 +375,39 @@ def _never_stops(terms, x_on_last, v_entry) -> bool:
     return bool(np.any(outcome.keeps_moving(Tq.F_drive, Tq.F_fr, Tq.F_coll)))
 
 
-def _sample(terms, p, profile, pieces, y_end):
-    ts, ys = [], []
-    for t0, t1, dense in pieces:
+def _sample(along, p, profile, pieces, y_end, x_f_end, Z):
+    """The time series (:class:`Result`): states on the dense output every ``SAMPLE_DT``, the
+    terms there (``along(x, u, x_f)``, the eroded ground ending at ``x_f``), the volume and
+    mass (zone table ``Z``, :mod:`runout.entrainment`; ``None``: constant)."""
+    ts, ys, fs = [], [], []
+    for t0, t1, dense, xf0 in pieces:
         if t1 <= t0:
             continue
         tt = np.linspace(t0, t1, max(2, int(math.ceil((t1 - t0) / SAMPLE_DT)) + 1))
         ts.append(tt)
         ys.append(dense(tt))
+        fs.append(np.maximum(xf0, ys[-1][0]))
     if not ts:
-        ts, ys = [np.array([0.0])], [y_end[:, None]]
+        ts, ys, fs = [np.array([0.0])], [y_end[:, None]], [np.array([x_f_end])]
     t = np.concatenate(ts)
     Y = np.concatenate(ys, axis=1)
+    xf = np.concatenate(fs)
     # exact end state (v set to 0 at a stop, x snapped to a boundary)
     Y[:, -1] = y_end
+    xf[-1] = x_f_end
     x, v = Y[0], Y[1]
     s = np.sign(v)
-    T = terms(x, np.abs(v))
+    T = along(x, np.abs(v), xf)
     a = np.where(s != 0, (T.F_drive - s * (T.F_fr + T.F_coll)) / T.inertia, 0.0)
-    Ek = 0.5 * p.m0 * v * v
+    if Z is None:
+        V = np.full(x.shape, float(p.V))
+        E_join, E_in = np.zeros(x.shape), np.zeros(x.shape)
+    else:
+        V = float(p.V) * np.exp(entrainment.growth(Z, xf)[0])
+        a = a - s * entrainment.rate(Z, x) * (s > 0) * (x >= xf) * v * v
+        E_join, E_in = Y[4], Y[5]
+    m = float(p.rho_b) * V
+    Ek = 0.5 * m * v * v
     return {
         "t": t,
         "x": x,
@@ -374,21 +425,25 @@ def _sample(terms, p, profile, pieces, y_end):
         "Egt": np.asarray(T.Egt, float),
         "Ecoll": Y[2],
         "Efr": Y[3],
+        "Ejoin": E_join,
+        "Ein": E_in,
+        "V": V,
+        "m": m,
     }
 
 
 def _refined_max(pieces, key_fn):
     """Maximum of ``key_fn(state)`` over the dense solution, refined around the best sample."""
     best = -np.inf
-    for t0, t1, dense in pieces:
+    for t0, t1, dense, xf0 in pieces:
         if t1 <= t0:
             continue
         tt = np.linspace(t0, t1, max(3, int((t1 - t0) / SAMPLE_DT) + 1))
-        vals = key_fn(dense(tt))
+        vals = key_fn(dense(tt), xf0)
         i = int(np.argmax(vals))
         best = max(best, float(vals[i]))
         lo, hi = tt[max(i - 1, 0)], tt[min(i + 1, len(tt) - 1)]
         if hi > lo:
-            res = minimize_scalar(lambda tq: -float(key_fn(dense(np.array([tq])))[0]), bounds=(lo, hi), method="bounded", options={"xatol": 1e-9 * max(1.0, hi)})
+            res = minimize_scalar(lambda tq: -float(key_fn(dense(np.array([tq])), xf0)[0]), bounds=(lo, hi), method="bounded", options={"xatol": 1e-9 * max(1.0, hi)})
             best = max(best, -float(res.fun))
     return best

@@ -90,10 +90,10 @@ def _terms(kid, x, u, c, T):
 
 @numba.njit(inline="always", **_NJ)
 def _motion(tm, s, u, track):
-    """``(dv/dt, F_coll u, F_fr u, Ep + E_gt, tracked term, detached)`` from the terms ``tm`` moving in direction ``s``."""
+    """``(dv/dt, F_coll u, F_fr u, Ep + E_gt, tracked term, detached, inertia, Ep)`` from the terms ``tm`` moving in direction ``s``."""
     a = (tm[rheo.T_F_DRIVE] - s * (tm[rheo.T_F_FR] + tm[rheo.T_F_COLL])) / tm[rheo.T_INERTIA]
     tr = tm[track] if track >= 0 else 0.0
-    return a, tm[rheo.T_F_COLL] * u, tm[rheo.T_F_FR] * u, tm[rheo.T_EP] + tm[rheo.T_EGT], tr, tm[rheo.T_DETACHED]
+    return a, tm[rheo.T_F_COLL] * u, tm[rheo.T_F_FR] * u, tm[rheo.T_EP] + tm[rheo.T_EGT], tr, tm[rheo.T_DETACHED], tm[rheo.T_INERTIA], tm[rheo.T_EP]
 
 
 @numba.njit(inline="always", **_NJ)
@@ -229,7 +229,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
     e_new, tr_new, det_new, detached = 0.0, 0.0, 0.0, 0.0
     if code == outcome.RUNNING:
         K[0, 0] = y[1]
-        K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt = _deriv(kid, track, y[0], y[1], s, c, T)
+        K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt, _in, _ep = _deriv(kid, track, y[0], y[1], s, c, T)
     while code == outcome.RUNNING:
         if steps >= step_budget:
             handoff = 1
@@ -250,7 +250,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
                 # block), and the stages at t + h may fall a hair beyond it
                 xs = min(xs, x_clamp) if b_side > 0 else max(xs, x_clamp)
             K[st, 0] = vst
-            K[st, 1], K[st, 2], K[st, 3], e_new, tr_new, det_new = _deriv_inline(kid, track, xs, vst, s, c, T)
+            K[st, 1], K[st, 2], K[st, 3], e_new, tr_new, det_new, _in, _ep = _deriv_inline(kid, track, xs, vst, s, c, T)
         for cc in range(4):
             acc = 0.0
             for j in range(6):
@@ -372,7 +372,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
             break
         if on_b and abs(y[0] - b_target) <= 2.0 * tol_b:
             # on the boundary: the forces of the far side start the next step
-            K[0, 1], K[0, 2], K[0, 3], e_new, _tr, det_new = _deriv(kid, track, b_target + b_side * tol_b, y[1], s, c, T)
+            K[0, 1], K[0, 2], K[0, 3], e_new, _tr, det_new, _in, _ep = _deriv(kid, track, b_target + b_side * tol_b, y[1], s, c, T)
         if landed:
             y[1] = 0.0
             aiming = False
@@ -391,7 +391,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
                 for cc in range(4):
                     atol[cc] *= RESTART_TIGHTEN
             K[0, 0] = y[1]
-            K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt = _deriv(kid, track, y[0], y[1], s, c, T)
+            K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt, _in, _ep = _deriv(kid, track, y[0], y[1], s, c, T)
             continue
         if t >= t_max * (1 - 1e-12):
             code = outcome.T_MAX
@@ -502,7 +502,7 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
 
 
 def motion_function(rh, c, T):
-    """``f(x, v, s) -> (dv/dt, F_coll u, F_fr u, ...)``: :func:`_deriv` of ``rh`` for one
+    """``f(x, v, s) -> (dv/dt, F_coll u, F_fr u, ..., inertia, Ep)``: :func:`_deriv` of ``rh`` for one
     member's constants ``c`` and path table ``T``, callable from Python at about 1 us a call
     (the single-run engine's right-hand side on long paths).
 

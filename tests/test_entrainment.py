@@ -1,0 +1,197 @@
+"""Entrainment (runout.entrainment): closed forms, limits, the energy budget, bad input.
+
+The closed forms, for a Coulomb block (``m dv/dt = F - v dm/dt``, ``dm/ds = E_s m``) with a
+constant ``a = F / m`` while it is over the zone:
+
+* from rest: ``d(v^2)/ds = 2 a - 2 E_s v^2``, so ``v^2(s) = (a / E_s) (1 - exp(-2 E_s s))``;
+* on a flat from ``v0`` with ``a = -mu g``: ``v^2(s) = (v0^2 + mu g / E_s) exp(-2 E_s s) - mu g / E_s``,
+  zero at ``s* = ln(1 + E_s v0^2 / (mu g)) / (2 E_s)``.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from runout import simulate
+from runout.cases import ProfilePath, Scenario
+from runout.entrainment import Zone, growth, zone_table
+from runout.params import ParameterError
+
+G = 9.81
+DRY = {"d_w": "dry"}
+
+
+def _planes(**values):
+    return Scenario.from_values({"theta": 30.0, "alpha": 0.0, "L": 2000.0, "l": 50.0, **DRY, **values})
+
+
+def _flat(v0, **values):
+    path = ProfilePath((0.0, 20000.0), (0.0, 0.0), 100.0, curvature=False)
+    return Scenario(path, Scenario.from_values({"l": 20.0, "v0": v0, **DRY, **values}).params)
+
+
+def _with(sc, *zones):
+    return replace(sc, entrainment=tuple(zones))
+
+
+def test_a_coulomb_block_from_rest_on_a_plane_follows_the_closed_form():
+    E_s, phi = 5e-4, 20.0
+    sc = _with(_planes(phi_b=phi), Zone(-1e6, 1e6, E_s=E_s))
+    r = simulate(sc, "coulomb")
+    th = math.radians(30.0)
+    a = G * (math.sin(th) - math.tan(math.radians(phi)) * math.cos(th))
+    s = r.x - r.x[0]
+    before_toe = (s > 1.0) & (s < 2000.0 - 25.0 - 1.0)  # the front reaches the toe after L - l/2
+    assert before_toe.sum() > 50
+    want = (a / E_s) * (1.0 - np.exp(-2.0 * E_s * s[before_toe]))
+    assert np.max(np.abs(r.v[before_toe] ** 2 / want - 1.0)) < 1e-6
+    # and the volume grows as exp(E_s s) there
+    assert np.max(np.abs(r.V[before_toe] / (r.V[0] * np.exp(E_s * s[before_toe])) - 1.0)) < 1e-9
+
+
+def test_a_growing_block_on_a_flat_stops_where_the_closed_form_says():
+    E_s, phi, v0 = 2e-3, 25.0, 30.0
+    sc = _with(_flat(v0, phi_b=phi), Zone(0.0, 20000.0, E_s=E_s))
+    r = simulate(sc, "coulomb")
+    mu_g = math.tan(math.radians(phi)) * G
+    s_star = math.log(1.0 + E_s * v0 * v0 / mu_g) / (2.0 * E_s)
+    assert r.summary["stopped"]
+    assert abs(r.summary["travel_m"] / s_star - 1.0) < 1e-6
+    no_growth = v0 * v0 / (2.0 * mu_g)
+    assert r.summary["travel_m"] < no_growth  # the entrained mass brakes the block
+
+
+@pytest.mark.parametrize("model", ["coulomb", "voellmy", "general"])
+def test_a_vanishing_rate_recovers_the_constant_mass_run(model):
+    sc = _planes(phi_b=22.0)
+    r0 = simulate(sc, model).summary
+    r1 = simulate(_with(sc, Zone(-1e6, 1e6, E_s=1e-14)), model).summary
+    assert abs(r1["travel_m"] / r0["travel_m"] - 1.0) < 1e-9
+    assert abs(r1["duration_s"] / r0["duration_s"] - 1.0) < 1e-9
+    assert r0["entrained_m3"] == 0.0 and r0["volume_final_m3"] == pytest.approx(sc.derived()["V"], rel=1e-15)
+
+
+@pytest.mark.parametrize("model", ["coulomb", "voellmy", "general"])
+def test_the_energy_budget_closes_with_the_entrainment_terms(model):
+    sc = _planes(phi_b=18.0, d_w=0.0)
+    h0 = sc.profile().point(sc.profile().start)[0]
+    sc = _with(sc, Zone(h0 - 1e6, h0 + 600.0, E_s=8e-4, saturated=True), Zone(h0 + 900.0, 1e6, E_s=3e-4))
+    r = simulate(sc, model)
+    assert r.summary["entrained_m3"] > 0.5 * r.summary["volume_final_m3"] - r.summary["entrained_m3"]  # it grew by more than half
+    assert r.summary["energy_residual"] < 1e-8
+    e = r.summary["energies_at_end_J"]
+    assert e["Ejoin"] > 0.0 and e["Ein"] != 0.0
+    # the budget written out: every term of the series
+    E = r.Ep + r.Ek + r.Egt + r.Ecoll + r.Efr + r.Ejoin - r.Ein
+    assert np.max(np.abs(E - E[0])) < 1e-8 * (r.Ep[0] + 1.0)
+
+
+def test_a_zone_given_by_its_final_volume_reaches_it_after_the_zone():
+    sc = _planes(phi_b=15.0)
+    V0 = sc.derived()["V"]
+    h0 = sc.profile().point(sc.profile().start)[0]
+    zone = Zone(h0 + 100.0, h0 + 600.0, final_volume=3.0 * V0)
+    r = simulate(_with(sc, zone), "coulomb")
+    assert r.summary["travel_m"] > 800.0  # past the zone
+    assert abs(r.summary["volume_final_m3"] / (3.0 * V0) - 1.0) < 1e-9
+    assert r.summary["entrained_m3"] == pytest.approx(2.0 * V0, rel=1e-9)
+    assert r.m[-1] == pytest.approx(3.0 * V0 * sc.params.rho_b, rel=1e-9)
+
+
+def test_the_maximum_depth_caps_what_a_zone_gives_exactly():
+    sc = _planes(phi_b=15.0)
+    prof = sc.profile()
+    h0 = prof.point(prof.start)[0]
+    a, b = h0 + 100.0, h0 + 600.0
+    depth = 0.5
+    width = sc.params.Omega / sc.params.l
+    strip = (prof.s_at_h(b) - prof.s_at_h(a)) * width  # the strip the block's width sweeps over the zone
+    r = simulate(_with(sc, Zone(a, b, E_s=5e-3, max_depth=depth)), "coulomb")
+    assert r.summary["entrained_m3"] == pytest.approx(depth * strip, rel=1e-9)
+    free = simulate(_with(sc, Zone(a, b, E_s=5e-3)), "coulomb")
+    assert free.summary["entrained_m3"] > 2.0 * depth * strip  # the cap binds
+
+
+def test_ground_already_eroded_gives_nothing_on_the_way_back():
+    # a run-up: up the counter-slope, back down over the zone, and up again
+    sc = Scenario.from_values({"theta": 30.0, "alpha": 25.0, "L": 800.0, "l": 50.0, "phi_b": 8.0, **DRY})
+    prof = sc.profile()
+    zone = Zone(prof.point(prof.start)[0] + 200.0, 1e6, E_s=2e-4)
+    r = simulate(_with(sc, zone), "coulomb")
+    assert r.summary["reversals"] >= 1
+    Z = zone_table((zone,), prof, prof.start, sc.derived()["V"], 1.0)
+    furthest = prof.start + r.summary["furthest_m"]
+    assert r.summary["volume_final_m3"] == pytest.approx(sc.derived()["V"] * math.exp(growth(Z, furthest)[0]), rel=1e-9)
+    assert np.all(np.diff(r.V) >= 0.0)  # never shrinks
+
+
+def test_a_saturated_zone_raises_the_pore_pressure_and_a_dry_one_does_not():
+    sc = _planes(phi_b=22.0, d_w=0.0)  # a saturated mass
+    prof = sc.profile()
+    h0 = prof.point(prof.start)[0]
+    wet = simulate(_with(sc, Zone(h0, h0 + 500.0, E_s=1e-3, saturated=True)), "coulomb").summary
+    dry = simulate(_with(sc, Zone(h0, h0 + 500.0, E_s=1e-3, saturated=False)), "coulomb").summary
+    assert wet["volume_final_m3"] == pytest.approx(dry["volume_final_m3"], rel=1e-12)
+    assert wet["travel_m"] > dry["travel_m"]  # less effective stress under the saturated growth
+
+
+def _run_case(tmp_path, zone_lines):
+    (tmp_path / "case.toml").write_text('case = "paper-fig8"\n[[entrainment]]\n' + zone_lines)
+    return subprocess.run([sys.executable, "-m", "runout.cli", "run", str(tmp_path / "case.toml"), "--model", "coulomb",
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("lines, words", [
+    ("start = 0.0\nend = 100.0\n", "give one of E_s"),
+    ("start = 0.0\nend = 100.0\nE_s = 2.0\n", "E_s = 2.0 must be a finite number in [0, 1] 1/m"),
+    ("start = 0.0\nend = 100.0\nE_s = -1e-3\n", "E_s = -0.001"),
+    ("start = 100.0\nend = 0.0\nE_s = 1e-3\n", "end = 0 m must be greater than start = 100 m"),
+    ("start = 0.0\nend = 100.0\nfinal_volume = 0.0\n", "final_volume = 0.0"),
+    ("start = 0.0\nend = 100.0\nE_s = 1e-3\nmax_depth = -1.0\n", "max_depth = -1.0"),
+    ("start = 0.0\nend = 100.0\nE_s = 1e-3\nsaturated = 1\n", "saturated = 1 must be true or false"),
+    ("start = 0.0\nend = 100.0\nE_s = 1e-3\nrate = 1\n", "unknown key 'rate'"),
+    ("end = 100.0\nE_s = 1e-3\n", "start is missing"),
+])
+def test_a_bad_zone_is_refused_naming_its_key(tmp_path, lines, words):
+    p = _run_case(tmp_path, lines)
+    assert p.returncode == 2, p.stderr
+    assert words in p.stderr and "zone 1" in p.stderr
+
+
+def test_overlapping_zones_and_a_final_volume_below_the_entering_one_are_refused(tmp_path):
+    p = _run_case(tmp_path, "start = 0.0\nend = 500.0\nE_s = 1e-3\n[[entrainment]]\nstart = 400.0\nend = 900.0\nE_s = 1e-3\n")
+    assert p.returncode == 2 and "zones 1 and 2 overlap" in p.stderr
+    sc = _planes()
+    with pytest.raises(ParameterError, match="must exceed the volume entering it"):
+        simulate(_with(sc, Zone(-1e6, 1e6, final_volume=0.5 * sc.derived()["V"])), "coulomb")
+
+
+def test_a_zone_off_a_bounded_profile_is_refused():
+    sc = _with(_flat(10.0, phi_b=20.0), Zone(0.0, 30000.0, E_s=1e-3))
+    with pytest.raises(ParameterError, match="entrainment zone 1 end = 30000 m lies off the path"):
+        simulate(sc, "coulomb")
+
+
+def test_a_case_with_zones_writes_them_to_its_inputs_and_runs_again_from_them(tmp_path):
+    p = _run_case(tmp_path, "start = -3000.0\nend = 500.0\nE_s = 2e-4\nmax_depth = 3.0\n")
+    assert p.returncode == 0, p.stderr
+    text = (tmp_path / "out" / "inputs.toml").read_text()
+    assert "[[entrainment]]" in text and "max_depth = 3.0" in text
+    again = subprocess.run([sys.executable, "-m", "runout.cli", "run", str(tmp_path / "out" / "inputs.toml"), "--model", "coulomb",
+                            "--out", str(tmp_path / "again"), "--json"], capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    import json
+
+    first = json.loads((tmp_path / "out" / "summary.json").read_text())[0]
+    second = json.loads(again.stdout)
+    assert first["entrained_m3"] > 0.0
+    assert second["travel_m"] == pytest.approx(first["travel_m"], rel=1e-12)
+    assert second["entrained_m3"] == pytest.approx(first["entrained_m3"], rel=1e-12)
+    header = (tmp_path / "out" / "timeseries_coulomb.csv").read_text().splitlines()[0]
+    assert "V [m^3]" in header and "m [kg]" in header and "Ejoin [J]" in header
