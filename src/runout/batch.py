@@ -80,7 +80,7 @@ def simulate_batch(members: Sequence, model: str = "general", rtol: float | None
 
 
 def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int | None = None, path=None,
-                path_index=None, passages=None) -> dict[str, np.ndarray]:
+                path_index=None, passages=None, entrainment=None) -> dict[str, np.ndarray]:
     """Run ``model`` on many parameter sets given as columns; return the summaries as columns.
 
     ``values`` maps parameter names to arrays over members (or scalars shared by all), in
@@ -94,6 +94,9 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     ``passages``: per member, centroid positions [m] (ascending) at which the first passage
     time and the greatest passage speed are recorded, returned as ``out["passages"] =
     (times, speeds)``, lists of arrays (the hazard map's speed and arrival).
+    ``entrainment``: erodible zones (:class:`runout.entrainment.Zone`, docs/entrainment.md), one
+    tuple for every member, or a list of tuples, one per path; each member's zone table follows
+    from its own volume and width.
     ``handed_off``: a member that needs more than ``step_budget`` steps (by default
     :data:`runout.numerics.STEP_BUDGET`; a stiff member whose drag relaxes the speed much faster
     than the motion changes) is finished by the single-run engine (LSODA).  ``rtol``: the
@@ -112,13 +115,15 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     def run_general(mask):
         sub = _Validated({k: v[mask] for k, v in cols.items()})
         sub_index = None if path_index is None else np.asarray(path_index)[mask]
-        return run_columns(sub, "general", rtol, step_budget, path, sub_index)["s_s_max_m"]
+        return run_columns(sub, "general", rtol, step_budget, path, sub_index, entrainment=entrainment)["s_s_max_m"]
 
     derived = rh.derive(p_all, run_general)
     Mbar = np.broadcast_to(np.asarray(derived["Mbar"], dtype=float), p_all.l.shape)
     profiles, index = _paths(cols, path, path_index)
     P = rheology.pack(p_all, Mbar, np.array([pr.curvature for pr in profiles])[index], dilation=rh.can("shear_zone"))
-    rec = stepper.integrate(rh, P, profiles, index, rtol, step_budget, passages)
+    zone_sets = _zone_sets(entrainment, len(profiles))
+    tables = _zone_tables(zone_sets, profiles, index, p_all, P) if zone_sets is not None else None
+    rec = stepper.integrate(rh, P, profiles, index, rtol, step_budget, passages, tables)
     rf, ri = rec[0], rec[1]
     source = derived.get("Mbar_source")
     x0 = np.array([pr.start for pr in profiles], dtype=float)[index]
@@ -130,7 +135,8 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
 
         for i in np.flatnonzero(out["handed_off"]):
             params, planes = check_member(member_values(cols, i))
-            sc = Scenario(parametric_kind()(**planes) if path is None else Given(profiles[index[i]]), params)
+            sc = Scenario(parametric_kind()(**planes) if path is None else Given(profiles[index[i]]), params,
+                          () if zone_sets is None else zone_sets[index[i]])
             res = integrate(rh, sc, {"Mbar": float(Mbar[i]), "Mbar_source": source if source is None or np.ndim(source) == 0 else source[i]})
             for k in out:
                 if k in res.summary:
@@ -160,9 +166,44 @@ def passages_of(t, x, v, px):
     return times, speeds
 
 
+def _zone_sets(entrainment, n_paths):
+    """The zones of each path (``entrainment``: one tuple of :class:`runout.entrainment.Zone`
+    for all, or a list of them, one per path), or ``None`` where no path has any."""
+    if not entrainment:
+        return None
+    sets = [tuple(z) for z in entrainment] if isinstance(entrainment, list) else [tuple(entrainment)] * n_paths
+    if len(sets) != n_paths:
+        raise ValueError(f"entrainment: {len(sets)} zone sets for {n_paths} paths")
+    return sets if any(sets) else None
+
+
+def _zone_tables(zone_sets, profiles, index, p_all, P):
+    """Each member's zone table (:func:`runout.entrainment.member_table`), shared where its
+    path, volume and width are another's; a member that cannot have its zones is named."""
+    from .entrainment import N_ZROWS, member_table
+    from .params import MemberParameterError
+
+    n = index.size
+    V = np.broadcast_to(np.asarray(p_all.V, dtype=float), (n,))
+    width = np.broadcast_to(np.asarray(p_all.Omega, dtype=float) / np.asarray(p_all.l, dtype=float), (n,))
+    dilated = P[:, rheology.C_dilated] > 0.0
+    done: dict = {}
+    out = []
+    for i in range(n):
+        k = int(index[i])
+        key = (k, float(V[i]), float(width[i]), bool(dilated[i]))
+        if key not in done:
+            try:
+                done[key] = member_table(zone_sets[k], profiles[k], V[i], width[i], bool(dilated[i]))
+            except ValueError as err:
+                raise MemberParameterError(i, str(err)) from None
+        out.append(done[key] if done[key] is not None else np.zeros((N_ZROWS, 0)))
+    return out
+
+
 def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None) -> dict:
     """Summary columns from the stepper's outputs (:func:`runout.stepper.integrate`); ``x0``: start positions [m];
-    ``V0``: initial volumes [m^3] (the batch keeps the mass constant)."""
+    ``V0``: initial volumes [m^3] (the final ones from ``ln(V / V0)``, :data:`runout.stepper.F_LNV`)."""
     from . import outcome, stepper
 
     n = rf.shape[0]
@@ -171,5 +212,5 @@ def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None) -> dict:
         rh, x0, rf[:, stepper.F_X], rf[:, stepper.F_T], rf[:, stepper.F_VMAX], extra, ri[:, stepper.I_CODE], ri[:, stepper.I_REV],
         rf[:, stepper.F_RESID], rf[:, stepper.F_GEO:].T, ri[:, stepper.I_PHASE],
         np.full(n, None, dtype=object) if Mbar is None else Mbar.astype(object), Mbar_source, detached=rf[:, stepper.F_DETACHED] > 0.5,
-        x_range=(rf[:, stepper.F_XMIN], rf[:, stepper.F_XMAX]), volumes=None if V0 is None else (V0, V0),
+        x_range=(rf[:, stepper.F_XMIN], rf[:, stepper.F_XMAX]), volumes=None if V0 is None else (V0, V0 * np.exp(rf[:, stepper.F_LNV])),
     )

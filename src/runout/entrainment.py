@@ -206,14 +206,14 @@ def joining(a, e_s, u, s, inertia, ep):
     return a - s * e_s * u * u, 0.5 * inertia * e_s * u * u * u, ep * e_s * u
 
 
-def member_table(scenario, profile, p, dilated: bool):
-    """The zone table (:func:`zone_table`) of one run, or ``None`` when its path has no zones.
-    ``p`` the SI record; ``dilated``: whether its shear zone is dilated (refused)."""
-    zones = getattr(scenario, "entrainment", ())
+def member_table(zones, profile, V0: float, width: float, dilated: bool):
+    """The zone table (:func:`zone_table`) of one member on ``profile``, starting from its
+    initial centroid, or ``None`` where there are no zones.  ``V0`` [m^3] its volume, ``width``
+    [m] its ``Omega / l``; ``dilated``: whether its shear zone is dilated (refused)."""
     if not zones:
         return None
     if dilated:
         raise ParameterError("entrainment with a dilated shear zone (rho_s_zone < rho_b) is not supported: its column energy "
                              "does not grow in proportion to the mass, so the budget term of the entrained mass would be wrong; "
                              "give rho_s_zone = none")
-    return zone_table(zones, profile, profile.start, float(p.V), float(p.Omega) / float(p.l))
+    return zone_table(zones, profile, profile.start, float(V0), float(width))

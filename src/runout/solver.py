@@ -146,7 +146,7 @@ def _integrate(rh, scenario, extra, rtol, si):
     T = profile.table
     c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature, dilation=rh.can("shear_zone"))[0]
     dilated = bool(c[rheo.C_dilated])
-    Z = entrainment.member_table(scenario, profile, p, dilated)  # None: the mass is constant
+    Z = entrainment.member_table(scenario.entrainment, profile, p.V, p.Omega / p.l, dilated)  # None: the mass is constant
     c0 = c.copy()
     every = profile.boundaries(p.l)  # where the front or rear meets a kink
     # The integrator does not restart at kinks: the forces are continuous there (only their
@@ -232,6 +232,7 @@ def _integrate(rh, scenario, extra, rtol, si):
     for _ in range(MAX_SEGMENTS):
         if code != outcome.RUNNING:
             break
+        x_f = max(x_f, float(y[0]))  # the centroid moves one way within a segment: its furthest point is an end
 
         def rhs(_t, yy, s=s, x_f=x_f):
             work["n"] += 1
@@ -272,7 +273,7 @@ def _integrate(rh, scenario, extra, rtol, si):
         if 0 <= k < bnd_arr.size and skip_boundary is not None and bnd_arr[k] == skip_boundary:
             k += 1 if s > 0 else -1
         bnames = [float(bnd_arr[k])] if 0 <= k < bnd_arr.size else []
-        if Z is not None and s > 0 and y[0] < x_f and skip_boundary != x_f and entrainment.rate(Z, x_f) > 0.0 \
+        if Z is not None and s > 0 and x_f - y[0] > 1e-12 * max(1.0, abs(x_f)) and entrainment.rate(Z, x_f) > 0.0 \
                 and not (bnames and bnames[0] <= x_f):
             bnames = [x_f]  # forward again over eroded ground: entrainment resumes at x_f
         end = x_hi if s > 0 else x_lo
@@ -309,7 +310,6 @@ def _integrate(rh, scenario, extra, rtol, si):
         pieces.append((t, float(sol.t[-1]), sol.sol, x_f))
         vmax_points.append(abs(sol.y[1, -1]))
         t, y = float(sol.t[-1]), sol.y[:, -1].copy()
-        x_f = max(x_f, float(np.max(sol.y[0])))
         skip_boundary = None
         if sol.status == 0:
             code, detail = outcome.T_MAX, f" (t_max = {p.t_max:g} s, v = {y[1]:.3g} m/s)"
@@ -343,6 +343,7 @@ def _integrate(rh, scenario, extra, rtol, si):
     else:
         code = outcome.SEGMENTS
 
+    x_f = max(x_f, float(y[0]))
     series = _sample(along, p, profile, pieces, y, x_f, Z)
     E = series["Ep"] + series["Ek"] + series["Egt"] + series["Ecoll"] + series["Efr"] + series["Ejoin"] - series["Ein"]
     residual = outcome.energy_residual(float(np.max(np.abs(E - E[0]))), float(series["Ep"][0]), float(E[0] - series["Ep"][0]), p.m0 * p.g * p.H)

@@ -34,6 +34,7 @@ import numba  # noqa: E402
 from numba.core import types  # noqa: E402
 from numba.extending import overload  # noqa: E402
 
+from . import entrainment  # noqa: E402
 from . import outcome  # noqa: E402
 from . import rheology as rheo  # noqa: E402
 from ._dopri import A as _TAB_A  # noqa: E402
@@ -53,8 +54,8 @@ warnings.filterwarnings("ignore", category=numba.core.errors.NumbaIRAssumptionWa
 from .numerics import LAND_KBAR, LAND_TURN, RESTART_TIGHTEN, STIFF_HRHO  # noqa: E402  (runout.numerics: each with its reason)
 
 # outputs per member
-F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID, F_DETACHED, F_XMIN, F_XMAX = range(11)
-F_GEO = 11  # then the rows of outcome.end_geometry
+F_T, F_X, F_V, F_ECOLL, F_EFR, F_VMAX, F_TRACK, F_RESID, F_DETACHED, F_XMIN, F_XMAX, F_LNV = range(12)
+F_GEO = 12  # then the rows of outcome.end_geometry
 N_F = F_GEO + outcome.N_GEOMETRY
 I_CODE, I_REV, I_HANDOFF, I_STEPS, I_REJECTED, I_PHASE = range(6)
 N_I = 6
@@ -105,6 +106,29 @@ def _deriv_inline(kid, track, x, v, s, c, T):
     return _motion(call_kernel(kid, u, zbar, dzdx, cbar, dcbar, kbar, c), s, u, track)
 
 
+@numba.njit(inline="always", **_NJ)
+def _deriv_grow(kid, track, x, v, s, c, c0, T, Z, x_f):
+    """:func:`_deriv_inline` with entrainment (:mod:`runout.entrainment`; zone table ``Z``, none:
+    the mass is constant): the mass-following constants of ``c`` set for the eroded ground
+    ending at ``x_f`` [m], the joining term in ``dv/dt``, and ``dE_join/dt - dE_in/dt`` [W]
+    as a fourth rate.  Returns ``(dv/dt, F_coll u, F_fr u, net entrainment power, Ep + E_gt,
+    tracked term, detached)``."""
+    if Z.shape[1] == 0:
+        a, pc, pf, e, tr, det, _in, _ep = _deriv_inline(kid, track, x, v, s, c, T)
+        return a, pc, pf, 0.0, e, tr, det
+    e_s = entrainment.set_mass(Z, c, c0, x, x_f, s)
+    a, pc, pf, e, tr, det, inertia, ep = _deriv_inline(kid, track, x, v, s, c, T)
+    a, p_join, p_in = entrainment.joining(a, e_s, abs(v), s, inertia, ep)
+    return a, pc, pf, p_join - p_in, e, tr, det
+
+
+@numba.njit(**_NJ)
+def _deriv_grow_call(kid, track, x, v, s, c, c0, T, Z, x_f):
+    """:func:`_deriv_grow` as a function of its own (the stepper's rarely taken paths)."""
+    numba.literally(kid)
+    return _deriv_grow(kid, track, x, v, s, c, c0, T, Z, x_f)
+
+
 @numba.njit(**_NJ)
 def _deriv(kid, track, x, v, s, c, T):
     """:func:`_deriv_inline` as a function of its own (the stepper's rarely taken paths)."""
@@ -140,8 +164,10 @@ _E = np.array(_TAB_E)
 
 
 @numba.njit(**_NJ)
-def _step_track_max(kid, track, y0, k0, y1, k1, h, c, T):
-    """Largest tracked term on one step: 9 Hermite samples of (x, v), refined by a parabola."""
+def _step_track_max(kid, track, y0, k0, y1, k1, h, c, T, Z, c0, x_f):
+    """Largest tracked term on one step: 9 Hermite samples of (x, v), refined by a parabola
+    (with entrainment, each at its own mass: the eroded ground ended at ``x_f`` when the step
+    began; ``c`` is left at the mass of the last sample)."""
     numba.literally(kid)
     best, jbest = -np.inf, 0
     vals = np.empty(9)
@@ -149,6 +175,8 @@ def _step_track_max(kid, track, y0, k0, y1, k1, h, c, T):
         thq = q / 8.0
         xq = _herm(y0[0], k0[0], y1[0], k1[0], h, thq)
         uq = abs(_herm(y0[1], k0[1], y1[1], k1[1], h, thq))
+        if Z.shape[1] > 0:
+            entrainment.set_mass(Z, c, c0, xq, x_f, 0.0)
         vals[q] = _terms(kid, xq, uq, c, T)[track]
         if vals[q] > best:
             best, jbest = vals[q], q
@@ -174,13 +202,17 @@ def _never_stops(kid, x_on_last, v_entry, c, T):
 
 
 @numba.njit(**_NJ)
-def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget, res_f, res_i, i, PX, PT, PV):
+def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget, res_f, res_i, i, PX, PT, PV, Z):
     """Dormand-Prince 5(4) for one member with the batch rules (module docstring).
 
     ``PX``: centroid positions [m], ascending, where the member's passages are recorded: the
     time of the first passage goes to ``PT`` (NaN: never) and the greatest speed of any
-    passage to ``PV`` [m/s], both on the step's Hermite interpolant (empty: none)."""
+    passage to ``PV`` [m/s], both on the step's Hermite interpolant (empty: none).  ``Z``: the
+    member's zone table (:func:`runout.entrainment.zone_table`; no columns: no entrainment);
+    the state then carries ``E_join - E_in`` as a fifth component, outside the error norm."""
     numba.literally(kid)
+    c = c0.copy() if Z.shape[1] > 0 else c0  # the constants that follow the mass change in the copy
+    x_f = x0  # the end of the eroded ground: the furthest centroid position reached
     l, H, g, m0 = c[rheo.C_l], c[rheo.C_H], c[rheo.C_g], c[rheo.C_m0]
     t_max, v0 = c[rheo.C_t_max], c[rheo.C_v0]
     nb = B.shape[0]  # the boundaries to land on; last_b: the last of all (the block wholly on the last segment)
@@ -199,7 +231,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
     atol[2] = 1e-2 * rtol * e_scale
     atol[3] = atol[2]
     rt = rtol
-    y = np.zeros(4)
+    y = np.zeros(5)
     y[0] = x0
     y[1] = v0
     t, s = 0.0, 1.0
@@ -217,19 +249,19 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
         checked_last = True
         if _never_stops(kid, x0, v0, c, T):
             code = outcome.NEVER_STOPS
-    K = np.empty((7, 4))
-    y_new = np.empty(4)
+    K = np.empty((7, 5))
+    y_new = np.empty(5)
     h, aiming, steps = 1e-2, False, 0
     tol_b, b_aims, h_resume = 1e-9 * L_scale, 0, 0.0
     x_clamp, b_side, b_target = 0.0, 1.0, 0.0
     tr_start = tm0[track] if track >= 0 else 0.0
     trmax = max(trmax, tr_start)
     py0, pk0, py1, pk1 = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(4)
-    ph, have_prev, rising = 0.0, False, True
+    ph, have_prev, rising, px_f = 0.0, False, True, x0
     e_new, tr_new, det_new, detached = 0.0, 0.0, 0.0, 0.0
     if code == outcome.RUNNING:
         K[0, 0] = y[1]
-        K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt, _in, _ep = _deriv(kid, track, y[0], y[1], s, c, T)
+        K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, y[0], y[1], s, c, c0, T, Z, x_f)
     while code == outcome.RUNNING:
         if steps >= step_budget:
             handoff = 1
@@ -250,8 +282,8 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
                 # block), and the stages at t + h may fall a hair beyond it
                 xs = min(xs, x_clamp) if b_side > 0 else max(xs, x_clamp)
             K[st, 0] = vst
-            K[st, 1], K[st, 2], K[st, 3], e_new, tr_new, det_new, _in, _ep = _deriv_inline(kid, track, xs, vst, s, c, T)
-        for cc in range(4):
+            K[st, 1], K[st, 2], K[st, 3], K[st, 4], e_new, tr_new, det_new = _deriv_grow(kid, track, xs, vst, s, c, c0, T, Z, x_f)
+        for cc in range(5):
             acc = 0.0
             for j in range(6):
                 acc += _B[j] * K[j, cc]
@@ -323,14 +355,16 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
             # interpolants (and the first step, which may start at a maximum)
             trmax = max(trmax, tr_new)
             if tr_new < tr_start and (rising or not have_prev):
-                trmax = max(trmax, _step_track_max(kid, track, y, K[0], y_new, K[6], hh, c, T))
+                trmax = max(trmax, _step_track_max(kid, track, y, K[0], y_new, K[6], hh, c, T, Z, c0, x_f))
                 if have_prev:
-                    trmax = max(trmax, _step_track_max(kid, track, py0, pk0, py1, pk1, ph, c, T))
+                    trmax = max(trmax, _step_track_max(kid, track, py0, pk0, py1, pk1, ph, c, T, Z, c0, px_f))
+                if Z.shape[1] > 0:
+                    entrainment.set_mass(Z, c, c0, y_new[0], max(x_f, y_new[0]), 0.0)  # back to the mass at the step's end
             rising = tr_new >= tr_start
             tr_start = tr_new
             for cc in range(4):
                 py0[cc], pk0[cc], py1[cc], pk1[cc] = y[cc], K[0, cc], y_new[cc], K[6, cc]
-            ph = hh
+            ph, px_f = hh, x_f
             have_prev = True
         x_old = y[0]
         if s > 0 and descends and not checked_last and x_old <= last_b < y_new[0]:
@@ -338,13 +372,16 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
             if _never_stops(kid, last_b + l, abs(y_new[1]), c, T):
                 # end exactly where the block moves wholly onto the last segment
                 th = _first_root(last_b - y[0], -K[0, 0], last_b - y_new[0], -K[6, 0], hh)
-                for cc in range(1, 4):
+                for cc in range(1, 5):
                     y_new[cc] = _herm(y[cc], K[0, cc], y_new[cc], K[6, cc], hh, th)
                 y_new[0] = last_b
                 y[:] = y_new
                 t = t + th * hh
+                x_f = max(x_f, y[0])
+                if Z.shape[1] > 0:
+                    entrainment.set_mass(Z, c, c0, y[0], x_f, 0.0)
                 tm = _terms(kid, y[0], abs(y[1]), c, T)
-                max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + 0.5 * m0 * y[1] * y[1] + y[2] + y[3] - E0))
+                max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + 0.5 * c[rheo.C_m0] * y[1] * y[1] + y[2] + y[3] + y[4] - E0))
                 code = outcome.NEVER_STOPS
                 break
         if PX.shape[0] > 0:  # the passages of this step (x is monotone within it)
@@ -358,11 +395,12 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
                 if not PT[k] == PT[k]:  # NaN: the first passage
                     PT[k] = t + th * hh
                 PV[k] = max(PV[k], abs(_herm(y[1], K[0, 1], y_new[1], K[6, 1], hh, th)))
-        for cc in range(4):
+        for cc in range(5):
             y[cc] = y_new[cc]
             K[0, cc] = K[6, cc]
         t = t + hh
-        max_dev = max(max_dev, abs(e_new + 0.5 * m0 * y[1] * y[1] + y[2] + y[3] - E0))
+        x_f = max(x_f, y[0])
+        max_dev = max(max_dev, abs(e_new + 0.5 * c[rheo.C_m0] * y[1] * y[1] + y[2] + y[3] + y[4] - E0))
         detached = max(detached, det_new)
         on_b = b_aims > 0
         b_aims = 0
@@ -372,13 +410,15 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
             break
         if on_b and abs(y[0] - b_target) <= 2.0 * tol_b:
             # on the boundary: the forces of the far side start the next step
-            K[0, 1], K[0, 2], K[0, 3], e_new, _tr, det_new, _in, _ep = _deriv(kid, track, b_target + b_side * tol_b, y[1], s, c, T)
+            K[0, 1], K[0, 2], K[0, 3], K[0, 4], e_new, _tr, det_new = _deriv_grow_call(kid, track, b_target + b_side * tol_b, y[1], s, c, c0, T, Z, x_f)
         if landed:
             y[1] = 0.0
             aiming = False
+            if Z.shape[1] > 0:
+                entrainment.set_mass(Z, c, c0, y[0], x_f, 0.0)
             tm = _terms(kid, y[0], 0.0, c, T)
             s_new, held = rest_rule(tm[rheo.T_F_DRIVE], tm[rheo.T_F_FR], tm[rheo.T_F_COLL])
-            max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + y[2] + y[3] - E0))
+            max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + y[2] + y[3] + y[4] - E0))
             if held > 0:
                 code = outcome.REST if held == 1 else outcome.REST_COLL
                 break
@@ -391,7 +431,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
                 for cc in range(4):
                     atol[cc] *= RESTART_TIGHTEN
             K[0, 0] = y[1]
-            K[0, 1], K[0, 2], K[0, 3], _e, _tr, _dt, _in, _ep = _deriv(kid, track, y[0], y[1], s, c, T)
+            K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, y[0], y[1], s, c, c0, T, Z, x_f)
             continue
         if t >= t_max * (1 - 1e-12):
             code = outcome.T_MAX
@@ -404,6 +444,7 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
     res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0, E0 - Ep0, m0 * g * H)
     res_f[i, F_DETACHED] = detached
     res_f[i, F_XMIN], res_f[i, F_XMAX] = min(xmin, y[0]), max(xmax, y[0])
+    res_f[i, F_LNV] = entrainment.growth(Z, max(x_f, y[0]))[0] if Z.shape[1] > 0 else 0.0
     geo = end_geometry(x0, y[0], l, H, toe, T)
     for k in range(outcome.N_GEOMETRY):
         res_f[i, F_GEO + k] = geo[k]
@@ -412,13 +453,13 @@ def _member(kid, track, c, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget,
 
 
 @numba.njit(parallel=True, **_NJ)
-def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, LASTB, XLO, XHI, X0, TOE, rtol, step_budget, res_f, res_i, PXS, PTS, PVS, POFF, PNN):
+def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, LASTB, XLO, XHI, X0, TOE, rtol, step_budget, res_f, res_i, PXS, PTS, PVS, POFF, PNN, ZM):
     numba.literally(kid)
     for i in numba.prange(P.shape[0]):
         T = TAB[:, TOFF[i]:TOFF[i] + TNV[i]]
         B = BND[BOFF[i]:BOFF[i] + BNB[i]]
         a, b = POFF[i], POFF[i] + PNN[i]
-        _member(kid, track, P[i], T, B, LASTB[i], XLO[i], XHI[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i, PXS[a:b], PTS[a:b], PVS[a:b])
+        _member(kid, track, P[i], T, B, LASTB[i], XLO[i], XHI[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i, PXS[a:b], PTS[a:b], PVS[a:b], ZM[i])
 
 
 _ENTRY: dict = {}
@@ -440,7 +481,7 @@ def _run_members(kid, *args):
     return None
 
 
-def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_budget: int, passages=None):
+def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_budget: int, passages=None, zones=None):
     """Every member (rows of the constants ``P``, :func:`runout.rheology.pack`) on its path
     ``profiles[index[i]]`` (:class:`runout.geometry.Profile`), by the compiled stepper.
 
@@ -451,8 +492,16 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     ``passages``: per member, centroid positions [m] (ascending) at which to record the first
     passage time [s] and the greatest passage speed [m/s]; then a third value is returned,
     ``(times, speeds)`` as lists of arrays (NaN and 0 where the member never passed).
+
+    ``zones``: per member its zone table (:func:`runout.entrainment.zone_table`), or ``None``
+    (no entrainment); then ``res_f[:, F_LNV]`` is ``ln(V / V0)`` at the end.  The steps land on
+    the zones' edges, and the never-stop rule waits until the last one lies behind.
     """
     n = P.shape[0]
+    nz = max((z.shape[1] for z in zones), default=0) if zones is not None else 0
+    ZM = np.zeros((n, entrainment.N_ZROWS, nz))
+    for i in range(n if nz else 0):
+        ZM[i, :, :zones[i].shape[1]] = zones[i]  # padded with zeros: zones of rate 0
     index = np.asarray(index, dtype=np.int64)
     tables = [p.table for p in profiles]
     nv = np.array([t.shape[1] for t in tables], dtype=np.int64)
@@ -460,11 +509,19 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     TAB = np.ascontiguousarray(np.concatenate(tables, axis=1))
     # the boundaries depend on the block length: one list per (path, l)
     l = P[:, rheo.C_l]
-    keys = np.stack([index.astype(float), l], axis=1)
-    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
-    ends = [profiles[int(k)].centroid_range(float(lk)) for k, lk in uniq]  # (-inf, inf) where the path has no ends
-    lists = [np.unique(np.concatenate([profiles[int(k)].landings(float(lk), LAND_TURN, LAND_KBAR * float(lk)), [e for e in end if np.isfinite(e)]]))
-             for (k, lk), end in zip(uniq, ends)]
+    # with entrainment, the zones' edges too (one list per path, l and zone table)
+    edges = [entrainment.edges(z) for z in zones] if nz else [np.zeros(0)] * n
+    if nz:
+        group: dict = {}
+        ekey = np.array([group.setdefault(e.tobytes(), len(group)) for e in edges], dtype=float)
+    else:
+        ekey = np.zeros(n)
+    keys = np.stack([index.astype(float), l, ekey], axis=1)
+    uniq, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    ends = [profiles[int(k)].centroid_range(float(lk)) for k, lk, _e in uniq]  # (-inf, inf) where the path has no ends
+    lists = [np.unique(np.concatenate([profiles[int(k)].landings(float(lk), LAND_TURN, LAND_KBAR * float(lk)), [e for e in end if np.isfinite(e)],
+                                       edges[j]]))
+             for (k, lk, _e), end, j in zip(uniq, ends, first)]
     # the never-stop rule holds on an endless last segment only: a bounded path's members end at its end
     def last_boundary(prof, lk):
         if prof.bounded:
@@ -472,7 +529,8 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
         b = prof.boundaries(lk)
         return b[-1] if b.size else -np.inf
 
-    last = np.array([last_boundary(profiles[int(k)], float(lk)) for k, lk in uniq], dtype=float)
+    last = np.array([max(last_boundary(profiles[int(k)], float(lk)), float(np.max(edges[j], initial=-np.inf)))
+                     for (k, lk, _e), j in zip(uniq, first)], dtype=float)
     XLO = np.array([e[0] for e in ends], dtype=float)
     XHI = np.array([e[1] for e in ends], dtype=float)
     sizes = np.array([b.size for b in lists], dtype=np.int64)
@@ -494,7 +552,7 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     _run_members(rh.dispatch_id, track, np.ascontiguousarray(P, dtype=float), TAB, np.ascontiguousarray(toff[index]), np.ascontiguousarray(nv[index]),
                  np.ascontiguousarray(BND, dtype=float), np.ascontiguousarray(offs[inverse]), np.ascontiguousarray(sizes[inverse]),
                  np.ascontiguousarray(last[inverse]), np.ascontiguousarray(XLO[inverse]), np.ascontiguousarray(XHI[inverse]), X0, TOE,
-                 float(rtol), int(step_budget), res_f, res_i, PXS, PTS, PVS, POFF, PNN)
+                 float(rtol), int(step_budget), res_f, res_i, PXS, PTS, PVS, POFF, PNN, ZM)
     if passages is None:
         return res_f, res_i
     cuts = np.concatenate([[0], np.cumsum(PNN)])
