@@ -127,7 +127,7 @@ def test_ground_already_eroded_gives_nothing_on_the_way_back():
     assert r.summary["reversals"] >= 1
     Z = zone_table((zone,), prof, prof.start, sc.derived()["V"], 1.0)
     furthest = prof.start + r.summary["furthest_m"]
-    assert r.summary["volume_final_m3"] == pytest.approx(sc.derived()["V"] * math.exp(growth(Z, furthest)[0]), rel=1e-9)
+    assert r.summary["volume_final_m3"] == pytest.approx(sc.derived()["V"] * growth(Z, furthest)[0], rel=1e-9)
     assert np.all(np.diff(r.V) >= 0.0)  # never shrinks
 
 
@@ -195,3 +195,42 @@ def test_a_case_with_zones_writes_them_to_its_inputs_and_runs_again_from_them(tm
     assert second["entrained_m3"] == pytest.approx(first["entrained_m3"], rel=1e-12)
     header = (tmp_path / "out" / "timeseries_coulomb.csv").read_text().splitlines()[0]
     assert "V [m^3]" in header and "m [kg]" in header and "Ejoin [J]" in header
+
+
+def _batch_case():
+    sc = _planes(d_w=0.0)
+    h0 = sc.profile().point(sc.profile().start)[0]
+    zones = (Zone(h0 - 1e6, h0 + 600.0, E_s=8e-4, saturated=True), Zone(h0 + 900.0, h0 + 3000.0, E_s=3e-4, max_depth=2.0))
+    return sc, zones
+
+
+@pytest.mark.parametrize("model", ["coulomb", "voellmy", "general"])
+def test_the_batch_with_entrainment_equals_the_engine(model):
+    from runout.batch import run_columns
+
+    sc, zones = _batch_case()
+    phi = np.array([12.0, 16.0, 20.0, 24.0])
+    cols = {**sc.values, "phi_b": phi}
+    b = run_columns(cols, model, entrainment=zones)
+    for i, p in enumerate(phi):
+        e = simulate(_with(sc.replace(phi_b=float(p)), *zones), model).summary
+        for key in ("travel_m", "volume_final_m3", "vmax_ms", "duration_s"):
+            assert b[key][i] == pytest.approx(e[key], rel=1e-4), key
+        if model == "general":
+            assert b["s_s_max_m"][i] == pytest.approx(e["s_s_max_m"], rel=1e-4)
+        assert b["energy_residual"][i] < 1e-4
+
+
+def test_the_batch_keeps_runs_with_and_without_entrainment_apart_in_one_process():
+    # the compiled stepper has one specialisation with zones and one without: calling one must
+    # never run the other (a cached entry point once did)
+    from runout.batch import run_columns
+
+    sc, zones = _batch_case()
+    cols = {**sc.values, "phi_b": np.array([14.0, 18.0])}
+    off1 = run_columns(cols, "coulomb")
+    on = run_columns(cols, "coulomb", entrainment=zones)
+    off2 = run_columns(cols, "coulomb")
+    assert np.all(on["entrained_m3"] > 0.0) and np.all(off1["entrained_m3"] == 0.0)
+    assert np.all(np.abs(on["travel_m"] - off1["travel_m"]) > 10.0)
+    assert np.array_equal(off1["travel_m"], off2["travel_m"])

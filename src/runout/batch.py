@@ -178,8 +178,9 @@ def _zone_sets(entrainment, n_paths):
 
 
 def _zone_tables(zone_sets, profiles, index, p_all, P):
-    """Each member's zone table (:func:`runout.entrainment.member_table`), shared where its
-    path, volume and width are another's; a member that cannot have its zones is named."""
+    """The zone tables of the members (:func:`runout.entrainment.member_table`): one per
+    distinct path, volume and width, and for each member the index of its own, as
+    ``(tables, which)``; a member that cannot have its zones is named."""
     from .entrainment import N_ZROWS, member_table
     from .params import MemberParameterError
 
@@ -187,18 +188,16 @@ def _zone_tables(zone_sets, profiles, index, p_all, P):
     V = np.broadcast_to(np.asarray(p_all.V, dtype=float), (n,))
     width = np.broadcast_to(np.asarray(p_all.Omega, dtype=float) / np.asarray(p_all.l, dtype=float), (n,))
     dilated = P[:, rheology.C_dilated] > 0.0
-    done: dict = {}
-    out = []
-    for i in range(n):
-        k = int(index[i])
-        key = (k, float(V[i]), float(width[i]), bool(dilated[i]))
-        if key not in done:
-            try:
-                done[key] = member_table(zone_sets[k], profiles[k], V[i], width[i], bool(dilated[i]))
-            except ValueError as err:
-                raise MemberParameterError(i, str(err)) from None
-        out.append(done[key] if done[key] is not None else np.zeros((N_ZROWS, 0)))
-    return out
+    keys = np.stack([index.astype(float), V, width, dilated.astype(float)], axis=1)
+    uniq, first, which = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    tables = []
+    for (k, v, w, d), i in zip(uniq, first):
+        try:
+            t = member_table(zone_sets[int(k)], profiles[int(k)], v, w, bool(d))
+        except ValueError as err:
+            raise MemberParameterError(int(i), str(err)) from None
+        tables.append(t if t is not None else np.zeros((N_ZROWS, 0)))
+    return tables, which.reshape(-1)
 
 
 def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None) -> dict:

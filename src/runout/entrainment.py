@@ -45,7 +45,7 @@ from .params import ParameterError
 from .rheology import grow
 
 # the rows of a member's zone table (:func:`zone_table`), one column per zone
-Z_A, Z_C, Z_E, Z_SAT, Z_LNA = range(5)
+Z_A, Z_C, Z_E, Z_SAT, Z_VA = range(5)
 N_ZROWS = 5
 
 E_S_MAX = 1.0  # 1/m: the volume would grow e-fold over one metre; published rates are 1e-4 to 1e-2 (McDougall and Hungr 2005)
@@ -121,7 +121,7 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
     """The ``(N_ZROWS, n)`` table of a member's zones on ``profile``: per zone the path
     coordinates ``A, C`` [m] over which the centroid entrains (the zone, less what lies behind
     the initial centroid ``x0``, ended where its ``max_depth`` is used up), the rate ``E`` [1/m],
-    whether it is saturated (1.0, 0.0) and ``ln(V(A) / V0)``.  ``V0`` [m^3] the initial volume,
+    whether it is saturated (1.0, 0.0) and ``V(A) / V0``.  ``V0`` [m^3] the initial volume,
     ``width`` [m] the block's width ``Omega / l``.  A zone with ``final_volume`` gets
     ``E = ln(V_f / V(A)) / (C - A)`` (McDougall and Hungr 2005), ``V(A)`` the volume entering it."""
     cols = []
@@ -147,7 +147,7 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
         if z.max_depth is not None and E > 0.0:
             cap = z.max_depth * (b - a) * width
             c = min(b, a + math.log1p(cap / V_a) / E)
-        cols.append((a, c, E, 1.0 if z.saturated else 0.0, ln_v))
+        cols.append((a, c, E, 1.0 if z.saturated else 0.0, math.exp(ln_v)))
         ln_v += E * (c - a)
     table = np.zeros((N_ZROWS, len(cols)))
     for k, col in enumerate(cols):
@@ -157,16 +157,24 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
 
 @jitable
 def growth(Z, x):
-    """``(ln(V / V0), V_sat / V0)`` at furthest centroid position ``x`` [m]: the growth of the
-    volume and the saturated part of what was entrained, for the zone table ``Z``
-    (:func:`zone_table`).  ``x`` a float or an array."""
-    ln_g = 0.0 * x
-    sat = 0.0 * x
+    """``(V / V0, V_sat / V0)`` at furthest centroid position ``x`` [m] (a float): the growth of
+    the volume and the saturated part of what was entrained, for the zone table ``Z``
+    (:func:`zone_table`).  Zones wholly behind ``x`` give their totals; the one that holds it,
+    its part so far (one exponential: the batch stepper's cost per stage)."""
+    g, sat = 1.0, 0.0
     for k in range(Z.shape[1]):
-        d = np.minimum(np.maximum(x - Z[Z_A, k], 0.0), Z[Z_C, k] - Z[Z_A, k])
-        ln_g = ln_g + Z[Z_E, k] * d
-        sat = sat + Z[Z_SAT, k] * np.exp(Z[Z_LNA, k]) * np.expm1(Z[Z_E, k] * d)
-    return ln_g, sat
+        if x <= Z[Z_A, k]:
+            break
+        grown = math.exp(Z[Z_E, k] * (min(x, Z[Z_C, k]) - Z[Z_A, k]))
+        g = Z[Z_VA, k] * grown
+        sat += Z[Z_SAT, k] * Z[Z_VA, k] * (grown - 1.0)
+    return g, sat
+
+
+def growth_along(Z, x) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`growth` at each of the positions ``x`` (an array)."""
+    out = np.array([growth(Z, float(xi)) for xi in np.ravel(x)]).reshape(-1, 2)
+    return out[:, 0].reshape(np.shape(x)), out[:, 1].reshape(np.shape(x))
 
 
 @jitable
@@ -189,8 +197,8 @@ def set_mass(Z, c, c0, x, x_f, s):
     ``c0``) for the centroid at ``x`` [m] with the eroded ground ending at ``x_f`` [m]; return the
     rate ``E_s`` [1/m] at which it entrains now: where it moves forward (``s > 0``) onto fresh
     ground (``x >= x_f``) inside a zone, else 0.  Scalars (the engine and the batch stepper)."""
-    ln_g, sat = growth(Z, max(x, x_f))
-    grow(c, c0, ln_g, sat)
+    g, sat = growth(Z, max(x, x_f))
+    grow(c, c0, g, sat)
     return rate(Z, x) * (1.0 * (s > 0.0)) * (1.0 * (x >= x_f))
 
 

@@ -136,20 +136,19 @@ def pack(p, Mbar=0.0, curvature=False, dilation=True) -> np.ndarray:
 
 
 @jitable
-def grow(c, c0, ln_g, sat):
+def grow(c, c0, g, sat):
     """The constants of a member that follow its mass (entrainment, :mod:`runout.entrainment`),
-    set in ``c`` from the initial ones ``c0`` for the volume ``V = V0 exp(ln_g)``, of which
+    set in ``c`` from the initial ones ``c0`` for the volume ``V = g V0``, of which
     ``sat V0`` entered saturated: the mass ``m0`` and the granular-temperature inertia ``K``
     (eq. 36, proportional to it) scale with ``V``; the height ``H = V / Omega`` grows (the
     basal area is kept); the water table's depth ``d_w`` grows by the dry part of the growth
     (saturated material adds to the saturated height at the base, eq. 40).  Every other
-    constant stays.  Units: ``c`` SI (:data:`CONSTANTS`), ``ln_g``, ``sat`` [-].
+    constant stays.  Units: ``c`` SI (:data:`CONSTANTS`), ``g``, ``sat`` [-].
 
     References
     ----------
     .. [1] docs/entrainment.md and docs/modelling-choices.md (entrainment).
     """
-    g = np.exp(ln_g)
     dH = c0[C_H] * (g - 1.0)
     c[C_m0] = c0[C_m0] * g
     c[C_K] = c0[C_K] * g

@@ -404,7 +404,7 @@ def _sample(along, p, profile, pieces, y_end, x_f_end, Z):
         V = np.full(x.shape, float(p.V))
         E_join, E_in = np.zeros(x.shape), np.zeros(x.shape)
     else:
-        V = float(p.V) * np.exp(entrainment.growth(Z, xf)[0])
+        V = float(p.V) * entrainment.growth_along(Z, xf)[0]
         a = a - s * entrainment.rate(Z, x) * (s > 0) * (x >= xf) * v * v
         E_join, E_in = Y[4], Y[5]
     m = float(p.rho_b) * V

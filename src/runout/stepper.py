@@ -113,7 +113,7 @@ def _deriv_grow(kid, track, x, v, s, c, c0, T, Z, x_f):
     ending at ``x_f`` [m], the joining term in ``dv/dt``, and ``dE_join/dt - dE_in/dt`` [W]
     as a fourth rate.  Returns ``(dv/dt, F_coll u, F_fr u, net entrainment power, Ep + E_gt,
     tracked term, detached)``."""
-    if Z.shape[1] == 0:
+    if Z is None:
         a, pc, pf, e, tr, det, _in, _ep = _deriv_inline(kid, track, x, v, s, c, T)
         return a, pc, pf, 0.0, e, tr, det
     e_s = entrainment.set_mass(Z, c, c0, x, x_f, s)
@@ -175,7 +175,7 @@ def _step_track_max(kid, track, y0, k0, y1, k1, h, c, T, Z, c0, x_f):
         thq = q / 8.0
         xq = _herm(y0[0], k0[0], y1[0], k1[0], h, thq)
         uq = abs(_herm(y0[1], k0[1], y1[1], k1[1], h, thq))
-        if Z.shape[1] > 0:
+        if Z is not None:
             entrainment.set_mass(Z, c, c0, xq, x_f, 0.0)
         vals[q] = _terms(kid, xq, uq, c, T)[track]
         if vals[q] > best:
@@ -208,10 +208,10 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
     ``PX``: centroid positions [m], ascending, where the member's passages are recorded: the
     time of the first passage goes to ``PT`` (NaN: never) and the greatest speed of any
     passage to ``PV`` [m/s], both on the step's Hermite interpolant (empty: none).  ``Z``: the
-    member's zone table (:func:`runout.entrainment.zone_table`; no columns: no entrainment);
+    member's zone table (:func:`runout.entrainment.zone_table`; ``None``: no entrainment);
     the state then carries ``E_join - E_in`` as a fifth component, outside the error norm."""
     numba.literally(kid)
-    c = c0.copy() if Z.shape[1] > 0 else c0  # the constants that follow the mass change in the copy
+    c = c0.copy() if Z is not None else c0  # the constants that follow the mass change in the copy
     x_f = x0  # the end of the eroded ground: the furthest centroid position reached
     l, H, g, m0 = c[rheo.C_l], c[rheo.C_H], c[rheo.C_g], c[rheo.C_m0]
     t_max, v0 = c[rheo.C_t_max], c[rheo.C_v0]
@@ -231,6 +231,7 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
     atol[2] = 1e-2 * rtol * e_scale
     atol[3] = atol[2]
     rt = rtol
+    ns = 4 if Z is None else 5  # the state: x, v, E_coll, E_fr (and E_join - E_in, else 0)
     y = np.zeros(5)
     y[0] = x0
     y[1] = v0
@@ -249,8 +250,8 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
         checked_last = True
         if _never_stops(kid, x0, v0, c, T):
             code = outcome.NEVER_STOPS
-    K = np.empty((7, 5))
-    y_new = np.empty(5)
+    K = np.zeros((7, 5))
+    y_new = np.zeros(5)
     h, aiming, steps = 1e-2, False, 0
     tol_b, b_aims, h_resume = 1e-9 * L_scale, 0, 0.0
     x_clamp, b_side, b_target = 0.0, 1.0, 0.0
@@ -283,7 +284,7 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
                 xs = min(xs, x_clamp) if b_side > 0 else max(xs, x_clamp)
             K[st, 0] = vst
             K[st, 1], K[st, 2], K[st, 3], K[st, 4], e_new, tr_new, det_new = _deriv_grow(kid, track, xs, vst, s, c, c0, T, Z, x_f)
-        for cc in range(5):
+        for cc in range(ns):
             acc = 0.0
             for j in range(6):
                 acc += _B[j] * K[j, cc]
@@ -358,7 +359,7 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
                 trmax = max(trmax, _step_track_max(kid, track, y, K[0], y_new, K[6], hh, c, T, Z, c0, x_f))
                 if have_prev:
                     trmax = max(trmax, _step_track_max(kid, track, py0, pk0, py1, pk1, ph, c, T, Z, c0, px_f))
-                if Z.shape[1] > 0:
+                if Z is not None:
                     entrainment.set_mass(Z, c, c0, y_new[0], max(x_f, y_new[0]), 0.0)  # back to the mass at the step's end
             rising = tr_new >= tr_start
             tr_start = tr_new
@@ -372,13 +373,13 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
             if _never_stops(kid, last_b + l, abs(y_new[1]), c, T):
                 # end exactly where the block moves wholly onto the last segment
                 th = _first_root(last_b - y[0], -K[0, 0], last_b - y_new[0], -K[6, 0], hh)
-                for cc in range(1, 5):
+                for cc in range(1, ns):
                     y_new[cc] = _herm(y[cc], K[0, cc], y_new[cc], K[6, cc], hh, th)
                 y_new[0] = last_b
                 y[:] = y_new
                 t = t + th * hh
                 x_f = max(x_f, y[0])
-                if Z.shape[1] > 0:
+                if Z is not None:
                     entrainment.set_mass(Z, c, c0, y[0], x_f, 0.0)
                 tm = _terms(kid, y[0], abs(y[1]), c, T)
                 max_dev = max(max_dev, abs(tm[rheo.T_EP] + tm[rheo.T_EGT] + 0.5 * c[rheo.C_m0] * y[1] * y[1] + y[2] + y[3] + y[4] - E0))
@@ -395,7 +396,7 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
                 if not PT[k] == PT[k]:  # NaN: the first passage
                     PT[k] = t + th * hh
                 PV[k] = max(PV[k], abs(_herm(y[1], K[0, 1], y_new[1], K[6, 1], hh, th)))
-        for cc in range(5):
+        for cc in range(ns):
             y[cc] = y_new[cc]
             K[0, cc] = K[6, cc]
         t = t + hh
@@ -414,7 +415,7 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
         if landed:
             y[1] = 0.0
             aiming = False
-            if Z.shape[1] > 0:
+            if Z is not None:
                 entrainment.set_mass(Z, c, c0, y[0], x_f, 0.0)
             tm = _terms(kid, y[0], 0.0, c, T)
             s_new, held = rest_rule(tm[rheo.T_F_DRIVE], tm[rheo.T_F_FR], tm[rheo.T_F_COLL])
@@ -444,7 +445,7 @@ def _member(kid, track, c0, T, B, last_b, x_lo, x_hi, x0, toe, rtol, step_budget
     res_f[i, F_VMAX], res_f[i, F_TRACK], res_f[i, F_RESID] = vmax, trmax, energy_residual(max_dev, Ep0, E0 - Ep0, m0 * g * H)
     res_f[i, F_DETACHED] = detached
     res_f[i, F_XMIN], res_f[i, F_XMAX] = min(xmin, y[0]), max(xmax, y[0])
-    res_f[i, F_LNV] = entrainment.growth(Z, max(x_f, y[0]))[0] if Z.shape[1] > 0 else 0.0
+    res_f[i, F_LNV] = np.log(entrainment.growth(Z, max(x_f, y[0]))[0]) if Z is not None else 0.0
     geo = end_geometry(x0, y[0], l, H, toe, T)
     for k in range(outcome.N_GEOMETRY):
         res_f[i, F_GEO + k] = geo[k]
@@ -459,7 +460,10 @@ def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, LASTB, XLO, XHI, X0,
         T = TAB[:, TOFF[i]:TOFF[i] + TNV[i]]
         B = BND[BOFF[i]:BOFF[i] + BNB[i]]
         a, b = POFF[i], POFF[i] + PNN[i]
-        _member(kid, track, P[i], T, B, LASTB[i], XLO[i], XHI[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i, PXS[a:b], PTS[a:b], PVS[a:b], ZM[i])
+        if ZM is None:  # no entrainment: a specialisation of its own, the mass constant (the branch is pruned at compile time)
+            _member(kid, track, P[i], T, B, LASTB[i], XLO[i], XHI[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i, PXS[a:b], PTS[a:b], PVS[a:b], None)
+        else:
+            _member(kid, track, P[i], T, B, LASTB[i], XLO[i], XHI[i], X0[i], TOE[i], rtol, step_budget, res_f, res_i, i, PXS[a:b], PTS[a:b], PVS[a:b], ZM[i])
 
 
 _ENTRY: dict = {}
@@ -467,17 +471,20 @@ _ENTRY: dict = {}
 
 def _run_members(kid, *args):
     """:func:`_members` for dispatch id ``kid``.  Numba compiles (or loads from its cache) one
-    specialisation per id; a call from Python first types ``kid`` as a plain integer, which the
+    specialisation per id and per kind of its last argument (the zone tables, or ``None``: no
+    entrainment); a call from Python first types ``kid`` as a plain integer, which the
     dispatcher must reject before it retries with the literal, so the specialisation found
-    is kept and called directly from then on."""
-    fn = _ENTRY.get(kid)
+    is kept, under both keys, and called directly from then on."""
+    key = (kid, args[-1] is None)
+    fn = _ENTRY.get(key)
     if fn is not None:
         return fn(kid, *args)
     _members(kid, *args)
     if not numba.config.DISABLE_JIT:
+        want = numba.typeof(args[-1])
         for sig, cres in _members.overloads.items():
-            if isinstance(sig[0], types.IntegerLiteral) and sig[0].literal_value == kid:
-                _ENTRY[kid] = cres.entry_point
+            if isinstance(sig[0], types.IntegerLiteral) and sig[0].literal_value == kid and sig[-1] == want:
+                _ENTRY[key] = cres.entry_point
     return None
 
 
@@ -493,15 +500,22 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     passage time [s] and the greatest passage speed [m/s]; then a third value is returned,
     ``(times, speeds)`` as lists of arrays (NaN and 0 where the member never passed).
 
-    ``zones``: per member its zone table (:func:`runout.entrainment.zone_table`), or ``None``
-    (no entrainment); then ``res_f[:, F_LNV]`` is ``ln(V / V0)`` at the end.  The steps land on
-    the zones' edges, and the never-stop rule waits until the last one lies behind.
+    ``zones``: ``(tables, which)``, zone tables (:func:`runout.entrainment.zone_table`) and for
+    each member the index of its own; or ``None`` (no entrainment).  ``res_f[:, F_LNV]`` is
+    ``ln(V / V0)`` at the end.  The steps land on the zones' edges, and the never-stop rule
+    waits until the last one lies behind.
     """
     n = P.shape[0]
-    nz = max((z.shape[1] for z in zones), default=0) if zones is not None else 0
-    ZM = np.zeros((n, entrainment.N_ZROWS, nz))
-    for i in range(n if nz else 0):
-        ZM[i, :, :zones[i].shape[1]] = zones[i]  # padded with zeros: zones of rate 0
+    nz = max((z.shape[1] for z in zones[0]), default=0) if zones is not None else 0
+    if nz:
+        padded = np.zeros((len(zones[0]), entrainment.N_ZROWS, nz))
+        for u, z in enumerate(zones[0]):
+            padded[u, :, :z.shape[1]] = z
+            padded[u, entrainment.Z_A:entrainment.Z_C + 1, z.shape[1]:] = np.inf  # padding: zones never reached
+        which = np.asarray(zones[1], dtype=np.int64)
+        ZM = np.ascontiguousarray(padded[which])
+    else:
+        ZM = None
     index = np.asarray(index, dtype=np.int64)
     tables = [p.table for p in profiles]
     nv = np.array([t.shape[1] for t in tables], dtype=np.int64)
@@ -510,18 +524,14 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     # the boundaries depend on the block length: one list per (path, l)
     l = P[:, rheo.C_l]
     # with entrainment, the zones' edges too (one list per path, l and zone table)
-    edges = [entrainment.edges(z) for z in zones] if nz else [np.zeros(0)] * n
-    if nz:
-        group: dict = {}
-        ekey = np.array([group.setdefault(e.tobytes(), len(group)) for e in edges], dtype=float)
-    else:
-        ekey = np.zeros(n)
+    table_edges = [entrainment.edges(z) for z in zones[0]] if nz else [np.zeros(0)]
+    ekey = which.astype(float) if nz else np.zeros(n)
     keys = np.stack([index.astype(float), l, ekey], axis=1)
-    uniq, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
     ends = [profiles[int(k)].centroid_range(float(lk)) for k, lk, _e in uniq]  # (-inf, inf) where the path has no ends
     lists = [np.unique(np.concatenate([profiles[int(k)].landings(float(lk), LAND_TURN, LAND_KBAR * float(lk)), [e for e in end if np.isfinite(e)],
-                                       edges[j]]))
-             for (k, lk, _e), end, j in zip(uniq, ends, first)]
+                                       table_edges[int(e)]]))
+             for (k, lk, e), end in zip(uniq, ends)]
     # the never-stop rule holds on an endless last segment only: a bounded path's members end at its end
     def last_boundary(prof, lk):
         if prof.bounded:
@@ -529,8 +539,8 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
         b = prof.boundaries(lk)
         return b[-1] if b.size else -np.inf
 
-    last = np.array([max(last_boundary(profiles[int(k)], float(lk)), float(np.max(edges[j], initial=-np.inf)))
-                     for (k, lk, _e), j in zip(uniq, first)], dtype=float)
+    last = np.array([max(last_boundary(profiles[int(k)], float(lk)), float(np.max(table_edges[int(e)], initial=-np.inf)))
+                     for k, lk, e in uniq], dtype=float)
     XLO = np.array([e[0] for e in ends], dtype=float)
     XHI = np.array([e[1] for e in ends], dtype=float)
     sizes = np.array([b.size for b in lists], dtype=np.int64)

@@ -1,0 +1,85 @@
+"""Batch throughput with entrainment on against off, in the same process.
+
+    python bench/bench_entrainment.py [--members N] [--repeat R]
+
+Members: the paper-fig8 case (two planes, theta 30 deg, L 1000 m, flat beyond the toe) with
+e ~ U(0.1, 0.9), d_p ~ U(0.02, 0.15) m and phi_b ~ U(12, 24) deg (bench_batch.columns).
+"On": one erodible zone from the start to 1500 m beyond it (horizontal), E_s = 3e-4 1/m,
+saturated; the same members "off" (no zone).  Reported per model: members per second of
+`run_columns` each way (best of --repeat) and their ratio.  Goal of issue 17: on >= 0.8 x off.
+
+For "off, before and after" (issue 17: unchanged within 5 %), run `bench/bench_batch.py`'s
+figure on two checkouts in one process is not possible; instead `--compare-with DIR` times
+`run_columns` off here and in a worktree of another commit (its `src` first on the path, in a
+subprocess), alternately, and reports the ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+from bench_batch import best_rate, columns  # noqa: E402  (bench/ is the script's folder)
+
+from runout.batch import run_columns
+from runout.cases import get_case
+
+MODELS = ("general", "coulomb", "voellmy")
+
+
+def zone():
+    from runout.entrainment import Zone  # not at the top: --compare-with runs this file on a checkout without it
+
+    prof = get_case("paper-fig8").scenario().profile()
+    h0 = float(prof.point(prof.start)[0])
+    return (Zone(h0 - 1.0, h0 + 1500.0, E_s=3e-4, saturated=True),)
+
+
+def off_rate(model, n, repeat):
+    cols = columns(n, 1)
+    run_columns({k: (v[:10] if hasattr(v, "__len__") and not isinstance(v, str) else v) for k, v in cols.items()}, model)
+    return best_rate(lambda: run_columns(cols, model), n, repeat)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--members", type=int, default=20000)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--compare-with", default=None, help="a worktree of another commit: time 'off' there too")
+    ap.add_argument("--off-only", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.off_only:
+        print(json.dumps({m: off_rate(m, args.members, args.repeat) for m in MODELS}))
+        return
+    cols = columns(args.members, 1)
+    report = {}
+    for model in MODELS:
+        small = {k: (v[:10] if hasattr(v, "__len__") and not isinstance(v, str) else v) for k, v in cols.items()}
+        run_columns(small, model)
+        run_columns(small, model, entrainment=zone())
+        r_off = best_rate(lambda: run_columns(cols, model), args.members, args.repeat)
+        r_on = best_rate(lambda: run_columns(cols, model, entrainment=zone()), args.members, args.repeat)
+        report[model] = {"off_members_per_s": round(r_off), "on_members_per_s": round(r_on), "on_over_off": round(r_on / r_off, 3)}
+        print(f"{model:8s} off {r_off:8.0f}/s  on {r_on:8.0f}/s  ratio {r_on / r_off:5.2f}", flush=True)
+    if args.compare_with:
+        here = os.path.dirname(os.path.abspath(__file__))
+        rounds = {"here": [], "there": []}
+        for _ in range(2):
+            for name, src in (("here", os.path.join(here, "..", "src")), ("there", os.path.join(args.compare_with, "src"))):
+                env = {**os.environ, "PYTHONPATH": os.path.abspath(src)}
+                out = subprocess.run([sys.executable, __file__, "--off-only", "--members", str(args.members), "--repeat", str(args.repeat)],
+                                     env=env, capture_output=True, text=True, check=True, cwd=here)
+                rounds[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
+        for model in MODELS:
+            h = max(r[model] for r in rounds["here"])
+            t = max(r[model] for r in rounds["there"])
+            report[model].update({"off_here": round(h), "off_there": round(t), "off_here_over_there": round(h / t, 3)})
+            print(f"{model:8s} off here {h:8.0f}/s  there {t:8.0f}/s  ratio {h / t:5.3f}", flush=True)
+    print(json.dumps(report, indent=1))
+
+
+if __name__ == "__main__":
+    main()
