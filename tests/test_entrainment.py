@@ -234,3 +234,27 @@ def test_the_batch_keeps_runs_with_and_without_entrainment_apart_in_one_process(
     assert np.all(on["entrained_m3"] > 0.0) and np.all(off1["entrained_m3"] == 0.0)
     assert np.all(np.abs(on["travel_m"] - off1["travel_m"]) > 10.0)
     assert np.array_equal(off1["travel_m"], off2["travel_m"])
+
+
+def test_an_ensemble_of_a_case_with_zones_entrains_in_every_member(tmp_path):
+    import pyarrow.parquet as pq
+
+    from runout.ensemble import parse_spec, run_ensemble
+
+    (tmp_path / "case.toml").write_text('case = "paper-fig8"\n[[entrainment]]\nstart = -3000.0\nend = 1500.0\nE_s = 3e-4\n')
+    spec = parse_spec({"case": str(tmp_path / "case.toml"), "models": ["coulomb"], "n": 40, "seed": 3, "chunk": 20,
+                       "params": {"phi_b": {"dist": "uniform", "low": 14.0, "high": 22.0}}})
+    out = run_ensemble(spec, tmp_path / "ens", progress=False, plots=False)
+    t = pq.read_table(out["table"]).to_pydict()
+    assert min(t["cm_entrained_m3"]) > 0.0
+    i = 7
+    e = simulate(str(tmp_path / "case.toml"), "coulomb", phi_b=t["phi_b"][i]).summary
+    assert t["cm_travel_m"][i] == pytest.approx(e["travel_m"], rel=1e-4)
+    assert t["cm_volume_final_m3"][i] == pytest.approx(e["volume_final_m3"], rel=1e-4)
+
+
+def test_a_map_of_a_case_with_zones_is_refused(tmp_path):
+    (tmp_path / "case.toml").write_text('case = "frank-1903-dem"\n[[entrainment]]\nstart = 0.0\nend = 1500.0\nE_s = 3e-4\n')
+    p = subprocess.run([sys.executable, "-m", "runout.cli", "map", str(tmp_path / "case.toml"), "--n", "10", "--out", str(tmp_path / "m")],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "entrainment" in p.stderr and len(p.stderr.strip().splitlines()) == 1

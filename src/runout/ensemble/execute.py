@@ -26,7 +26,7 @@ def run_chunk(spec: Spec, c: int) -> dict[str, np.ndarray]:
     table: dict[str, np.ndarray] = {"member": np.arange(start, stop)}
     table.update(sampled)
     for model in spec.models:
-        res = run_columns(cols, model, rtol=spec.rtol, path=spec.shared_path())
+        res = run_columns(cols, model, rtol=spec.rtol, path=spec.shared_path(), entrainment=spec.zones())
         label = MODELS[model].column_prefix  # gm, cm, vm
         for key in member_columns(model):
             table[f"{label}_{key}"] = np.asarray(res[key])

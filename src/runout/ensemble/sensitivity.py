@@ -38,7 +38,7 @@ def sensitivity(spec: Spec, root: FsPath) -> dict:
     cols, _ = members_for(spec, U)
     out = {"method": method, "n_runs": int(U.shape[0])}
     for model in spec.models:
-        res = run_columns(cols, model, rtol=spec.rtol, path=spec.shared_path())
+        res = run_columns(cols, model, rtol=spec.rtol, path=spec.shared_path(), entrainment=spec.zones())
         label = MODELS[model].label
         unfinished = int(np.sum(~res["stopped"]))
         if unfinished:

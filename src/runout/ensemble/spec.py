@@ -116,6 +116,10 @@ class Spec:
         sc = base_scenario(self.case)
         return None if bool(sc.path.parameters) else sc.profile()
 
+    def zones(self) -> tuple:
+        """The case's erodible zones (:mod:`runout.entrainment`; none: the mass is constant)."""
+        return base_scenario(self.case).entrainment
+
     @property
     def n_chunks(self) -> int:
         return math.ceil(self.n / self.chunk)

@@ -114,6 +114,9 @@ class MapRun:
         rheology.get(model)
         self.case, self.model, self.n, self.seed, self.paths = str(case), model, n, seed, paths
         self.scenario = resolve(self.case, overrides or None)
+        if self.scenario.entrainment:
+            raise ParameterError(f"{case}: its [[entrainment]] zones are positions along its own path; the routed paths of a map "
+                                 "have others, so a map of a case with entrainment is not made (docs/entrainment.md)")
         path = self.scenario.path
         if not getattr(path, "dem", ""):
             raise ParameterError(f"runout map needs a DEM case (a case file with kind = \"dem\", or frank-1903-dem); {self.case!r} is a {path.kind!r} path")
