@@ -148,7 +148,8 @@ def _run_case(tmp_path, zone_lines):
 
 
 @pytest.mark.parametrize("lines, words", [
-    ("start = 0.0\nend = 100.0\n", "give one of E_s"),
+    ("start = 0.0\nend = 100.0\n", "gives neither E_s nor final_volume, and the parameter E_s is not set"),
+    ("start = 0.0\nend = 100.0\nE_s = 1e-3\nfinal_volume = 1e5\n", "give one of E_s [1/m] and final_volume"),
     ("start = 0.0\nend = 100.0\nE_s = 2.0\n", "E_s = 2.0 must be a finite number in [0, 1] 1/m"),
     ("start = 0.0\nend = 100.0\nE_s = -1e-3\n", "E_s = -0.001"),
     ("start = 100.0\nend = 0.0\nE_s = 1e-3\n", "end = 0 m must be greater than start = 100 m"),
@@ -258,3 +259,16 @@ def test_a_map_of_a_case_with_zones_is_refused(tmp_path):
     p = subprocess.run([sys.executable, "-m", "runout.cli", "map", str(tmp_path / "case.toml"), "--n", "10", "--out", str(tmp_path / "m")],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "entrainment" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_zones_without_their_own_rate_take_the_parameter_and_calibrate_recovers_it(tmp_path):
+    from runout.calibrate import calibrate
+
+    (tmp_path / "case.toml").write_text('case = "paper-fig8"\nphi_b = 18.0\n[[entrainment]]\nstart = -3000.0\nend = 1500.0\n')
+    case = str(tmp_path / "case.toml")
+    truth = 4.0e-4
+    observed = simulate(case, "coulomb", E_s=truth).summary["travel_m"]
+    assert observed < simulate(case, "coulomb", E_s=0.0).summary["travel_m"] - 50.0  # the rate matters
+    cal = calibrate(case, "travel_m", observed, "E_s", model="coulomb", bounds=(0.0, 0.002))
+    assert cal.matched
+    assert cal.value == pytest.approx(truth, rel=1e-6)

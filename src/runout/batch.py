@@ -188,12 +188,13 @@ def _zone_tables(zone_sets, profiles, index, p_all, P):
     V = np.broadcast_to(np.asarray(p_all.V, dtype=float), (n,))
     width = np.broadcast_to(np.asarray(p_all.Omega, dtype=float) / np.asarray(p_all.l, dtype=float), (n,))
     dilated = P[:, rheology.C_dilated] > 0.0
-    keys = np.stack([index.astype(float), V, width, dilated.astype(float)], axis=1)
+    E_s = P[:, rheology.C_E_s]  # NaN: not set
+    keys = np.stack([index.astype(float), V, width, dilated.astype(float), np.nan_to_num(E_s, nan=-1.0)], axis=1)
     uniq, first, which = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     tables = []
-    for (k, v, w, d), i in zip(uniq, first):
+    for (k, v, w, d, e), i in zip(uniq, first):
         try:
-            t = member_table(zone_sets[int(k)], profiles[int(k)], v, w, bool(d))
+            t = member_table(zone_sets[int(k)], profiles[int(k)], v, w, bool(d), None if e < 0.0 else e)
         except ValueError as err:
             raise MemberParameterError(int(i), str(err)) from None
         tables.append(t if t is not None else np.zeros((N_ZROWS, 0)))

@@ -48,7 +48,7 @@ from .rheology import grow
 Z_A, Z_C, Z_E, Z_SAT, Z_VA = range(5)
 N_ZROWS = 5
 
-E_S_MAX = 1.0  # 1/m: the volume would grow e-fold over one metre; published rates are 1e-4 to 1e-2 (McDougall and Hungr 2005)
+E_S_MAX = 1.0  # 1/m: the volume would grow e-fold over one metre of travel (runout.params declares the same bound for E_s)
 KEYS = ("start", "end", "E_s", "final_volume", "max_depth", "saturated")
 
 
@@ -101,8 +101,8 @@ def zones_from_tables(tables: Any, where: str) -> tuple[Zone, ...]:
         end = _number(t["end"], "end", w, -1e9, 1e9, False, "m")
         if not end > start:
             raise ParameterError(f"{w}: end = {end:g} m must be greater than start = {start:g} m")
-        if ("E_s" in t) == ("final_volume" in t):
-            raise ParameterError(f"{w}: give one of E_s [1/m] and final_volume [m^3]")
+        if "E_s" in t and "final_volume" in t:
+            raise ParameterError(f"{w}: give one of E_s [1/m] and final_volume [m^3] (or neither: the parameter E_s then applies)")
         E_s = _number(t["E_s"], "E_s", w, 0.0, E_S_MAX, False, "1/m") if "E_s" in t else None
         final = _number(t["final_volume"], "final_volume", w, 0.0, 1e12, True, "m^3") if "final_volume" in t else None
         depth = _number(t["max_depth"], "max_depth", w, 0.0, 1e4, True, "m") if "max_depth" in t else None
@@ -117,13 +117,14 @@ def zones_from_tables(tables: Any, where: str) -> tuple[Zone, ...]:
     return tuple(zones)
 
 
-def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: float) -> np.ndarray:
+def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: float, E_s: float | None = None) -> np.ndarray:
     """The ``(N_ZROWS, n)`` table of a member's zones on ``profile``: per zone the path
     coordinates ``A, C`` [m] over which the centroid entrains (the zone, less what lies behind
     the initial centroid ``x0``, ended where its ``max_depth`` is used up), the rate ``E`` [1/m],
     whether it is saturated (1.0, 0.0) and ``V(A) / V0``.  ``V0`` [m^3] the initial volume,
     ``width`` [m] the block's width ``Omega / l``.  A zone with ``final_volume`` gets
-    ``E = ln(V_f / V(A)) / (C - A)`` (McDougall and Hungr 2005), ``V(A)`` the volume entering it."""
+    ``E = ln(V_f / V(A)) / (C - A)`` (McDougall and Hungr 2005), ``V(A)`` the volume entering it;
+    one that gives neither its rate nor its final volume, the member's parameter ``E_s`` [1/m]."""
     cols = []
     ln_v = 0.0
     for k, z in enumerate(zones, 1):
@@ -141,8 +142,13 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
                 raise ParameterError(f"entrainment zone {k}: final_volume = {z.final_volume:g} m^3 must exceed the volume "
                                      f"entering it, {V_a:.6g} m^3")
             E = math.log(z.final_volume / V_a) / (b - a)
-        else:
+        elif z.E_s is not None:
             E = float(z.E_s)
+        elif E_s is not None and np.isfinite(E_s):
+            E = float(E_s)
+        else:
+            raise ParameterError(f"entrainment zone {k} gives neither E_s nor final_volume, and the parameter E_s is not set "
+                                 f"(allowed: [0, {E_S_MAX:g}] 1/m)")
         c = b
         if z.max_depth is not None and E > 0.0:
             cap = z.max_depth * (b - a) * width
@@ -214,14 +220,15 @@ def joining(a, e_s, u, s, inertia, ep):
     return a - s * e_s * u * u, 0.5 * inertia * e_s * u * u * u, ep * e_s * u
 
 
-def member_table(zones, profile, V0: float, width: float, dilated: bool):
+def member_table(zones, profile, V0: float, width: float, dilated: bool, E_s: float | None = None):
     """The zone table (:func:`zone_table`) of one member on ``profile``, starting from its
     initial centroid, or ``None`` where there are no zones.  ``V0`` [m^3] its volume, ``width``
-    [m] its ``Omega / l``; ``dilated``: whether its shear zone is dilated (refused)."""
+    [m] its ``Omega / l``; ``dilated``: whether its shear zone is dilated (refused); ``E_s``
+    [1/m] its parameter ``E_s`` (the rate of the zones that give none; ``None`` or NaN: not set)."""
     if not zones:
         return None
     if dilated:
         raise ParameterError("entrainment with a dilated shear zone (rho_s_zone < rho_b) is not supported: its column energy "
                              "does not grow in proportion to the mass, so the budget term of the entrained mass would be wrong; "
                              "give rho_s_zone = none")
-    return zone_table(zones, profile, profile.start, float(V0), float(width))
+    return zone_table(zones, profile, profile.start, float(V0), float(width), E_s)

@@ -164,6 +164,9 @@ SPECS: dict[str, Spec] = {
              fit_bounds=(1e2, 1e9), log_scale=True, prior="loguniform(1e3, 1e9)", alternative="xi"),
         Spec("xi", "m/s^2", None, 0.0, 1e6, "Voellmy turbulence coefficient; gives Mbar = rho_b g Omega / xi (eq. 46)", lo_open=True, optional=True, read_by=_VM,
              fit_bounds=(10.0, 1e4), log_scale=True, prior="loguniform(50, 5000)", alternative="Mbar"),
+        # entrainment (runout.entrainment, docs/entrainment.md)
+        Spec("E_s", "1/m", None, 0.0, 1.0, "entrainment rate of the [[entrainment]] zones that give neither E_s nor final_volume "
+             "(dV/ds = E_s V, McDougall and Hungr 2005); none: every zone gives its own", optional=True, fit_bounds=(0.0, 0.01)),
         # physical constant and run control
         Spec("g", "m/s^2", physics.G_STANDARD, 0.1, 30.0, "gravitational acceleration (at least 0.1: Ceres has 0.28)"),
         Spec("v0", "m/s", 0.0, 0.0, 500.0, "initial speed of the centroid, down-path"),

@@ -146,7 +146,7 @@ def _integrate(rh, scenario, extra, rtol, si):
     T = profile.table
     c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature, dilation=rh.can("shear_zone"))[0]
     dilated = bool(c[rheo.C_dilated])
-    Z = entrainment.member_table(scenario.entrainment, profile, p.V, p.Omega / p.l, dilated)  # None: the mass is constant
+    Z = entrainment.member_table(scenario.entrainment, profile, p.V, p.Omega / p.l, dilated, p.E_s)  # None: the mass is constant
     c0 = c.copy()
     every = profile.boundaries(p.l)  # where the front or rear meets a kink
     # The integrator does not restart at kinks: the forces are continuous there (only their
