@@ -12,6 +12,11 @@
     alpha = 5.0         # deg
     L = 1200.0          # m
 
+    [[entrainment]]     # optional, one table per erodible zone (runout.entrainment)
+    start = 0.0         # m, horizontal position of the centroid, as front_x_m
+    end = 800.0
+    E_s = 3e-4          # 1/m; or final_volume (m^3); max_depth (m), saturated (bool)
+
 An unknown key is an error.  ``extra`` (``--set``) overrides the file's values before they
 are validated, so that it can correct one.
 """

@@ -23,7 +23,11 @@ def save_figure(fig, path: FsPath, dpi: int = 110, tight: bool = True) -> FsPath
 
 
 COLORS = {"general": "tab:blue", "coulomb": "tab:red", "voellmy": "tab:green"}
-ENERGY_COLORS = {"Ep": "tab:blue", "Ek": "tab:orange", "Egt": "tab:green", "Ecoll": "tab:red", "Efr": "tab:purple"}  # one colour per energy in every plot
+ENERGY_COLORS = {"Ep": "tab:blue", "Ek": "tab:orange", "Egt": "tab:green", "Ecoll": "tab:red", "Efr": "tab:purple",
+                 "Ejoin": "tab:brown", "Ein": "tab:olive"}  # one colour per energy in every plot
+# the entrainment terms (docs/entrainment.md), drawn where a run entrained: the joining loss and,
+# negative, the potential energy the entrained mass brought, so that the sum stays E(0)
+ENTRAINMENT_LABELS = {"Ejoin": "$E_{join}$ joining of entrained mass", "Ein": "$-E_{in}$ potential energy brought in"}
 ENERGY_LABELS = {
     "Ep": "$E_p$ potential",
     "Ek": "$E_k$ kinetic",
@@ -85,6 +89,11 @@ def plot_energies(res, path: FsPath, title: str) -> FsPath:
             absent.append(label.split(" ")[0])
             continue
         ax.plot(res.t, res.series[key] / 1e9, color=ENERGY_COLORS[key], label=label)
+    for key, label in ENTRAINMENT_LABELS.items():
+        sign = -1.0 if key == "Ein" else 1.0
+        if np.any(res.series[key]):
+            total = total + sign * res.series[key]
+            ax.plot(res.t, sign * res.series[key] / 1e9, color=ENERGY_COLORS[key], label=label)
     ax.plot(res.t, total / 1e9, "k--", label="sum")
     if absent:
         ax.plot([], [], " ", label=f"zero throughout, not drawn: {', '.join(absent)}")
