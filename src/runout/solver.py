@@ -2,7 +2,9 @@
 
 The state is ``y = (x, v, E_coll, E_fr)``: centroid travel [m], velocity [m/s] and the
 two dissipated energies [J], integrated alongside so that the energy budget
-``Ep + Ek + Egt + Ecoll + Efr = E(0)`` is an independent check of the integration.
+``Ep + Ek + Egt + Ecoll + Efr = E(0)`` is an independent check of the integration.  With
+entrainment (:mod:`runout.entrainment`) it gains ``E_join`` and ``E_in`` [J], and the budget
+``... + E_join - E_in``; the zones' edges are events.
 SciPy's ``solve_ivp`` (LSODA, ``rtol = 1e-10`` by default; it switches to BDF where the
 collisional drag makes the equation stiff) integrates between events:
 the path's ends, the start of the endless last segment (the never-stop rule), and the
@@ -223,7 +225,7 @@ def _integrate(rh, scenario, extra, rtol, si):
     if code == outcome.RUNNING and s > 0 and check_never and x >= last_b and _never_stops(terms, x, abs(v)):
         code = outcome.NEVER_STOPS  # the block starts wholly on the endless last segment
     y = np.array([x, v] + [0.0] * (atol.size - 2))
-    pieces: list[tuple[float, float, object]] = []  # (t0, t1, dense solution)
+    pieces: list[tuple[float, float, object, float]] = []  # (t0, t1, dense solution, end of the eroded ground at t0)
     vmax_points: list[float] = [abs(v)]
     skip_boundary: float | None = None
     n_reversals = 0

@@ -15,7 +15,11 @@ lives here are the step rules, each found by measurement (docs/batch.md):
   located on the root of the cubic Hermite interpolant of ``v``;
 * the next step is held to ``h |da/dv| <= STIFF_HRHO`` (stiffness detection as in Hairer
   and Wanner's DOPRI5), a step beyond twice that rejected;
-* after a member's first restart from rest it is integrated at ``RESTART_TIGHTEN * rtol``.
+* after a member's first restart from rest it is integrated at ``RESTART_TIGHTEN * rtol``;
+* with entrainment (:mod:`runout.entrainment`), every stage first sets the mass-following
+  constants and adds the joining term (the engine's two functions), the steps also land on
+  the zones' edges, and ``E_join - E_in`` is a fifth state outside the error norm; without
+  zones, a specialisation of its own is compiled in which none of this exists.
 
 ``NUMBA_DISABLE_JIT=1`` runs the same code as plain Python (slow; for debugging).
 """
