@@ -35,21 +35,19 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
 from ._jit import jitable
-from .params import ParameterError
+from .params import SPECS, ParameterError
 from .rheology import grow
 
 # the rows of a member's zone table (:func:`zone_table`), one column per zone
 Z_A, Z_C, Z_E, Z_SAT, Z_VA = range(5)
 N_ZROWS = 5
 
-E_S_MAX = 1.0  # 1/m: the volume would grow e-fold over one metre of travel (runout.params declares the same bound for E_s)
-KEYS = ("start", "end", "E_s", "final_volume", "max_depth", "saturated")
 
 
 @dataclass(frozen=True)
@@ -69,6 +67,10 @@ class Zone:
     def table(self) -> dict[str, Any]:
         """The zone as a case file's ``[[entrainment]]`` table (the keys that are set)."""
         return {k: v for k, v in asdict(self).items() if v is not None}
+
+
+KEYS = tuple(f.name for f in fields(Zone))  # a case file's [[entrainment]] keys
+E_S_RANGE = (float(SPECS["E_s"].lo), float(SPECS["E_s"].hi))  # 1/m: a zone's own E_s has the parameter's range
 
 
 def _number(value, key, where, lo, hi, lo_open, unit):
@@ -103,7 +105,7 @@ def zones_from_tables(tables: Any, where: str) -> tuple[Zone, ...]:
             raise ParameterError(f"{w}: end = {end:g} m must be greater than start = {start:g} m")
         if "E_s" in t and "final_volume" in t:
             raise ParameterError(f"{w}: give one of E_s [1/m] and final_volume [m^3] (or neither: the parameter E_s then applies)")
-        E_s = _number(t["E_s"], "E_s", w, 0.0, E_S_MAX, False, "1/m") if "E_s" in t else None
+        E_s = _number(t["E_s"], "E_s", w, *E_S_RANGE, False, "1/m") if "E_s" in t else None
         final = _number(t["final_volume"], "final_volume", w, 0.0, 1e12, True, "m^3") if "final_volume" in t else None
         depth = _number(t["max_depth"], "max_depth", w, 0.0, 1e4, True, "m") if "max_depth" in t else None
         sat = t.get("saturated", False)
@@ -148,7 +150,7 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
             E = float(E_s)
         else:
             raise ParameterError(f"entrainment zone {k} gives neither E_s nor final_volume, and the parameter E_s is not set "
-                                 f"(allowed: [0, {E_S_MAX:g}] 1/m)")
+                                 f"(allowed: [{E_S_RANGE[0]:g}, {E_S_RANGE[1]:g}] 1/m)")
         c = b
         if z.max_depth is not None and E > 0.0:
             cap = z.max_depth * (b - a) * width

@@ -173,6 +173,17 @@ class Output:
         return self.fmt.format(value)
 
 
+# The energy budget: each term of the time series [J] and its sign in the sum that stays E(0)
+# (stored and kinetic energies, what friction, collisions and the joining of entrained mass
+# dissipated, less the potential energy the entrained mass brought; docs/entrainment.md).
+BUDGET: tuple[tuple[str, float], ...] = (("Ep", 1.0), ("Ek", 1.0), ("Egt", 1.0), ("Ecoll", 1.0), ("Efr", 1.0), ("Ejoin", 1.0), ("Ein", -1.0))
+
+
+def budget_sum(series) -> np.ndarray:
+    """The sum of the :data:`BUDGET` terms of a time series [J] (constant in an exact run)."""
+    return sum(sign * np.asarray(series[key], dtype=float) for key, sign in BUDGET)
+
+
 # The common outputs of every rheology, in the order of the summary; a rheology adds its
 # tracked maxima (runout.rheology.Rheology.maxima) after them.
 OUTPUTS: tuple[Output, ...] = (

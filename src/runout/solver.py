@@ -347,7 +347,7 @@ def _integrate(rh, scenario, extra, rtol, si):
 
     x_f = max(x_f, float(y[0]))
     series = _sample(along, p, profile, pieces, y, x_f, Z)
-    E = series["Ep"] + series["Ek"] + series["Egt"] + series["Ecoll"] + series["Efr"] + series["Ejoin"] - series["Ein"]
+    E = outcome.budget_sum(series)
     residual = outcome.energy_residual(float(np.max(np.abs(E - E[0]))), float(series["Ep"][0]), float(E[0] - series["Ep"][0]), p.m0 * p.g * p.H)
     maxima = {}
     for key, out in rh.maxima.items():
@@ -367,7 +367,7 @@ def _integrate(rh, scenario, extra, rtol, si):
                                    volumes=(float(p.V), float(series["V"][-1])))
     summary = outcome.row(cols)
     summary["shear_zone_bound_reached"] = bool(np.any(series["at_bound"]))
-    summary["energies_at_end_J"] = {k: float(series[k][-1]) for k in ("Ep", "Ek", "Egt", "Ecoll", "Efr", "Ejoin", "Ein")}
+    summary["energies_at_end_J"] = {k: float(series[k][-1]) for k, _sign in outcome.BUDGET}
     return Result(rh.name, rh.label, scenario, series, summary, extra)
 
 

@@ -25,16 +25,17 @@ def save_figure(fig, path: FsPath, dpi: int = 110, tight: bool = True) -> FsPath
 COLORS = {"general": "tab:blue", "coulomb": "tab:red", "voellmy": "tab:green"}
 ENERGY_COLORS = {"Ep": "tab:blue", "Ek": "tab:orange", "Egt": "tab:green", "Ecoll": "tab:red", "Efr": "tab:purple",
                  "Ejoin": "tab:brown", "Ein": "tab:olive"}  # one colour per energy in every plot
-# the entrainment terms (docs/entrainment.md), drawn where a run entrained: the joining loss and,
-# negative, the potential energy the entrained mass brought, so that the sum stays E(0)
-ENTRAINMENT_LABELS = {"Ejoin": "$E_{join}$ joining of entrained mass", "Ein": "$-E_{in}$ potential energy brought in"}
+# one label per term of the budget (runout.outcome.BUDGET), drawn with its sign there
 ENERGY_LABELS = {
     "Ep": "$E_p$ potential",
     "Ek": "$E_k$ kinetic",
     "Egt": "$E_{gt}$ granular temperature",
     "Ecoll": "$E_{coll}$ collisions (V-M: turbulence)",
     "Efr": "$E_{fr}$ friction",
+    "Ejoin": "$E_{join}$ joining of entrained mass",
+    "Ein": "$-E_{in}$ potential energy brought in",
 }
+ENTRAINMENT_TERMS = ("Ejoin", "Ein")  # zero without entrainment: not listed as absent (docs/entrainment.md)
 
 
 def _style(ax, xlabel, ylabel, title=None):
@@ -79,22 +80,18 @@ def plot_thickness(res, path: FsPath, title: str) -> FsPath:
 
 
 def plot_energies(res, path: FsPath, title: str) -> FsPath:
-    """Energy terms against time, with their sum."""
+    """Energy terms against time, each with its sign in the budget, and their sum."""
+    from ..outcome import BUDGET, budget_sum
+
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    total = 0
     absent = []
-    for key, label in ENERGY_LABELS.items():
-        total = total + res.series[key]
-        if not np.any(res.series[key]):  # a term the model does not have (C-M: E_gt, E_coll)
-            absent.append(label.split(" ")[0])
+    for key, sign in BUDGET:
+        if not np.any(res.series[key]):  # a term the model does not have (C-M: E_gt, E_coll; no entrainment)
+            if key not in ENTRAINMENT_TERMS:
+                absent.append(ENERGY_LABELS[key].split(" ")[0])
             continue
-        ax.plot(res.t, res.series[key] / 1e9, color=ENERGY_COLORS[key], label=label)
-    for key, label in ENTRAINMENT_LABELS.items():
-        sign = -1.0 if key == "Ein" else 1.0
-        if np.any(res.series[key]):
-            total = total + sign * res.series[key]
-            ax.plot(res.t, sign * res.series[key] / 1e9, color=ENERGY_COLORS[key], label=label)
-    ax.plot(res.t, total / 1e9, "k--", label="sum")
+        ax.plot(res.t, sign * res.series[key] / 1e9, color=ENERGY_COLORS[key], label=ENERGY_LABELS[key])
+    ax.plot(res.t, budget_sum(res.series) / 1e9, "k--", label="sum")
     if absent:
         ax.plot([], [], " ", label=f"zero throughout, not drawn: {', '.join(absent)}")
     _style(ax, "time t [s]", "energy [GJ]", title)
