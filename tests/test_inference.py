@@ -115,7 +115,8 @@ def test_priors_parse_and_are_truncated_to_the_allowed_range():
     assert lu.logpdf(np.array([100.0]))[0] == pytest.approx(stats.loguniform(10, 1000).logpdf(100))
 
 
-@pytest.mark.parametrize("name, text, msg", [("phi_b", "uniform(0, 95)", "leaves the allowed range"), ("phi_b", "gamma(1, 2)", "KIND"),
+@pytest.mark.parametrize("name, text, msg", [("phi_b", "uniform(0, 95)", "leaves the allowed range"), ("phi_b", "beta(1, 2)", "KIND"),
+                                             ("nu", "gamma(0, 0.1)", "positive rate and shape"), ("nu", "uniform(0.5, 10)", "allowed range"),
                                              ("xi", "loguniform(0, 10)", "low > 0"), ("phi_b", "uniform(30, 20)", "low < high"),
                                              ("sigma", "normal(0.1, -1)", "positive")])
 def test_bad_priors_are_refused(name, text, msg):

@@ -295,7 +295,7 @@ def cmd_backanalyze(args):
     prepare_out(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
-    prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical)
+    prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{' (hierarchical)' if prob.hierarchical else ''}; "
@@ -319,17 +319,27 @@ def cmd_crossvalidate(args):
     from .inference.backanalysis import check_sampler, default_walkers
     from .inference.workflow import check_folds, crossvalidate, crossvalidation_table, write_crossvalidation
 
+    from .inference import make_problem
+
     prepare_out(args.out)
+    if args.compare:
+        return _compare(args)
+    if args.catalogue is None or args.fit is None:
+        raise ParameterError("crossvalidate needs a catalogue and --fit (or --compare DIR DIR ... to rank back-analyses by PSIS-LOO)")
     cat = _catalogue(args)
-    check_folds(len(cat))
+    folds = len(cat) if args.folds is None else args.folds
+    check_folds(len(cat), folds)
     fit, priors, base = _inference_request(args)
-    ndim = len(fit) * ((2 + len(cat) - 1) if args.hierarchical else 1) + (args.sigma is None)
+    # the dimension of a fold's fit: that of the catalogue less one event's deviates (hierarchical)
+    ndim = make_problem(cat.subset(range(len(cat) - 1)), args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical,
+                        error=args.error, nu=args.nu).ndim
     args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
     check_sampler(ndim, args.walkers, args.steps, args.burn)
-    print(f"runout: leave-one-out of {MODELS[args.model].label} on {len(cat)} events: {len(cat)} back-analyses of "
+    what = "leave-one-out" if folds == len(cat) else f"{folds}-fold cross-validation"
+    print(f"runout: {what} of {MODELS[args.model].label} on {len(cat)} events: {folds} back-analyses of "
           f"{args.walkers} walkers x {args.steps} steps", file=sys.stderr, flush=True)
     res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet,
-                        hierarchical=args.hierarchical)
+                        hierarchical=args.hierarchical, error=args.error, nu=args.nu, folds=folds)
     if args.out:
         write_crossvalidation(res, args.out)
     if args.json:
@@ -338,6 +348,24 @@ def cmd_crossvalidate(args):
         print(crossvalidation_table(res))
         if args.out:
             print(f"tables and plot in {args.out}")
+    return 0
+
+
+def _compare(args):
+    from .inference import loo
+
+    res = loo.compare(args.compare)
+    if args.out:
+        out = FsPath(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        from .io import json_text
+
+        (out / "compare.json").write_text(json_text(res, indent=2))
+        (out / "compare.txt").write_text(loo.compare_table(res) + "\n")
+    if args.json:
+        print_json(res)
+    else:
+        print(loo.compare_table(res))
     return 0
 
 
@@ -401,13 +429,16 @@ def _seed(text: str) -> int:
     return v
 
 
-def _inference_options(p, steps, burn):
-    p.add_argument("catalogue", help="catalogue of events: a .csv or .toml file, or the built-in 'canada'")
+def _inference_options(p, steps, burn, compare: bool = False):
+    p.add_argument("catalogue", nargs="?" if compare else None, help="catalogue of events: a .csv or .toml file, or the built-in 'canada'")
     p.add_argument("--model", default="general", choices=list(MODELS), help="the rheology to fit (default: general)")
-    p.add_argument("--fit", required=True, metavar="P1[,P2...]", help="material parameters to fit, e.g. phi_b or phi_b,xi")
+    p.add_argument("--fit", required=not compare, metavar="P1[,P2...]", help="material parameters to fit, e.g. phi_b or phi_b,xi")
     p.add_argument("--prior", action="append", metavar="NAME=KIND(a,b)",
-                   help="prior of a fitted parameter or of sigma: uniform, loguniform, normal, lognormal (repeatable; defaults in docs/backanalysis.md)")
+                   help="prior of a fitted parameter, of sigma or of nu: uniform, loguniform, normal, lognormal, gamma (repeatable; defaults in docs/backanalysis.md)")
     p.add_argument("--sigma", type=float, metavar="S", help="fixed observation error of log10 L (default: fitted)")
+    p.add_argument("--error", default="normal", choices=["normal", "student"],
+                   help="observation-error model: normal (default) or student, a robust Student-t likelihood and predictive")
+    p.add_argument("--nu", type=float, metavar="NU", help="the Student-t's degrees of freedom, given (default with --error student: fitted, prior gamma(2, 0.1))")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a material parameter shared by all events (repeatable)")
     p.add_argument("--rule", action="append", metavar="NAME=VALUE",
                    help="event rule for H/L-only events: theta, alpha, length_ratio, thickness_ratio, d_w_ratio (repeatable)")
@@ -476,8 +507,11 @@ def build_parser():
     ba.add_argument("--out", default="runout-backanalysis", metavar="DIR", help="folder of the samples, summary and plots")
     ba.set_defaults(func=cmd_backanalyze)
     cv = sub.add_parser("crossvalidate", help="leave-one-out skill of a model and of the empirical relations on a catalogue")
-    _inference_options(cv, 800, 300)
-    cv.add_argument("--out", metavar="DIR", help="write the tables and the plot")
+    _inference_options(cv, 800, 300, compare=True)
+    cv.add_argument("--folds", type=int, metavar="K", help="K-fold cross-validation, each fold holding out about 1/K of the events "
+                    "(assigned at random under --seed; default: leave-one-out)")
+    cv.add_argument("--compare", nargs="+", metavar="DIR", help="rank back-analysis folders of the same events by PSIS-LOO (ArviZ compare) and stop")
+    cv.add_argument("--out", metavar="DIR", help="write the tables and the plots")
     cv.set_defaults(func=cmd_crossvalidate)
     pr = sub.add_parser("predict", help="posterior-predictive runout on a new case, or on every event of a catalogue")
     pr.add_argument("case", help="built-in case, .toml case file, or a catalogue (.csv, .toml with [[event]], 'canada')")

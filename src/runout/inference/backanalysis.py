@@ -31,13 +31,13 @@ from ..batch import run_columns
 from ..events import Catalogue, EventRule, ShapedEvent
 from ..params import SPECS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
+from . import errors
 from .priors import Prior, allowed_range, default_prior, priors_for
 
 OBSERVABLES = ("L", "reach")
 DEFAULT_WALKERS = 16
 DEFAULT_STEPS = 1500
 DEFAULT_BURN = 500
-LOG_2PI = math.log(2.0 * math.pi)
 
 
 @dataclass
@@ -57,6 +57,8 @@ class Problem:
     hierarchical: bool = False
     base_priors: dict = field(default_factory=dict)  # the fitted parameters' own priors (hierarchical: those of the population means)
     source: str = ""  # the catalogue's file
+    error: str = "normal"  # the observation-error model (runout.inference.errors.ERRORS)
+    nu: float | None = None  # the Student-t's degrees of freedom, given; None: fitted (error "student")
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -65,10 +67,24 @@ class Problem:
         population mean and spread and one standard-normal deviate per event
         (hierarchical); then ``sigma`` when fitted."""
         if not self.hierarchical:
-            return list(self.fit) + (["sigma"] if self.sigma is None else [])
+            return list(self.fit) + self.error_names
         out = [f"{q}_{p}" for p in self.fit for q in ("mu", "tau")]
         out += [f"z_{p}_{i}" for p in self.fit for i in range(len(self.events))]
-        return out + (["sigma"] if self.sigma is None else [])
+        return out + self.error_names
+
+    @property
+    def error_names(self) -> list[str]:
+        """The observation error's fitted quantities: ``sigma`` unless given, then the error
+        model's shape parameters (the Student-t's ``nu``) unless given."""
+        given = {"sigma": self.sigma, "nu": self.nu}
+        return [n for n in ("sigma", *errors.get(self.error).shape) if given[n] is None]
+
+    def error_values(self, theta: np.ndarray) -> dict[str, np.ndarray]:
+        """``sigma`` (and ``nu``) of each row of ``theta``: its column, or the given value."""
+        names, out = self.names, {}
+        for n, v in (("sigma", self.sigma), ("nu", self.nu)):
+            out[n] = theta[:, names.index(n)] if n in names else np.full(theta.shape[0], np.nan if v is None else float(v))
+        return out
 
     def event_values(self, theta: np.ndarray) -> np.ndarray:
         """The fitted parameters of every row of ``theta`` for every event, ``(rows, k, events)``:
@@ -168,20 +184,25 @@ class Problem:
         live = np.flatnonzero(np.isfinite(lp))
         if live.size == 0:
             return out
+        out[live] = lp[live] + self.pointwise(theta[live]).sum(axis=1)
+        return out
+
+    def pointwise(self, theta: np.ndarray) -> np.ndarray:
+        """The log likelihood of each event under each row of ``theta``, ``(rows, events)``:
+        the error model's log density of ``y_obs - y(theta)``; ``-inf`` where the member did
+        not move and come to rest (the ``log_likelihood`` group of PSIS-LOO)."""
         if "y_obs" not in self._cache:
             self._cache["y_obs"] = self.observed()
-        y_obs = self._cache["y_obs"]
-        y, ok = self.runout(self.event_values(theta[live]))
-        sigma = theta[live, -1] if self.sigma is None else np.full(live.size, self.sigma)
-        z = (y - y_obs[None, :]) / sigma[:, None]
-        ll = -0.5 * np.sum(z * z, axis=1) - y_obs.size * (np.log(sigma) + 0.5 * LOG_2PI)
-        ll = np.where(ok.all(axis=1), ll, -np.inf)
-        out[live] = lp[live] + ll
-        return out
+        y, ok = self.runout(self.event_values(theta))
+        ev = self.error_values(theta)
+        with np.errstate(invalid="ignore"):
+            ll = errors.get(self.error).logpdf(self._cache["y_obs"][None, :] - y, ev["sigma"], ev["nu"])
+        return np.where(ok, ll, -np.inf)
 
 
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
-                 base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False) -> Problem:
+                 base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False,
+                 error: str = "normal", nu: float | None = None) -> Problem:
     """Check the request and build the :class:`Problem` (errors name the option and what is allowed)."""
     rh = rheology.get(model)
     fit = tuple(fit)
@@ -206,14 +227,21 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         raise ParameterError(f"--observable {observable!r}: choose one of {', '.join(OBSERVABLES)}")
     if sigma is not None and not (0.0 < sigma <= 2.0):
         raise ParameterError(f"--sigma {sigma!r} is outside the allowed range (0, 2] (log10 units)")
-    names = list(fit) + (["sigma"] if sigma is None else [])
-    pri = priors_for(names, dict(priors or {}))
+    em = errors.get(error)
+    if nu is not None:
+        if not em.shape:
+            raise ParameterError(f"--nu is the Student-t's degrees of freedom; the {error} error has none (give --error student)")
+        lo, hi = allowed_range("nu")
+        if isinstance(nu, bool) or not isinstance(nu, (int, float)) or not (lo <= nu <= hi):
+            raise ParameterError(f"--nu {nu!r} is outside the allowed range [{lo:g}, {hi:g}]")
     from ..events import BUILTIN
 
-    prob = Problem(model, fit, pri, sigma, catalogue.shaped(base), base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, pri,
-                   source=str(BUILTIN.get(catalogue.source, catalogue.source)))
+    prob = Problem(model, fit, {}, sigma, catalogue.shaped(base), base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
+                   source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu))
+    pri = priors_for(list(fit) + prob.error_names, dict(priors or {}))
+    prob.priors = prob.base_priors = pri
     if hierarchical:
-        prob.priors = hierarchical_priors(pri, fit, len(prob.events), sigma is None)
+        prob.priors = hierarchical_priors(pri, fit, len(prob.events), prob.error_names)
     return prob
 
 
@@ -222,7 +250,7 @@ def population_log(prior: Prior) -> bool:
     return prior.kind in ("loguniform", "lognormal")
 
 
-def hierarchical_priors(pri: dict[str, Prior], fit, n_events: int, with_sigma: bool) -> dict[str, Prior]:
+def hierarchical_priors(pri: dict[str, Prior], fit, n_events: int, error_names) -> dict[str, Prior]:
     """Priors of the hierarchical model: each fitted parameter's prior becomes that of its
     population mean ``mu`` (on a log10 scale for a log-uniform or log-normal prior), its
     spread ``tau`` is uniform on ``[0, width / 4]`` (``width``: the span of ``mu``'s
@@ -242,8 +270,8 @@ def hierarchical_priors(pri: dict[str, Prior], fit, n_events: int, with_sigma: b
     for p in fit:
         for i in range(n_events):
             out[f"z_{p}_{i}"] = Prior(f"z_{p}_{i}", "normal", (0.0, 1.0), -math.inf, math.inf)
-    if with_sigma:
-        out["sigma"] = pri["sigma"]
+    for n in error_names:
+        out[n] = pri[n]
     return out
 
 
@@ -288,9 +316,24 @@ class Posterior:
 
     def sigma(self) -> np.ndarray:
         """The observation error of every sample [log10]."""
-        if "sigma" in self.names:
-            return self.column("sigma")
-        return np.full(self.samples.shape[0], float(self.settings["sigma"]))
+        return self._error_value("sigma")
+
+    def _error_value(self, name: str) -> np.ndarray:
+        if name in self.names:
+            return self.column(name)
+        v = self.settings.get(name)
+        return np.full(self.samples.shape[0], np.nan if v is None else float(v))
+
+    @property
+    def error(self) -> "errors.ErrorModel":
+        """The observation-error model (a posterior written before it was a setting: normal)."""
+        return errors.get(self.settings.get("error", "normal"))
+
+    def residuals(self, rng: np.random.Generator, idx: np.ndarray, sites: int) -> np.ndarray:
+        """Observation errors for the predictive [log10], ``(len(idx), sites)``: one per
+        site for each of the samples ``idx``, from the error model with their ``sigma``
+        (and ``nu``)."""
+        return self.error.draw(rng, (idx.size, sites), self.sigma()[idx], self._error_value("nu")[idx])
 
 
 def initial_walkers(problem: Problem, nwalkers: int, rng: np.random.Generator, rounds: int = 50) -> np.ndarray:
@@ -365,7 +408,7 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
     settings = {
         "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.base_priors.items()},
         "sampled_priors": {n: p.text for n, p in problem.priors.items() if not n.startswith("z_")},
-        "sigma": problem.sigma, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
+        "sigma": problem.sigma, "error": problem.error, "nu": problem.nu, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
         "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
         "rule": problem.rule, "hierarchical": problem.hierarchical,
         "population": {p: {"log": population_log(problem.base_priors[p]), "lo": problem.base_priors[p].lo, "hi": problem.base_priors[p].hi}
@@ -408,7 +451,8 @@ def arviz_summary(post: Posterior) -> dict:
 def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -> dict[str, np.ndarray]:
     """The posterior predictive of every event of ``problem``: ``n`` posterior samples
     (evenly spaced through the kept chain), each run on every event with what a new site
-    gets from it (:meth:`Posterior.draws`), with the observation error of the likelihood added: ``L~ = L 10^eps``, ``eps ~ Normal(0, sigma)``.
+    gets from it (:meth:`Posterior.draws`), with the observation error of the likelihood added: ``L~ = L 10^eps``, ``eps`` from the
+    error model (:meth:`Posterior.residuals`).
 
     Returns ``L_model`` and ``L_pred`` [m] (observable ``L``; for ``reach`` the tangent of
     the reach angle), shape ``(n, events)``; a member that does not come to rest counts as
@@ -423,8 +467,7 @@ def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -
         L = r["crown_to_front_drop_m"] / L
     stopped = r["stopped"].astype(bool) & r["valid"]
     L = np.where(stopped, L, np.inf)
-    sigma = (post.sigma())[idx]
-    eps = np.random.default_rng([seed, 7]).standard_normal(L.shape) * sigma[:, None]
+    eps = post.residuals(np.random.default_rng([seed, 7]), idx, ne)
     return {"L_model": L, "L_pred": observed_runout(L, eps), "draws": idx}
 
 

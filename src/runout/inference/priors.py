@@ -6,10 +6,13 @@ range in :data:`runout.params.SPECS`):
 * ``uniform(low, high)``;
 * ``loguniform(low, high)``: uniform in ``log``, the usual choice for a scale over decades;
 * ``normal(mean, sd)``;
-* ``lognormal(median, sigma_log)``: ``log(x)`` normal with that median and natural-log sd.
+* ``lognormal(median, sigma_log)``: ``log(x)`` normal with that median and natural-log sd;
+* ``gamma(shape, rate)``: mean ``shape / rate``; the usual prior of a Student-t's degrees
+  of freedom, ``gamma(2, 0.1)`` (Juarez & Steel 2010).
 
-``sigma`` is the observation-error scale of the likelihood (log10 units), not a model
-parameter; its allowed range is ``(0, 2]``.
+``sigma`` (the observation-error scale of the likelihood, log10 units) and ``nu`` (the
+degrees of freedom of a Student-t error) are not model parameters; their allowed ranges
+are in :data:`ERROR_RANGES` (:mod:`runout.inference.errors`).
 """
 
 from __future__ import annotations
@@ -23,17 +26,24 @@ from scipy import stats
 
 from ..params import SPECS, ParameterError
 
-KINDS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "sd"), "lognormal": ("median", "sigma_log")}
-SIGMA_RANGE = (0.0, 2.0)
+KINDS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "sd"), "lognormal": ("median", "sigma_log"),
+         "gamma": ("shape", "rate")}
 
-# The observation error's default prior; a parameter's own is its declaration's
-# (runout.params.Spec.prior, docs/backanalysis.md); a parameter without one needs --prior.
-SIGMA_PRIOR = "loguniform(0.01, 1)"
+# The observation error's quantities: (low, high, low open) and default prior; a
+# parameter's own are its declaration's (runout.params.Spec.prior, docs/backanalysis.md);
+# a parameter without a prior needs --prior.
+ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False)}
+ERROR_PRIORS = {
+    "sigma": "loguniform(0.01, 1)",  # log10 units; the informative alternative: runout.inference.errors.SIGMA_PUBLISHED
+    "nu": "gamma(2, 0.1)",  # Juarez & Steel (2010), J. Business & Economic Statistics 28(1), 52-66
+}
+SIGMA_RANGE = ERROR_RANGES["sigma"][:2]
+SIGMA_PRIOR = ERROR_PRIORS["sigma"]
 
 
 def default_prior(name: str) -> str | None:
-    """The default prior text of ``name`` (a parameter, or ``sigma``), or None."""
-    return SIGMA_PRIOR if name == "sigma" else getattr(SPECS.get(name), "prior", None)
+    """The default prior text of ``name`` (a parameter, ``sigma`` or ``nu``), or None."""
+    return ERROR_PRIORS[name] if name in ERROR_PRIORS else getattr(SPECS.get(name), "prior", None)
 
 
 @dataclass(frozen=True)
@@ -56,6 +66,8 @@ class Prior:
             return stats.loguniform(a, b)
         if self.kind == "normal":
             return stats.norm(a, b)
+        if self.kind == "gamma":
+            return stats.gamma(a, scale=1.0 / b)
         return stats.lognorm(b, scale=a)
 
     def logpdf(self, x: np.ndarray) -> np.ndarray:
@@ -76,9 +88,9 @@ class Prior:
 
 def allowed_range(name: str) -> tuple[float, float]:
     """The closed interval a prior of ``name`` is truncated to."""
-    if name == "sigma":
-        lo, hi = SIGMA_RANGE
-        return math.nextafter(lo, 1.0), hi
+    if name in ERROR_RANGES:
+        lo, hi, lo_open = ERROR_RANGES[name]
+        return (math.nextafter(lo, math.inf) if lo_open else lo), hi
     spec = SPECS[name]
     lo = -math.inf if spec.lo is None else spec.lo
     hi = math.inf if spec.hi is None else spec.hi
@@ -92,8 +104,9 @@ def allowed_range(name: str) -> tuple[float, float]:
 def range_text(name: str) -> str:
     """The allowed range of ``name`` as printed, open ends as parentheses (``(0, 89]``), not
     the floating-point neighbours :func:`allowed_range` uses."""
-    if name == "sigma":
-        return f"({SIGMA_RANGE[0]:g}, {SIGMA_RANGE[1]:g}]"
+    if name in ERROR_RANGES:
+        lo, hi, lo_open = ERROR_RANGES[name]
+        return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
     return SPECS[name].range_text()
 
 
@@ -122,8 +135,9 @@ def parse_prior(name: str, text: str) -> Prior:
         if a < lo or b > hi:
             raise ParameterError(f"--prior {name}={text!r}: [{a:g}, {b:g}] leaves the allowed range of {name!r}, {range_text(name)}")
         lo, hi = max(lo, a), min(hi, b)
-    elif b <= 0 or (kind == "lognormal" and a <= 0):
-        raise ParameterError(f"--prior {name}={text!r}: {kind} needs a positive {KINDS[kind][1]}" + (" and median" if kind == "lognormal" else ""))
+    elif b <= 0 or (kind in ("lognormal", "gamma") and a <= 0):
+        raise ParameterError(f"--prior {name}={text!r}: {kind} needs a positive {KINDS[kind][1]}"
+                             + (f" and {KINDS[kind][0]}" if kind in ("lognormal", "gamma") else ""))
     prior = Prior(name, kind, (a, b), lo, hi)
     d = prior._dist()
     if not d.cdf(hi) - d.cdf(lo) > 1e-12:

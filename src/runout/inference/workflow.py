@@ -20,6 +20,7 @@ from .backanalysis import Posterior, Problem, arviz_summary, backanalyze, interv
 
 Z80 = stats.norm.ppf(0.9)  # half-width of a central 80% interval in standard deviations
 Z95 = stats.norm.ppf(0.975)
+LS_NAME = "least squares log(H/L) ~ log V on the fold"
 
 
 def event_rows(problem: Problem, pred: dict) -> list[dict]:
@@ -50,12 +51,18 @@ def run_backanalysis(problem: Problem, out: FsPath | None, walkers: int, steps: 
     summary = arviz_summary(post)
     pred = predictive(post, problem, seed=seed)
     rows = event_rows(problem, pred)
+    from . import loo
+
+    names = [s.event.name for s in problem.events]
+    idx, ll = loo.log_likelihood(post, problem)
+    post.diagnostics["loo"] = loo.loo(ll, names)
     result = {"model": MODELS[problem.model].label, "fit": post.names, "hierarchical": problem.hierarchical, "summary": summary, "diagnostics": post.diagnostics,
               "coverage_80": float(np.mean([r["inside_80"] for r in rows]))}
     if out is not None:
         from .outputs import write_posterior
 
         write_posterior(out, post, summary, rows)
+        loo.write(out, post, idx, ll, names)
         _write_provenance(problem, FsPath(out), walkers, steps, burn, seed)
         if plots:
             from ..plots.inference import plot_corner, plot_observed_vs_predicted
@@ -135,76 +142,153 @@ def empirical_predictions(train: Catalogue, test: Catalogue) -> dict[str, dict]:
     se = s * np.sqrt(1 + 1 / n + (x0 - xt.mean()) ** 2 / np.sum((xt - xt.mean()) ** 2))
     tq = stats.t.ppf(0.9, n - 2)
     mid = a + b * x0
-    out["least squares log(H/L) ~ log V on the fold"] = {"p50": H / 10**mid, "p10": H / 10 ** (mid + tq * se), "p90": H / 10 ** (mid - tq * se)}
+    out[LS_NAME] = {"p50": H / 10**mid, "p10": H / 10 ** (mid + tq * se), "p90": H / 10 ** (mid - tq * se), "t": (mid, se, n - 2)}
     return out
 
 
-def check_folds(n_events: int):
-    """A leave-one-out needs at least 4 events (3 to fit each fold on)."""
+def check_folds(n_events: int, folds: int | None = None):
+    """A cross-validation needs at least 4 events, and 2 to ``n_events`` folds, each leaving
+    at least 3 events to fit on."""
     if n_events < 4:
-        raise ParameterError(f"leave-one-out needs at least 4 events; the catalogue has {n_events}")
+        raise ParameterError(f"cross-validation needs at least 4 events; the catalogue has {n_events}")
+    if folds is not None and (isinstance(folds, bool) or not isinstance(folds, int) or not 2 <= folds <= n_events):
+        raise ParameterError(f"--folds {folds!r} is outside the allowed range [2, {n_events}] (the number of events: leave-one-out)")
+    if folds is not None and n_events - -(-n_events // folds) < 3:
+        raise ParameterError(f"--folds {folds}: a fold would keep fewer than 3 of the {n_events} events to fit on")
+
+
+def fold_of(n_events: int, folds: int, seed: int) -> np.ndarray:
+    """The fold of each event: leave-one-out (``folds == n_events``) in catalogue order, else a
+    random permutation under ``seed`` cut into ``folds`` groups of sizes differing by at most one."""
+    if folds == n_events:
+        return np.arange(n_events)
+    perm = np.random.default_rng([seed, 5]).permutation(n_events)
+    out = np.empty(n_events, dtype=int)
+    out[perm] = np.arange(n_events) % folds
+    return out
+
+
+LEVELS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95)  # nominal levels of the coverage curve
+
+
+def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
+    """The held-out events' probability integral transforms (``F(L_obs)`` under each one's
+    predictive; uniform on [0, 1] if the predictive is calibrated) and the coverage of the
+    central intervals at each nominal level of :data:`LEVELS`."""
+    return {"pit": [float(x) for x in pit], "coverage": {f"{lv:g}": float(np.mean(inside[lv])) for lv in LEVELS}}
 
 
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
-                  n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False) -> dict:
-    """Leave-one-out: for each event, back-analyse on the others and predict it; the same
-    metrics on the same folds for the empirical relations."""
+                  n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
+                  folds: int | None = None) -> dict:
+    """Cross-validation: for each fold, back-analyse on the other events and predict the
+    fold's; the same metrics on the same folds for the empirical relations.  ``folds``:
+    None or the number of events is leave-one-out.
+
+    Besides the point metrics, the model's held-out predictive is scored by its calibration
+    (:func:`calibration`, the same for the fold's least-squares line) and by the log
+    predictive density of each held-out observation, ``log mean_s p(y_i | theta_s)``
+    (the exact cross-validated counterpart of PSIS-LOO's elpd)."""
+    from . import errors as _errors
+
     ne = len(catalogue)
-    check_folds(ne)
+    folds = ne if folds is None else folds
+    check_folds(ne, folds)
     if any(e.L is None or e.H is None for e in catalogue.events):
         raise ParameterError("cross-validation needs the observed runout L and the fall height H of every event")
-    bar = Progress(ne, unit="folds", enabled=progress)
+    fold = fold_of(ne, folds, seed)
+    bar = Progress(folds, unit="folds", enabled=progress)
     obs = np.array([e.L for e in catalogue.events])
     pred = {"model": np.full((3, ne), np.nan)}
+    pit = {"model": np.full(ne, np.nan), "ls": np.full(ne, np.nan)}
+    inside = {"model": {lv: np.zeros(ne, bool) for lv in LEVELS}, "ls": {lv: np.zeros(ne, bool) for lv in LEVELS}}
+    lpd, lpd_ls = np.full(ne, np.nan), np.full(ne, np.nan)
     emp: dict[str, np.ndarray] = {}
-    fold_info = []
-    for i in range(ne):
-        train = catalogue.subset([j for j in range(ne) if j != i])
-        test = catalogue.subset([i])
-        prob = make_problem(train, model, fit, priors, sigma, base, rtol=rtol, hierarchical=hierarchical)
+    fold_info: list[dict] = [{} for _ in range(ne)]
+    for k in range(folds):
+        test_i = np.flatnonzero(fold == k)
+        train = catalogue.subset(np.flatnonzero(fold != k))
+        test = catalogue.subset(test_i)
+        prob = make_problem(train, model, fit, priors, sigma, base, rtol=rtol, hierarchical=hierarchical, error=error, nu=nu)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
-        held = make_problem(test, model, fit, priors, sigma, base, rtol=rtol)
-        q = intervals(predictive(post, held, n_pred, seed=seed)["L_pred"])
-        pred["model"][:, i] = q[:, 0]
-        fold_info.append({"event": catalogue.events[i].name, **{n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")},
-                          "acceptance": post.diagnostics["acceptance"]})
+        held = make_problem(test, model, fit, priors, sigma, base, rtol=rtol, error=error, nu=nu)
+        pr = predictive(post, held, n_pred, seed=seed)
+        Lp = pr["L_pred"]
+        q = intervals(Lp)
+        pred["model"][:, test_i] = q
+        pit["model"][test_i] = np.mean(Lp < obs[test_i][None, :], axis=0)
+        for lv in LEVELS:
+            lo, hi = intervals(Lp, (50 * (1 - lv), 50 * (1 + lv)))
+            inside["model"][lv][test_i] = (lo <= obs[test_i]) & (obs[test_i] <= hi)
+        # log predictive density of each held-out observation: the error model's density about each draw's model runout
+        idx = pr["draws"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.log10(obs[test_i])[None, :] - np.log10(pr["L_model"])
+            dens = _errors.get(error).logpdf(r, post.sigma()[idx], post._error_value("nu")[idx])
+        dens = np.where(np.isfinite(pr["L_model"]), dens, -np.inf)
+        with np.errstate(divide="ignore"):
+            lpd[test_i] = np.log(np.mean(np.exp(dens), axis=0)) - np.log(np.log(10.0) * obs[test_i])  # density of L [1/m]
+        info = {n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")}
+        for i in test_i:
+            fold_info[i] = {"fold": int(k), **info, "acceptance": post.diagnostics["acceptance"]}
         for name, p in empirical_predictions(train, test).items():
             arr = emp.setdefault(name, np.full((3, ne), np.nan))
-            arr[1, i] = p["p50"][0]
+            arr[1, test_i] = p["p50"]
             if "p10" in p:
-                arr[0, i], arr[2, i] = p["p10"][0], p["p90"][0]
+                arr[0, test_i], arr[2, test_i] = p["p10"], p["p90"]
+            if "t" in p:  # the least-squares line: a Student-t predictive of log10(H/L)
+                mid, se, dof = p["t"]
+                z = (np.log10(np.array([e.H / e.L for e in test.events])) - mid) / se
+                pit["ls"][test_i] = 1.0 - stats.t.cdf(z, dof)  # L below the observed: H/L above it
+                lpd_ls[test_i] = stats.t.logpdf(z, dof) - np.log(se) - np.log(np.log(10.0) * obs[test_i])
+                for lv in LEVELS:
+                    inside["ls"][lv][test_i] = np.abs(z) <= stats.t.ppf(0.5 + lv / 2, dof)
         bar.update(1)
     from ..params import Params
 
     changed = {k: v for k, v in (base or Params()).values.items() if v != Params().values[k] and MODELS[model].reads(k)}
     shown = [n for n in prob.names if not n.startswith("z_")]
     label = (f"{MODELS[model].label} ({', '.join(shown)}" + "".join(f"; {k}={v:g}" for k, v in changed.items())
+             + ("" if error == "normal" else f"; {error} error" + ("" if nu is None else f" nu={nu:g}"))
              + ("; hierarchical" if hierarchical else "") + ")")
     methods = {}
     per_event = []
     for name, q, kind in [(label, pred["model"], "model")] + [(k, v, "empirical") for k, v in emp.items()]:
         with np.errstate(divide="ignore"):
             r = np.log10(q[1] / obs)
-        inside = None if np.isnan(q[0]).all() else (q[0] <= obs) & (obs <= q[2])
-        methods[name] = {"kind": kind, **skill(r, inside)}
+        ins = None if np.isnan(q[0]).all() else (q[0] <= obs) & (obs <= q[2])
+        methods[name] = {"kind": kind, **skill(r, ins)}
         if kind == "model":
+            methods[name]["calibration"] = calibration(pit["model"], inside["model"])
+            methods[name]["log_predictive_density"] = float(np.sum(lpd))
             for i, e in enumerate(catalogue.events):
                 per_event.append({"name": e.name, "observed_m": e.L, "p10_m": _finite(q[0, i]), "p50_m": _finite(q[1, i]),
-                                  "p90_m": _finite(q[2, i]), "log10_ratio": float(r[i]), "inside_80": bool(inside[i]), **fold_info[i]})
+                                  "p90_m": _finite(q[2, i]), "log10_ratio": float(r[i]), "inside_80": bool(ins[i]), "pit": float(pit["model"][i]),
+                                  "log_predictive_density": float(lpd[i]), **fold_info[i]})
+        elif name == LS_NAME:
+            methods[name]["calibration"] = calibration(pit["ls"], inside["ls"])
+            methods[name]["log_predictive_density"] = float(np.sum(lpd_ls))
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
-    return {"model": label, "events": ne, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn, "seed": seed, "n_pred": n_pred,
-            "rule": catalogue.rule.__dict__, "catalogue": catalogue.source}, "methods": methods, "best_empirical": best_emp,
-            "per_event": per_event}
+    return {"model": label, "events": ne, "folds": folds, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn,
+            "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "catalogue": catalogue.source},
+            "methods": methods, "best_empirical": best_emp, "per_event": per_event}
 
 
 def crossvalidation_table(res: dict) -> str:
-    lines = [f"leave-one-out on {res['events']} events; log10(L_pred / L_obs) of the predictive median",
-             f"{'method':58s} {'bias':>7s} {'rmse':>7s} {'MedAE':>7s} {'cover80':>8s}"]
+    what = "leave-one-out" if res.get("folds", res["events"]) == res["events"] else f"{res['folds']}-fold cross-validation"
+    lines = [f"{what} on {res['events']} events; log10(L_pred / L_obs) of the predictive median",
+             f"{'method':58s} {'bias':>7s} {'rmse':>7s} {'MedAE':>7s} {'cover80':>8s} {'lpd':>8s}"]
     for name, m in sorted(res["methods"].items(), key=lambda kv: kv[1]["rmse"]):
         cov = "-" if m["coverage_80"] is None else f"{m['coverage_80']:.2f}"
-        tag = " *" if m["kind"] == "model" else ""
-        lines.append(f"{(name + tag)[:58]:58s} {m['bias']:7.3f} {m['rmse']:7.3f} {m['median_abs_error']:7.3f} {cov:>8s}")
+        lpd = f"{m['log_predictive_density']:.2f}" if "log_predictive_density" in m else "-"
+        tag = " *" if m["kind"] == "model" or name == LS_NAME else ""
+        lines.append(f"{(name + tag)[:58]:58s} {m['bias']:7.3f} {m['rmse']:7.3f} {m['median_abs_error']:7.3f} {cov:>8s} {lpd:>8s}")
     lines.append("* fitted on each fold's training events; '-': the relation gives no interval")
+    lines.append("lpd: sum over the held-out events of the log predictive density of the observed L [ln(1/m)]; higher is better")
+    for name, m in res["methods"].items():
+        if "calibration" in m:
+            cov = m["calibration"]["coverage"]
+            lines.append(f"coverage of {name[:40]}: " + ", ".join(f"{float(k):.0%} -> {v:.0%}" for k, v in cov.items()))
     return "\n".join(lines)
 
 
@@ -222,7 +306,10 @@ def write_crossvalidation(res: dict, out: FsPath) -> list[FsPath]:
         w.writerows(res["per_event"])
     (out / "crossvalidation.txt").write_text(crossvalidation_table(res) + "\n")
     plot_crossvalidation(res["methods"], out / "crossvalidation.png")
-    return [out / "crossvalidation.json", out / "crossvalidation_events.csv", out / "crossvalidation.png"]
+    from ..plots.inference import plot_calibration
+
+    plot_calibration({k: m["calibration"] for k, m in res["methods"].items() if "calibration" in m}, out / "calibration.png")
+    return [out / "crossvalidation.json", out / "crossvalidation_events.csv", out / "crossvalidation.png", out / "calibration.png"]
 
 
 # -- prediction ---------------------------------------------------------------------------
@@ -233,7 +320,8 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
     s = post.settings
     rule = s.get("rule") or {}
     cat = catalogue.with_rule(**rule) if rule else catalogue
-    return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"))
+    return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"),
+                        error=s.get("error", "normal"), nu=s.get("nu"))
 
 
 def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0) -> list[dict]:
@@ -290,7 +378,7 @@ def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="ru
     L = np.asarray(t[f"{lab}_crown_to_front_horizontal_m"], float)[order]
     hf = np.asarray(t[f"{lab}_front_x_m"], float)[order]
     stopped = np.asarray(t[f"{lab}_stopped"], bool)[order]
-    eps = np.random.default_rng([seed, 11]).standard_normal(L.size) * post.sigma()[draw]
+    eps = post.residuals(np.random.default_rng([seed, 11]), draw, 1)[:, 0]
     Lp = np.where(stopped, observed_runout(L, eps), np.inf)
     sc = base_scenario(spec.case)
     sc = sc.replace(**{k: given[k] for k in overrides}) if overrides else sc

@@ -84,3 +84,34 @@ def plot_exceedance(x, p, L_q, label: str, path: FsPath, toe_note: str = "front 
     ax.set_title(f"{label}\nhorizontal runout, crown to front: P10 / P50 / P90 = {L_q[0]:.0f} / {L_q[1]:.0f} / {L_q[2]:.0f} m", fontsize=10)
     ax.grid(alpha=0.3)
     return save_figure(fig, path, dpi=100)
+
+
+def plot_calibration(cal: dict, path: FsPath) -> FsPath:
+    """Calibration of held-out predictions: a PIT histogram per method (flat if calibrated:
+    ``F(L_obs)`` is uniform) and the coverage curve, observed against nominal coverage of the
+    central intervals, with the binomial 90% band of a calibrated predictive on this many events."""
+    from scipy import stats
+
+    names = list(cal)
+    fig, axes = plt.subplots(1, len(names) + 1, figsize=(4.2 * (len(names) + 1), 4))
+    n = len(cal[names[0]]["pit"])
+    bins = 5 if n < 40 else 10
+    for ax, name in zip(axes, names):
+        ax.hist(cal[name]["pit"], bins=bins, range=(0, 1), color="tab:blue", edgecolor="white")
+        ax.axhline(n / bins, color="k", lw=1, ls="--", label="calibrated")
+        lo, hi = stats.binom.ppf([0.05, 0.95], n, 1 / bins)
+        ax.axhspan(lo, hi, color="gray", alpha=0.2, label="90% band")
+        ax.set_xlabel("PIT = F(L observed)"), ax.set_ylabel("events"), ax.set_title(name[:45], fontsize=9)
+        ax.legend(fontsize=8)
+    ax = axes[-1]
+    nom = np.linspace(0.5, 0.95, 10)
+    lo, hi = stats.binom.ppf(0.05, n, nom) / n, stats.binom.ppf(0.95, n, nom) / n
+    ax.fill_between(nom, lo, hi, color="gray", alpha=0.2, label="90% band, calibrated")
+    ax.plot([0.5, 0.95], [0.5, 0.95], color="k", lw=1, ls="--")
+    for name in names:
+        c = cal[name]["coverage"]
+        ax.plot([float(k) for k in c], list(c.values()), marker="o", label=name[:40])
+    ax.set_xlabel("nominal coverage"), ax.set_ylabel("observed coverage (held out)"), ax.set_xlim(0.45, 1), ax.set_ylim(0, 1.02)
+    ax.legend(fontsize=7, loc="upper left"), ax.grid(alpha=0.3)
+    fig.suptitle(f"calibration of the held-out predictions ({n} events)")
+    return save_figure(fig, path, dpi=100)

@@ -1,0 +1,89 @@
+"""The observation error of a back-analysis: how an observed runout scatters about the model's.
+
+For event ``i`` the residual ``r_i = y_i - y(theta; event i)`` (``y = log10 L``, or
+``log10(H/L)``) is independent across events, with scale ``sigma`` [log10 units] and one of:
+
+* ``normal``: ``r ~ Normal(0, sigma)``;
+* ``student``: ``r = sigma t``, ``t`` Student-t with ``nu`` degrees of freedom (a robust
+  likelihood: one badly predicted event costs ``log(1 + z^2 / nu)`` rather than ``z^2 / 2``).
+  ``nu`` is given, or fitted with the prior of Juarez & Steel (2010), ``gamma(2, 0.1)``.
+
+Each error model is one row of :data:`ERRORS`; nothing else branches on its name.  The same
+object gives the likelihood (:meth:`ErrorModel.logpdf`) and the predictive's draws
+(:meth:`ErrorModel.draw`), so the two cannot disagree.
+
+``SIGMA_PUBLISHED`` is an informative prior for ``sigma`` from published scatter: the 13
+regressions of Corominas (1996), Table 1 (``runout/data/corominas1996_table1.csv``) each
+give a 95% limit ``CL`` on ``log10(H/L)`` from ``N`` cases; ``s = CL / t(0.975, N - 2)``
+is the residual scale of each.  Their geometric mean is 0.159 and the sd of ``ln s`` 0.42
+(:func:`published_sigma` recomputes both).  Since ``H`` is fixed, the scatter of
+``log10(H/L)`` is that of ``log10 L``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import special, stats
+
+from ..params import ParameterError
+
+
+def published_sigma() -> tuple[float, float]:
+    """``(geometric mean, sd of ln)`` of the residual scales ``CL / t(0.975, N - 2)`` of the
+    13 rows of Corominas (1996), Table 1 [log10 units, -].
+
+    References
+    ----------
+    .. [1] J. Corominas (1996), The angle of reach as a mobility index for small and large
+       landslides, Canadian Geotechnical Journal 33, 260-271, Table 1.
+    """
+    from ..empirical import corominas_table
+
+    s = np.array([row.CL / stats.t.ppf(0.975, row.N - 2) for row in corominas_table()])
+    return float(np.exp(np.mean(np.log(s)))), float(np.std(np.log(s), ddof=1))
+
+
+SIGMA_PUBLISHED = "lognormal(0.159, 0.42)"  # published_sigma(), rounded; tested against it
+
+
+@dataclass(frozen=True)
+class ErrorModel:
+    """One observation-error model (a row of :data:`ERRORS`)."""
+
+    name: str
+    shape: tuple[str, ...]  # its shape parameters beyond sigma (fitted unless given)
+    doc: str
+
+    def logpdf(self, r: np.ndarray, sigma: np.ndarray, nu: np.ndarray | None = None) -> np.ndarray:
+        """Log density of residuals ``r`` ``(rows, events)`` [log10] with scale ``sigma`` and,
+        for the Student-t, ``nu`` (each ``(rows,)``); pointwise, ``(rows, events)``."""
+        s = np.asarray(sigma, float)[:, None]
+        z = r / s
+        if not self.shape:
+            return -0.5 * z * z - np.log(s) - 0.5 * math.log(2.0 * math.pi)
+        v = np.asarray(nu, float)[:, None]
+        return (special.gammaln(0.5 * (v + 1.0)) - special.gammaln(0.5 * v) - 0.5 * np.log(v * math.pi) - np.log(s)
+                - 0.5 * (v + 1.0) * np.log1p(z * z / v))
+
+    def draw(self, rng: np.random.Generator, shape: tuple[int, int], sigma: np.ndarray, nu: np.ndarray | None = None) -> np.ndarray:
+        """Residuals for the predictive, ``shape = (rows, events)``, scale ``sigma`` ``(rows,)``."""
+        s = np.asarray(sigma, float)[:, None]
+        if not self.shape:
+            return rng.standard_normal(shape) * s
+        return rng.standard_t(np.broadcast_to(np.asarray(nu, float)[:, None], shape)) * s
+
+
+ERRORS = {
+    "normal": ErrorModel("normal", (), "Normal(0, sigma) in log10"),
+    "student": ErrorModel("student", ("nu",), "sigma x Student-t(nu) in log10; nu given (--nu) or fitted, prior gamma(2, 0.1)"),
+}
+
+
+def get(name: str) -> ErrorModel:
+    try:
+        return ERRORS[name]
+    except KeyError:
+        raise ParameterError(f"--error {name!r}: choose one of {', '.join(ERRORS)}") from None
