@@ -284,7 +284,26 @@ def _inference_request(args):
         if name in EventRule.SETS:
             raise ParameterError(f"--set {name}: the event rule sets it for each event ({EventRule.SETS[name]}); a shared value would be ignored")
     base = Params.from_mapping(shared)
+    args.rule_priors = _rule_priors(args.rule_prior)
     return fit, priors, base
+
+
+def _rule_priors(items) -> dict:
+    """``--rule-prior FIELD[=KIND(a,b)]`` as ``{field: text or None (the documented prior)}``; ``all``: every field."""
+    from .events import EventRule
+
+    out = {}
+    for item in items or []:
+        name, _, text = item.partition("=")
+        name = name.strip()
+        names = list(EventRule.PRIORS) if name == "all" else [name]
+        for n in names:
+            if n not in EventRule.PRIORS:
+                raise ParameterError(f"--rule-prior {name!r}: not a field of the event rule; choose one of {', '.join(EventRule.PRIORS)}, or all")
+            if n in out:
+                raise ParameterError(f"--rule-prior names {n!r} twice")
+            out[n] = text.strip() or None
+    return out
 
 
 def cmd_backanalyze(args):
@@ -295,7 +314,8 @@ def cmd_backanalyze(args):
     prepare_out(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
-    prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu)
+    prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
+                        rule_priors=args.rule_priors, rule_draws=args.rule_draws)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{' (hierarchical)' if prob.hierarchical else ''}; "
@@ -332,14 +352,15 @@ def cmd_crossvalidate(args):
     fit, priors, base = _inference_request(args)
     # the dimension of a fold's fit: that of the catalogue less one event's deviates (hierarchical)
     ndim = make_problem(cat.subset(range(len(cat) - 1)), args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical,
-                        error=args.error, nu=args.nu).ndim
+                        error=args.error, nu=args.nu, rule_priors=args.rule_priors, rule_draws=args.rule_draws).ndim
     args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
     check_sampler(ndim, args.walkers, args.steps, args.burn)
     what = "leave-one-out" if folds == len(cat) else f"{folds}-fold cross-validation"
     print(f"runout: {what} of {MODELS[args.model].label} on {len(cat)} events: {folds} back-analyses of "
           f"{args.walkers} walkers x {args.steps} steps", file=sys.stderr, flush=True)
     res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet,
-                        hierarchical=args.hierarchical, error=args.error, nu=args.nu, folds=folds)
+                        hierarchical=args.hierarchical, error=args.error, nu=args.nu, folds=folds, rule_priors=args.rule_priors,
+                        rule_draws=args.rule_draws)
     if args.out:
         write_crossvalidation(res, args.out)
     if args.json:
@@ -442,6 +463,10 @@ def _inference_options(p, steps, burn, compare: bool = False):
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a material parameter shared by all events (repeatable)")
     p.add_argument("--rule", action="append", metavar="NAME=VALUE",
                    help="event rule for H/L-only events: theta, alpha, length_ratio, thickness_ratio, d_w_ratio (repeatable)")
+    p.add_argument("--rule-prior", action="append", metavar="FIELD[=KIND(a,b)]",
+                   help="carry an unknown of the event rule (theta, alpha, length_ratio, thickness_ratio, d_w_ratio, or all), "
+                        "with its documented prior or the one given; marginalised per event (repeatable)")
+    p.add_argument("--rule-draws", type=int, default=4, metavar="K", help="Latin-hypercube variants per event for the rule's unknowns (default 4)")
     p.add_argument("--walkers", type=int, metavar="N", help="emcee walkers (even; default 16, or 2 x dimension + 2 if more)")
     p.add_argument("--hierarchical", action="store_true",
                    help="per-event parameters from a fitted population (mean, spread); a new site gets the population")

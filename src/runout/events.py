@@ -64,6 +64,14 @@ class EventRule:
     SETS = {"l": "the block's length, length_ratio V^(1/3)", "H": "the block's height, thickness_ratio V^(1/3)",
             "Omega": "the basal area, V / H_block", "d_w": "the water table, d_w_ratio H_block (--rule d_w_ratio=...)"}
 
+    # The rule's unknowns (--rule-prior NAME=KIND(a,b)): each field's allowed range as
+    # (low, high, closed) and the prior offered with --rule-prior NAME (docs/backanalysis.md,
+    # "The rule's unknowns", gives the reasoning; none is a fit to a compilation).
+    RANGES = {"theta": (0.0, 90.0, False), "alpha": (-90.0, 90.0, False), "length_ratio": (0.0, 1e3, False),
+              "thickness_ratio": (0.0, 1e2, False), "d_w_ratio": (0.0, 1.0, True)}
+    PRIORS = {"theta": "uniform(25, 45)", "alpha": "uniform(-5, 5)", "length_ratio": "lognormal(3.2, 0.3)",
+              "thickness_ratio": "lognormal(0.125, 0.3)", "d_w_ratio": "uniform(0.5, 1)"}
+
     theta: float = 35.0
     alpha: float = 0.0
     length_ratio: float = 3.2
@@ -71,16 +79,13 @@ class EventRule:
     d_w_ratio: float = 1.0
 
     def __post_init__(self):
-        checks = {
-            "theta": (0.0, 90.0), "alpha": (-self.theta, 90.0), "length_ratio": (0.0, 1e3), "thickness_ratio": (0.0, 1e2),
-        }
-        for name, (lo, hi) in checks.items():
+        for name, (lo, hi, closed) in self.RANGES.items():
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (lo < v < hi):
-                raise ParameterError(f"event rule {name!r} = {v!r} is outside the allowed range ({lo:g}, {hi:g})")
-        v = self.d_w_ratio
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0.0 <= v <= 1.0):
-            raise ParameterError(f"event rule 'd_w_ratio' = {v!r} is outside the allowed range [0, 1]")
+            lo = max(lo, -self.theta) if name == "alpha" else lo
+            ok = not isinstance(v, bool) and isinstance(v, (int, float)) and ((lo <= v <= hi) if closed else (lo < v < hi))
+            if not ok:
+                raise ParameterError(f"event rule {name!r} = {v!r} is outside the allowed range {'[' if closed else '('}{lo:g}, {hi:g}{']' if closed else ')'}"
+                                     + (" (alpha must exceed -theta)" if name == "alpha" else ""))
 
     def block(self, V: float) -> tuple[float, float, float]:
         """``(l, H_block, Omega)`` [m, m, m2] of volume ``V`` [m3], before any shortening."""
@@ -143,6 +148,38 @@ class Catalogue:
 
     def with_rule(self, **changes) -> "Catalogue":
         return replace(self, rule=replace(self.rule, **changes)) if changes else self
+
+    def variants(self, base: Params | None, priors: dict, draws: int) -> tuple[list[ShapedEvent], list[int]]:
+        """The rule's unknowns carried: each event built by the rule becomes ``draws`` events,
+        one per point of a Latin hypercube (McKay et al. 1979) in the priors ``priors``
+        (``{field: runout.inference.priors.Prior}``), seeded by the event's name so that an
+        event gets the same points in every fold; an event with a case file (its path is
+        known) stays one.  Returns the variants and, for each, the index of its event.
+
+        The likelihood averages over an event's variants (a Monte Carlo marginal, exact as
+        ``draws`` grows); ``alpha`` draws at or below ``-theta`` are moved just above it."""
+        from scipy.stats import qmc
+
+        base = base or Params()
+        nominal = self.shaped(base)
+        names = list(priors)
+        out, owner = [], []
+        for i, (e, sh) in enumerate(zip(self.events, nominal)):
+            if e.case is not None or not names:
+                out.append(sh)
+                owner.append(i)
+                continue
+            u = qmc.LatinHypercube(d=len(names), seed=int.from_bytes(hashlib.sha256(e.name.encode()).digest()[:4], "little")).random(draws)
+            for k in range(draws):
+                vals = {n: float(priors[n].ppf(u[k, j])) for j, n in enumerate(names)}
+                th = vals.get("theta", self.rule.theta)
+                if "alpha" in vals and vals["alpha"] <= -th:
+                    vals["alpha"] = math.nextafter(-th, 0.0)
+                rule = replace(self.rule, **vals)
+                sc, short = rule.scenario(e.name, e.H, e.V, base)
+                out.append(ShapedEvent(e, sc, short))
+                owner.append(i)
+        return out, owner
 
     def shaped(self, base: Params | None = None) -> list[ShapedEvent]:
         """Every event's scenario: from its case file, or by the rule with the materials ``base``."""

@@ -32,7 +32,7 @@ from ..events import Catalogue, EventRule, ShapedEvent
 from ..params import SPECS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
 from . import errors
-from .priors import Prior, allowed_range, default_prior, priors_for
+from .priors import Prior, allowed_range, default_prior, parse_prior, priors_for
 
 OBSERVABLES = ("L", "reach")
 DEFAULT_WALKERS = 16
@@ -59,6 +59,10 @@ class Problem:
     source: str = ""  # the catalogue's file
     error: str = "normal"  # the observation-error model (runout.inference.errors.ERRORS)
     nu: float | None = None  # the Student-t's degrees of freedom, given; None: fitted (error "student")
+    rule_priors: dict = field(default_factory=dict)  # the rule's unknowns: {field: Prior} (empty: the fixed rule)
+    rule_draws: int = 1  # variants per rule-built event (Latin hypercube in rule_priors)
+    variants: list = field(default_factory=list)  # what is run: the events, or each rule-built one's variants
+    owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # the event of each variant
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -122,19 +126,35 @@ class Problem:
 
     def _columns(self):
         if "cols" not in self._cache:
-            rows = [s.scenario.params.values for s in self.events]
+            rows = [s.scenario.params.values for s in self.variants]
             self._cache["cols"] = {k: np.array([np.nan if r[k] is None else r[k] for r in rows], dtype=float) for k in SPECS}
-            self._cache["profiles"] = [s.scenario.profile() for s in self.events]
+            self._cache["profiles"] = [s.scenario.profile() for s in self.variants]
         return self._cache["cols"], self._cache["profiles"]
+
+    @property
+    def starts(self) -> np.ndarray:
+        """The first variant of each event (variants are grouped by event, in order)."""
+        return np.searchsorted(self.owner, np.arange(len(self.events)))
+
+    def per_event(self, ll: np.ndarray) -> np.ndarray:
+        """Log likelihoods of the variants ``(rows, variants)`` as those of the events,
+        ``(rows, events)``: the log of their mean (the rule's unknowns marginalised)."""
+        if ll.shape[1] == len(self.events):
+            return ll
+        counts = np.bincount(self.owner, minlength=len(self.events))
+        with np.errstate(invalid="ignore"):
+            return np.logaddexp.reduceat(ll, self.starts, axis=1) - np.log(counts)[None, :]
 
     def run(self, values: np.ndarray) -> dict[str, np.ndarray]:
         """Run the model for each row of ``values`` (fitted parameters, user units; ``(rows, k)``
         or, one set per event, ``(rows, k, events)``) on every event: summary columns of shape ``(rows, events)``, with ``valid`` (False where a
         member broke a rule across parameters, e.g. ``d_p`` above an event's block height)."""
         base, profiles = self._columns()
-        m, ne = values.shape[0], len(self.events)
+        m, ne = values.shape[0], len(self.variants)
         if values.ndim == 2:  # one set per row, shared by all events
             values = np.repeat(values[:, :, None], ne, axis=2)
+        elif values.shape[2] != ne:  # one set per event: the same for each of its variants
+            values = values[:, :, self.owner]
         cols = {k: np.tile(v, m) for k, v in base.items()}
         for j, name in enumerate(self.fit):
             cols[name] = values[:, j, :].reshape(-1)  # row-major: row r, event e at r * ne + e
@@ -162,7 +182,7 @@ class Problem:
         return out
 
     def runout(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(log10 of the modelled observable, came to rest after moving)``, each ``(rows, events)``."""
+        """``(log10 of the modelled observable, came to rest after moving)``, each ``(rows, variants)``."""
         r = self.run(values)
         code = r["end_code"]
         moved_and_stopped = r["valid"] & np.isin(code, (outcome.REST, outcome.REST_COLL))
@@ -196,13 +216,13 @@ class Problem:
         y, ok = self.runout(self.event_values(theta))
         ev = self.error_values(theta)
         with np.errstate(invalid="ignore"):
-            ll = errors.get(self.error).logpdf(self._cache["y_obs"][None, :] - y, ev["sigma"], ev["nu"])
-        return np.where(ok, ll, -np.inf)
+            ll = errors.get(self.error).logpdf(self._cache["y_obs"][self.owner][None, :] - y, ev["sigma"], ev["nu"])
+        return self.per_event(np.where(ok, ll, -np.inf))
 
 
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
                  base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False,
-                 error: str = "normal", nu: float | None = None) -> Problem:
+                 error: str = "normal", nu: float | None = None, rule_priors: dict[str, str] | None = None, rule_draws: int = 4) -> Problem:
     """Check the request and build the :class:`Problem` (errors name the option and what is allowed)."""
     rh = rheology.get(model)
     fit = tuple(fit)
@@ -236,8 +256,18 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
             raise ParameterError(f"--nu {nu!r} is outside the allowed range [{lo:g}, {hi:g}]")
     from ..events import BUILTIN
 
-    prob = Problem(model, fit, {}, sigma, catalogue.shaped(base), base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
-                   source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu))
+    rp = {}
+    for name, text in (rule_priors or {}).items():
+        if name not in EventRule.RANGES:
+            raise ParameterError(f"--rule-prior {name!r}: not a field of the event rule; choose one of {', '.join(EventRule.RANGES)}")
+        rp[name] = parse_prior(f"rule.{name}", EventRule.PRIORS[name] if text is None else text)
+    if rp and (isinstance(rule_draws, bool) or not isinstance(rule_draws, int) or not 1 <= rule_draws <= MAX_RULE_DRAWS):
+        raise ParameterError(f"--rule-draws {rule_draws!r} is outside the allowed range [1, {MAX_RULE_DRAWS}]")
+    variants, owner = catalogue.variants(base, rp, rule_draws)
+    nominal = catalogue.shaped(base)
+    prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
+                   source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
+                   rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int))
     pri = priors_for(list(fit) + prob.error_names, dict(priors or {}))
     prob.priors = prob.base_priors = pri
     if hierarchical:
@@ -359,6 +389,7 @@ def moves():
     return [(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)]
 
 
+MAX_RULE_DRAWS = 64  # variants per event when the rule's unknowns are carried
 MAX_WALKERS = 10_000  # a step runs walkers x events members as one batch: 1e4 x 24 events is about 2 GB of columns
 MAX_CHAIN_BYTES = 4 * 2**30  # the chain (and its log-probabilities) kept in memory
 
@@ -408,7 +439,8 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
     settings = {
         "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.base_priors.items()},
         "sampled_priors": {n: p.text for n, p in problem.priors.items() if not n.startswith("z_")},
-        "sigma": problem.sigma, "error": problem.error, "nu": problem.nu, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
+        "sigma": problem.sigma, "error": problem.error, "nu": problem.nu,
+        "rule_priors": {n: p.text for n, p in problem.rule_priors.items()}, "rule_draws": problem.rule_draws, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
         "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
         "rule": problem.rule, "hierarchical": problem.hierarchical,
         "population": {p: {"log": population_log(problem.base_priors[p]), "lo": problem.base_priors[p].lo, "hi": problem.base_priors[p].hi}
@@ -462,6 +494,10 @@ def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -
     ne = len(problem.events)
     values = np.stack([post.draws(p, ne, seed)[idx] for p in post.fit], axis=1)  # (draws, k, events)
     r = problem.run(values)
+    if len(problem.variants) != ne:  # the rule's unknowns: one of its event's variants for each draw, at random
+        counts = np.bincount(problem.owner, minlength=ne)
+        pick = problem.starts[None, :] + np.floor(np.random.default_rng([seed, 13]).random((idx.size, ne)) * counts[None, :]).astype(int)
+        r = {k: np.take_along_axis(v, pick, axis=1) for k, v in r.items()}
     L = r["crown_to_front_horizontal_m"]
     if problem.observable == "reach":
         L = r["crown_to_front_drop_m"] / L

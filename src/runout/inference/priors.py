@@ -81,13 +81,22 @@ class Prior:
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` draws from the truncated prior (inverse CDF)."""
+        return self.ppf(rng.random(n))
+
+    def ppf(self, u) -> np.ndarray:
+        """The truncated prior's quantile at ``u`` in [0, 1]."""
         d = self._dist()
         c_lo, c_hi = d.cdf(self.lo), d.cdf(self.hi)
-        return np.clip(d.ppf(c_lo + rng.random(n) * (c_hi - c_lo)), self.lo, self.hi)
+        return np.clip(d.ppf(c_lo + np.asarray(u, float) * (c_hi - c_lo)), self.lo, self.hi)
 
 
 def allowed_range(name: str) -> tuple[float, float]:
-    """The closed interval a prior of ``name`` is truncated to."""
+    """The closed interval a prior of ``name`` is truncated to (a rule field: ``rule.NAME``)."""
+    if name.startswith("rule."):
+        from ..events import EventRule
+
+        lo, hi, closed = EventRule.RANGES[name[5:]]
+        return (lo, hi) if closed else (math.nextafter(lo, math.inf), math.nextafter(hi, -math.inf))
     if name in ERROR_RANGES:
         lo, hi, lo_open = ERROR_RANGES[name]
         return (math.nextafter(lo, math.inf) if lo_open else lo), hi
@@ -104,6 +113,11 @@ def allowed_range(name: str) -> tuple[float, float]:
 def range_text(name: str) -> str:
     """The allowed range of ``name`` as printed, open ends as parentheses (``(0, 89]``), not
     the floating-point neighbours :func:`allowed_range` uses."""
+    if name.startswith("rule."):
+        from ..events import EventRule
+
+        lo, hi, closed = EventRule.RANGES[name[5:]]
+        return f"{'[' if closed else '('}{lo:g}, {hi:g}{']' if closed else ')'}"
     if name in ERROR_RANGES:
         lo, hi, lo_open = ERROR_RANGES[name]
         return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
@@ -114,34 +128,36 @@ _FORM = re.compile(r"^\s*([a-z]+)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$")
 
 
 def parse_prior(name: str, text: str) -> Prior:
-    """A prior from ``KIND(a, b)``; errors name the parameter and what is allowed."""
+    """A prior from ``KIND(a, b)``; errors name the parameter and what is allowed.  A field of
+    the event rule is named ``rule.FIELD`` (``--rule-prior FIELD=...``)."""
+    opt = f"--rule-prior {name[5:]}" if name.startswith("rule.") else f"--prior {name}"
     m = _FORM.match(text)
     if not m or m.group(1) not in KINDS:
-        raise ParameterError(f"--prior {name}={text!r}: expected KIND(a, b) with KIND one of "
+        raise ParameterError(f"{opt}={text!r}: expected KIND(a, b) with KIND one of "
                              + ", ".join(f"{k}({', '.join(v)})" for k, v in KINDS.items()))
     kind = m.group(1)
     try:
         a, b = float(m.group(2)), float(m.group(3))
     except ValueError:
-        raise ParameterError(f"--prior {name}={text!r}: {', '.join(KINDS[kind])} must be numbers") from None
+        raise ParameterError(f"{opt}={text!r}: {', '.join(KINDS[kind])} must be numbers") from None
     if not (math.isfinite(a) and math.isfinite(b)):
-        raise ParameterError(f"--prior {name}={text!r}: {', '.join(KINDS[kind])} must be finite")
+        raise ParameterError(f"{opt}={text!r}: {', '.join(KINDS[kind])} must be finite")
     lo, hi = allowed_range(name)
     if kind in ("uniform", "loguniform"):
         if not a < b:
-            raise ParameterError(f"--prior {name}={text!r}: needs low < high")
+            raise ParameterError(f"{opt}={text!r}: needs low < high")
         if kind == "loguniform" and a <= 0:
-            raise ParameterError(f"--prior {name}={text!r}: loguniform needs low > 0")
+            raise ParameterError(f"{opt}={text!r}: loguniform needs low > 0")
         if a < lo or b > hi:
-            raise ParameterError(f"--prior {name}={text!r}: [{a:g}, {b:g}] leaves the allowed range of {name!r}, {range_text(name)}")
+            raise ParameterError(f"{opt}={text!r}: [{a:g}, {b:g}] leaves the allowed range of {name.removeprefix('rule.')!r}, {range_text(name)}")
         lo, hi = max(lo, a), min(hi, b)
     elif b <= 0 or (kind in ("lognormal", "gamma") and a <= 0):
-        raise ParameterError(f"--prior {name}={text!r}: {kind} needs a positive {KINDS[kind][1]}"
+        raise ParameterError(f"{opt}={text!r}: {kind} needs a positive {KINDS[kind][1]}"
                              + (f" and {KINDS[kind][0]}" if kind in ("lognormal", "gamma") else ""))
     prior = Prior(name, kind, (a, b), lo, hi)
     d = prior._dist()
     if not d.cdf(hi) - d.cdf(lo) > 1e-12:
-        raise ParameterError(f"--prior {name}={text!r} puts no probability inside the allowed range of {name!r}, {range_text(name)}")
+        raise ParameterError(f"{opt}={text!r} puts no probability inside the allowed range of {name.removeprefix('rule.')!r}, {range_text(name)}")
     return prior
 
 

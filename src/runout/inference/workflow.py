@@ -180,7 +180,7 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
-                  folds: int | None = None) -> dict:
+                  folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4) -> dict:
     """Cross-validation: for each fold, back-analyse on the other events and predict the
     fold's; the same metrics on the same folds for the empirical relations.  ``folds``:
     None or the number of events is leave-one-out.
@@ -209,9 +209,10 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         test_i = np.flatnonzero(fold == k)
         train = catalogue.subset(np.flatnonzero(fold != k))
         test = catalogue.subset(test_i)
-        prob = make_problem(train, model, fit, priors, sigma, base, rtol=rtol, hierarchical=hierarchical, error=error, nu=nu)
+        kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws)
+        prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, **kw)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
-        held = make_problem(test, model, fit, priors, sigma, base, rtol=rtol, error=error, nu=nu)
+        held = make_problem(test, model, fit, priors, sigma, base, **kw)
         pr = predictive(post, held, n_pred, seed=seed)
         Lp = pr["L_pred"]
         q = intervals(Lp)
@@ -250,6 +251,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     shown = [n for n in prob.names if not n.startswith("z_")]
     label = (f"{MODELS[model].label} ({', '.join(shown)}" + "".join(f"; {k}={v:g}" for k, v in changed.items())
              + ("" if error == "normal" else f"; {error} error" + ("" if nu is None else f" nu={nu:g}"))
+             + (f"; rule {','.join(rule_priors)} x{rule_draws}" if rule_priors else "")
              + ("; hierarchical" if hierarchical else "") + ")")
     methods = {}
     per_event = []
@@ -270,7 +272,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
             methods[name]["log_predictive_density"] = float(np.sum(lpd_ls))
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
     return {"model": label, "events": ne, "folds": folds, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn,
-            "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "catalogue": catalogue.source},
+            "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "rule_priors": dict(rule_priors or {}),
+            "rule_draws": rule_draws, "catalogue": catalogue.source},
             "methods": methods, "best_empirical": best_emp, "per_event": per_event}
 
 
@@ -321,7 +324,7 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
     rule = s.get("rule") or {}
     cat = catalogue.with_rule(**rule) if rule else catalogue
     return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"),
-                        error=s.get("error", "normal"), nu=s.get("nu"))
+                        error=s.get("error", "normal"), nu=s.get("nu"), rule_priors=s.get("rule_priors") or None, rule_draws=int(s.get("rule_draws", 1)))
 
 
 def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0) -> list[dict]:
