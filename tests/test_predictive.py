@@ -280,3 +280,51 @@ def test_crossvalidate_cli_writes_the_calibration_plot(tmp_path):
     assert (tmp_path / "cv" / "calibration.png").stat().st_size > 0
     proc = cli("crossvalidate", str(f), "--model", "coulomb", "--fit", "phi_b", "--folds", "9", "--quiet")
     assert proc.returncode == 2 and "--folds 9" in proc.stderr
+
+
+# -- covariates: partial pooling across the classes of a column ----------------------------------------
+def _classed(n=8, seed=4):
+    """C-M events of two classes, 'soft' with phi_b = 12 deg and 'hard' with 20 deg, small noise."""
+    rng = np.random.default_rng(seed)
+    V = 10 ** rng.uniform(5.5, 7.5, n)
+    H = rng.uniform(300, 1000, n)
+    cls = ["soft" if i % 2 else "hard" for i in range(n)]
+    cat = Catalogue(tuple(Event(f"e{i}", V[i], 1.0, H[i], attrs=(("Kind", cls[i]),)) for i in range(n)))
+    L = [simulate(s.scenario, "coulomb", phi_b=12.0 if c == "soft" else 20.0).summary["crown_to_front_horizontal_m"] for s, c in zip(cat.shaped(), cls)]
+    return Catalogue(tuple(dataclasses.replace(e, L=float(l) * 10 ** (0.02 * rng.standard_normal())) for e, l in zip(cat.events, L)))
+
+
+def test_group_by_with_no_spread_is_the_pooled_model():
+    cat = _classed()
+    pooled = make_problem(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(5, 30)"}, sigma=0.05)
+    grouped = make_problem(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(5, 30)"}, sigma=0.05, group_by="kind")
+    assert grouped.hierarchical and grouped.classes == ["hard", "soft"]
+    assert grouped.names == ["mu_phi_b", "tau_phi_b", "z_phi_b_0", "z_phi_b_1"]
+    theta = np.array([[16.0, 0.0, 0.7, -1.1]])
+    want = pooled.log_prob(np.array([[16.0]]))[0] + stats.uniform(0, 25 / 4).logpdf(0.0) + stats.norm.logpdf([0.7, -1.1]).sum()
+    assert grouped.log_prob(theta)[0] == pytest.approx(want, rel=1e-12)
+    v = grouped.event_values(np.array([[16.0, 2.0, 1.0, -1.0]]))[0, 0]
+    assert np.allclose(v, [18.0 if e.attr("Kind") == "hard" else 14.0 for e in cat.events])
+
+
+def test_group_by_recovers_each_class_and_predicts_a_held_out_event_with_its_class():
+    cat = _classed()
+    prob = make_problem(cat.subset(range(1, 8)), "coulomb", ["phi_b"], {"phi_b": "uniform(5, 30)"}, sigma=0.05, group_by="Kind")
+    post = backanalyze(prob, 16, 500, 200, seed=3, progress=False)
+    hard, soft = (np.median(post.draws("phi_b", 1, 0, [c])[:, 0]) for c in ("hard", "soft"))
+    assert hard == pytest.approx(20.0, abs=1.0) and soft == pytest.approx(12.0, abs=1.0)
+    held = make_problem(cat.subset([0]), "coulomb", ["phi_b"], {"phi_b": "uniform(5, 30)"}, sigma=0.05)  # e0 is 'hard'
+    L = predictive(post, held, n=400, seed=1)["L_pred"][:, 0]
+    q = np.percentile(L, [10, 90])
+    assert q[0] <= cat.events[0].L <= q[1]
+    new = post.draws("phi_b", 1, 0, ["unknown class"])[:, 0]  # a class not fitted: the population
+    assert new.std() > np.std(post.draws("phi_b", 1, 0, ["hard"])[:, 0])
+
+
+def test_group_by_needs_the_column_on_every_event():
+    cat = read_catalogue("canada")
+    with pytest.raises(ParameterError, match=r"--group-by 'Substrate': 2 event\(s\) have no value"):
+        make_problem(cat, "coulomb", ["phi_b"], group_by="Substrate")
+    with pytest.raises(ParameterError, match="other columns: Area, Confinement"):
+        make_problem(cat, "coulomb", ["phi_b"], group_by="Geology")
+    assert make_problem(cat, "coulomb", ["phi_b"], group_by="Confinement").classes == ["Frontal", "Lateral", "Unconfined"]

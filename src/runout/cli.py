@@ -315,7 +315,7 @@ def cmd_backanalyze(args):
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
     prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
-                        rule_priors=args.rule_priors, rule_draws=args.rule_draws)
+                        rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{' (hierarchical)' if prob.hierarchical else ''}; "
@@ -331,6 +331,12 @@ def cmd_backanalyze(args):
         if name.startswith("z_"):  # the per-event deviates of a hierarchical fit: in posterior.json
             continue
         print(f"{name:14s}{row['mean']:10.4g}{row['sd']:10.3g}{row['hdi_3%']:10.4g}{row['hdi_97%']:10.4g}{row['ess_bulk']:10.0f}{row['r_hat']:8.3f}")
+    for c, vals in res.get("classes", {}).items():
+        print(f"  {args.group_by} = {c}: " + ", ".join(f"{p} {v[1]:.4g} (P10-P90 {v[0]:.4g}-{v[2]:.4g})" for p, v in vals.items()))
+    lo = res["diagnostics"].get("loo", {})
+    if lo.get("elpd_loo") is not None:
+        print(f"PSIS-LOO: elpd_loo {lo['elpd_loo']:.2f} (se {lo['se']:.2f}), p_loo {lo['p_loo']:.2f}"
+              + (f"; Pareto k > 0.7 for {', '.join(lo['k_above_0.7'])}" if lo["k_above_0.7"] else ""))
     print(f"80% predictive intervals cover {res['coverage_80']:.0%} of the events; outputs in {res['out']}")
     return 0
 
@@ -352,7 +358,7 @@ def cmd_crossvalidate(args):
     fit, priors, base = _inference_request(args)
     # the dimension of a fold's fit: that of the catalogue less one event's deviates (hierarchical)
     ndim = make_problem(cat.subset(range(len(cat) - 1)), args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical,
-                        error=args.error, nu=args.nu, rule_priors=args.rule_priors, rule_draws=args.rule_draws).ndim
+                        error=args.error, nu=args.nu, rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by).ndim
     args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
     check_sampler(ndim, args.walkers, args.steps, args.burn)
     what = "leave-one-out" if folds == len(cat) else f"{folds}-fold cross-validation"
@@ -360,7 +366,7 @@ def cmd_crossvalidate(args):
           f"{args.walkers} walkers x {args.steps} steps", file=sys.stderr, flush=True)
     res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet,
                         hierarchical=args.hierarchical, error=args.error, nu=args.nu, folds=folds, rule_priors=args.rule_priors,
-                        rule_draws=args.rule_draws)
+                        rule_draws=args.rule_draws, group_by=args.group_by)
     if args.out:
         write_crossvalidation(res, args.out)
     if args.json:
@@ -470,6 +476,8 @@ def _inference_options(p, steps, burn, compare: bool = False):
     p.add_argument("--walkers", type=int, metavar="N", help="emcee walkers (even; default 16, or 2 x dimension + 2 if more)")
     p.add_argument("--hierarchical", action="store_true",
                    help="per-event parameters from a fitted population (mean, spread); a new site gets the population")
+    p.add_argument("--group-by", metavar="COLUMN", help="per-class parameters of a catalogue column (e.g. Confinement), partially pooled "
+                   "across the classes; an event of a fitted class gets its class, a new class the population")
     p.add_argument("--steps", type=int, default=steps, metavar="N", help=f"steps per walker (default {steps})")
     p.add_argument("--burn", type=int, default=burn, metavar="N", help=f"steps discarded as burn-in (default {burn})")
     p.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed, >= 0 (the result is deterministic under it)")

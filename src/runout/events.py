@@ -117,6 +117,14 @@ class Event:
     L: float | None
     H: float | None = None
     case: str | None = None
+    attrs: tuple = ()  # the catalogue's other columns, as (column, text) pairs (e.g. Mitchell et al.'s Confinement)
+
+    def attr(self, column: str) -> str | None:
+        """The text of one of the catalogue's other columns (case-insensitive name), or None if blank or absent."""
+        for k, v in self.attrs:
+            if k.lower() == column.lower():
+                return v.strip() or None
+        return None
 
 
 @dataclass(frozen=True)
@@ -220,7 +228,7 @@ _TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case
 _MITCHELL = {"event name": "name", "volume": "V", "h": "H", "l": "L"}
 
 
-def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float) -> Event:
+def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float, attrs: tuple = ()) -> Event:
     name = str(row.get("name") or "").strip()
     if not name:
         raise ParameterError(f"{where}: the event has no name")
@@ -233,7 +241,7 @@ def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float) -> Even
     V = _number(where, "the volume", row.get("V"), volume_scale)
     L = _number(where, "the runout L", row.get("L"), required=False)
     H = _number(where, "the fall height H", row.get("H"), required=case is None)
-    return Event(name, V, L, H, case)
+    return Event(name, V, L, H, case, attrs)
 
 
 def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
@@ -303,7 +311,8 @@ def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
             if len(r) != len(header):
                 raise ParameterError(f"{where0}, line {k}: {len(r)} values for {len(header)} columns")
             row = {names[h]: v for h, v in zip(header, r) if h in names}
-            events.append(_event(f"{where0}, line {k}", row, path.parent, scale))
+            extra = tuple((h0.strip(), v) for h0, h, v in zip(reader[0], header, r) if h not in names)
+            events.append(_event(f"{where0}, line {k}", row, path.parent, scale, extra))
     if not events:
         raise ParameterError(f"{where0} holds no event")
     seen = set()

@@ -59,6 +59,7 @@ class Problem:
     source: str = ""  # the catalogue's file
     error: str = "normal"  # the observation-error model (runout.inference.errors.ERRORS)
     nu: float | None = None  # the Student-t's degrees of freedom, given; None: fitted (error "student")
+    group_by: str | None = None  # hierarchical over the classes of this catalogue column (None: over events)
     rule_priors: dict = field(default_factory=dict)  # the rule's unknowns: {field: Prior} (empty: the fixed rule)
     rule_draws: int = 1  # variants per rule-built event (Latin hypercube in rule_priors)
     variants: list = field(default_factory=list)  # what is run: the events, or each rule-built one's variants
@@ -73,8 +74,24 @@ class Problem:
         if not self.hierarchical:
             return list(self.fit) + self.error_names
         out = [f"{q}_{p}" for p in self.fit for q in ("mu", "tau")]
-        out += [f"z_{p}_{i}" for p in self.fit for i in range(len(self.events))]
+        out += [f"z_{p}_{i}" for p in self.fit for i in range(len(self.classes))]
         return out + self.error_names
+
+    @property
+    def classes(self) -> list[str]:
+        """The units of a hierarchical fit: the classes of the ``group_by`` column (partial
+        pooling across classes), or each event its own (partial pooling across events)."""
+        if self.group_by is None:
+            return [s.event.name for s in self.events]
+        return sorted({s.event.attr(self.group_by) for s in self.events})
+
+    @property
+    def groups(self) -> np.ndarray:
+        """The unit (index into :attr:`classes`) of each event."""
+        if self.group_by is None:
+            return np.arange(len(self.events))
+        cl = self.classes
+        return np.array([cl.index(s.event.attr(self.group_by)) for s in self.events])
 
     @property
     def error_names(self) -> list[str]:
@@ -92,15 +109,17 @@ class Problem:
 
     def event_values(self, theta: np.ndarray) -> np.ndarray:
         """The fitted parameters of every row of ``theta`` for every event, ``(rows, k, events)``:
-        the same for all events (pooled), or ``inv(mu + tau z_i)`` (hierarchical, non-centred;
-        ``inv`` is ``10^x`` for a parameter whose prior is on a log scale)."""
+        the same for all events (pooled), or ``inv(mu + tau z_c)`` with ``c`` the event's unit
+        (hierarchical, non-centred; ``inv`` is ``10^x`` for a parameter whose prior is on a log
+        scale)."""
         k, ne = len(self.fit), len(self.events)
         if not self.hierarchical:
             return np.repeat(theta[:, :k, None], ne, axis=2)
         out = np.empty((theta.shape[0], k, ne))
+        nc, g = len(self.classes), self.groups
         for j, p in enumerate(self.fit):
             mu, tau = theta[:, 2 * j], theta[:, 2 * j + 1]
-            z = theta[:, 2 * k + j * ne: 2 * k + (j + 1) * ne]
+            z = theta[:, 2 * k + j * nc: 2 * k + (j + 1) * nc][:, g]
             x = mu[:, None] + tau[:, None] * z
             out[:, j, :] = 10.0**x if population_log(self.base_priors[p]) else x
         return out
@@ -222,7 +241,8 @@ class Problem:
 
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
                  base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False,
-                 error: str = "normal", nu: float | None = None, rule_priors: dict[str, str] | None = None, rule_draws: int = 4) -> Problem:
+                 error: str = "normal", nu: float | None = None, rule_priors: dict[str, str] | None = None, rule_draws: int = 4,
+                 group_by: str | None = None) -> Problem:
     """Check the request and build the :class:`Problem` (errors name the option and what is allowed)."""
     rh = rheology.get(model)
     fit = tuple(fit)
@@ -263,15 +283,23 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         rp[name] = parse_prior(f"rule.{name}", EventRule.PRIORS[name] if text is None else text)
     if rp and (isinstance(rule_draws, bool) or not isinstance(rule_draws, int) or not 1 <= rule_draws <= MAX_RULE_DRAWS):
         raise ParameterError(f"--rule-draws {rule_draws!r} is outside the allowed range [1, {MAX_RULE_DRAWS}]")
+    if group_by is not None:
+        missing = [e.name for e in catalogue.events if e.attr(group_by) is None]
+        if missing:
+            have = sorted({k for e in catalogue.events for k, _ in e.attrs})
+            raise ParameterError(f"--group-by {group_by!r}: {len(missing)} event(s) have no value in that column: "
+                                 + ", ".join(repr(m) for m in missing[:5]) + (" ..." if len(missing) > 5 else "")
+                                 + f" (the catalogue's other columns: {', '.join(have) or 'none'})")
+        hierarchical = True
     variants, owner = catalogue.variants(base, rp, rule_draws)
     nominal = catalogue.shaped(base)
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
-                   rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int))
+                   rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int), group_by=group_by)
     pri = priors_for(list(fit) + prob.error_names, dict(priors or {}))
     prob.priors = prob.base_priors = pri
     if hierarchical:
-        prob.priors = hierarchical_priors(pri, fit, len(prob.events), prob.error_names)
+        prob.priors = hierarchical_priors(pri, fit, len(prob.classes), prob.error_names)
     return prob
 
 
@@ -280,7 +308,7 @@ def population_log(prior: Prior) -> bool:
     return prior.kind in ("loguniform", "lognormal")
 
 
-def hierarchical_priors(pri: dict[str, Prior], fit, n_events: int, error_names) -> dict[str, Prior]:
+def hierarchical_priors(pri: dict[str, Prior], fit, n_units: int, error_names) -> dict[str, Prior]:
     """Priors of the hierarchical model: each fitted parameter's prior becomes that of its
     population mean ``mu`` (on a log10 scale for a log-uniform or log-normal prior), its
     spread ``tau`` is uniform on ``[0, width / 4]`` (``width``: the span of ``mu``'s
@@ -298,7 +326,7 @@ def hierarchical_priors(pri: dict[str, Prior], fit, n_events: int, error_names) 
         out[f"mu_{p}"] = mu
         out[f"tau_{p}"] = Prior(f"tau_{p}", "uniform", (0.0, width / 4.0), 0.0, width / 4.0)
     for p in fit:
-        for i in range(n_events):
+        for i in range(n_units):
             out[f"z_{p}_{i}"] = Prior(f"z_{p}_{i}", "normal", (0.0, 1.0), -math.inf, math.inf)
     for n in error_names:
         out[n] = pri[n]
@@ -332,14 +360,20 @@ class Posterior:
     def hierarchical(self) -> bool:
         return bool(self.settings.get("hierarchical"))
 
-    def draws(self, name: str, sites: int = 1, seed: int = 0) -> np.ndarray:
+    def draws(self, name: str, sites: int = 1, seed: int = 0, site_classes: list | None = None) -> np.ndarray:
         """What a new site gets from each sample, ``(samples, sites)``: the fitted value
         (pooled), or a draw from the sample's population ``inv(mu + tau z)``, ``z`` standard
-        normal and independent per site (hierarchical), clipped to the prior's support."""
+        normal and independent per site (hierarchical), clipped to the prior's support.  With
+        ``--group-by``, a site whose class (``site_classes``) was fitted gets that class's
+        ``z``; a site of another class, or of none, draws a fresh one."""
         if not self.hierarchical:
             return np.repeat(self.column(name)[:, None], sites, axis=1)
         pop = self.settings["population"][name]
         z = np.random.default_rng([seed, 99]).standard_normal((self.samples.shape[0], sites))
+        fitted = self.settings.get("classes") if self.settings.get("group_by") else None
+        for j, c in enumerate(site_classes or []):
+            if fitted and c in fitted:
+                z[:, j] = self.column(f"z_{name}_{fitted.index(c)}")
         x = self.column(f"mu_{name}")[:, None] + self.column(f"tau_{name}")[:, None] * z
         x = 10.0**x if pop["log"] else x
         return np.clip(x, pop["lo"], pop["hi"])
@@ -442,7 +476,8 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
         "sigma": problem.sigma, "error": problem.error, "nu": problem.nu,
         "rule_priors": {n: p.text for n, p in problem.rule_priors.items()}, "rule_draws": problem.rule_draws, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
         "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
-        "rule": problem.rule, "hierarchical": problem.hierarchical,
+        "rule": problem.rule, "hierarchical": problem.hierarchical, "group_by": problem.group_by,
+        "classes": problem.classes if problem.group_by else None,
         "population": {p: {"log": population_log(problem.base_priors[p]), "lo": problem.base_priors[p].lo, "hi": problem.base_priors[p].hi}
                        for p in problem.fit},
     }
@@ -492,7 +527,9 @@ def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -
     S = post.samples
     idx = np.linspace(0, S.shape[0] - 1, min(n, S.shape[0])).round().astype(int)
     ne = len(problem.events)
-    values = np.stack([post.draws(p, ne, seed)[idx] for p in post.fit], axis=1)  # (draws, k, events)
+    gb = post.settings.get("group_by")
+    classes = [s.event.attr(gb) for s in problem.events] if gb else None
+    values = np.stack([post.draws(p, ne, seed, classes)[idx] for p in post.fit], axis=1)  # (draws, k, events)
     r = problem.run(values)
     if len(problem.variants) != ne:  # the rule's unknowns: one of its event's variants for each draw, at random
         counts = np.bincount(problem.owner, minlength=ne)

@@ -51,8 +51,10 @@ def _idata(ll: np.ndarray, events: list[str]):
     import arviz as az
 
     chains = np.moveaxis(ll, 1, 0)  # (walkers, steps, events)
-    return az.from_dict(posterior={"_": np.zeros(chains.shape[:2])}, log_likelihood={"y": chains},
-                        coords={"event": list(events)}, dims={"y": ["event"]})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "more chains than draws": a thinned ensemble has many walkers and few steps each
+        return az.from_dict(posterior={"_": np.zeros(chains.shape[:2])}, log_likelihood={"y": chains},
+                            coords={"event": list(events)}, dims={"y": ["event"]})
 
 
 def loo(ll: np.ndarray, events: list[str]) -> dict:
@@ -112,7 +114,9 @@ def label(settings: dict) -> str:
     err = s.get("error", "normal")
     if err != "normal":
         parts.append(err + (f" nu={s['nu']:g}" if s.get("nu") is not None else " nu"))
-    if s.get("hierarchical"):
+    if s.get("group_by"):
+        parts.append(f"by {s['group_by']}")
+    elif s.get("hierarchical"):
         parts.append("hierarchical")
     if s.get("rule_priors"):
         parts.append("rule " + ",".join(s["rule_priors"]))

@@ -58,6 +58,9 @@ def run_backanalysis(problem: Problem, out: FsPath | None, walkers: int, steps: 
     post.diagnostics["loo"] = loo.loo(ll, names)
     result = {"model": MODELS[problem.model].label, "fit": post.names, "hierarchical": problem.hierarchical, "summary": summary, "diagnostics": post.diagnostics,
               "coverage_80": float(np.mean([r["inside_80"] for r in rows]))}
+    if problem.group_by:  # each class's parameters: median and 80% interval over the samples
+        result["classes"] = {c: {p: [float(v) for v in np.percentile(post.draws(p, 1, seed, [c])[:, 0], (10, 50, 90))] for p in post.fit}
+                             for c in problem.classes}
     if out is not None:
         from .outputs import write_posterior
 
@@ -87,8 +90,11 @@ def _write_provenance(problem: Problem, out: FsPath, walkers: int, steps: int, b
     cases = [s.event.case for s in problem.events if s.event.case]
     settings = {
         "fit": {"model": problem.model, "parameters": list(problem.fit), "observable": problem.observable, "hierarchical": problem.hierarchical,
-                "sigma": "fitted" if problem.sigma is None else problem.sigma, "walkers": walkers, "steps": steps, "burn": burn, "seed": seed},
-        "priors": {k: p.text for k, p in problem.priors.items()},
+                "sigma": "fitted" if problem.sigma is None else problem.sigma, "error": problem.error,
+                **({} if problem.nu is None else {"nu": problem.nu}), **({"group_by": problem.group_by} if problem.group_by else {}),
+                "walkers": walkers, "steps": steps, "burn": burn, "seed": seed},
+        "priors": {k: p.text for k, p in problem.priors.items() if not k.startswith("z_")},
+        **({"rule_priors": {k: p.text for k, p in problem.rule_priors.items()}, "rule_draws": {"draws": problem.rule_draws}} if problem.rule_priors else {}),
         "rule": dict(problem.rule),
         "events": {s.event.name: [s.event.V, s.event.H, s.event.L] for s in problem.events},
     }
@@ -180,7 +186,7 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
-                  folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4) -> dict:
+                  folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None) -> dict:
     """Cross-validation: for each fold, back-analyse on the other events and predict the
     fold's; the same metrics on the same folds for the empirical relations.  ``folds``:
     None or the number of events is leave-one-out.
@@ -210,7 +216,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         train = catalogue.subset(np.flatnonzero(fold != k))
         test = catalogue.subset(test_i)
         kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws)
-        prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, **kw)
+        prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, **kw)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, **kw)
         pr = predictive(post, held, n_pred, seed=seed)
@@ -229,7 +235,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         dens = np.where(np.isfinite(pr["L_model"]), dens, -np.inf)
         with np.errstate(divide="ignore"):
             lpd[test_i] = np.log(np.mean(np.exp(dens), axis=0)) - np.log(np.log(10.0) * obs[test_i])  # density of L [1/m]
-        info = {n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")}
+        info = {n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")}  # the population, not a unit's deviates
         for i in test_i:
             fold_info[i] = {"fold": int(k), **info, "acceptance": post.diagnostics["acceptance"]}
         for name, p in empirical_predictions(train, test).items():
@@ -252,7 +258,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     label = (f"{MODELS[model].label} ({', '.join(shown)}" + "".join(f"; {k}={v:g}" for k, v in changed.items())
              + ("" if error == "normal" else f"; {error} error" + ("" if nu is None else f" nu={nu:g}"))
              + (f"; rule {','.join(rule_priors)} x{rule_draws}" if rule_priors else "")
-             + ("; hierarchical" if hierarchical else "") + ")")
+             + (f"; by {group_by}" if group_by else "; hierarchical" if hierarchical else "") + ")")
     methods = {}
     per_event = []
     for name, q, kind in [(label, pred["model"], "model")] + [(k, v, "empirical") for k, v in emp.items()]:
@@ -273,7 +279,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
     return {"model": label, "events": ne, "folds": folds, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn,
             "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "rule_priors": dict(rule_priors or {}),
-            "rule_draws": rule_draws, "catalogue": catalogue.source},
+            "rule_draws": rule_draws, "group_by": group_by, "catalogue": catalogue.source},
             "methods": methods, "best_empirical": best_emp, "per_event": per_event}
 
 
