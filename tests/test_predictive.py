@@ -328,3 +328,17 @@ def test_group_by_needs_the_column_on_every_event():
     with pytest.raises(ParameterError, match="other columns: Area, Confinement"):
         make_problem(cat, "coulomb", ["phi_b"], group_by="Geology")
     assert make_problem(cat, "coulomb", ["phi_b"], group_by="Confinement").classes == ["Frontal", "Lateral", "Unconfined"]
+
+
+def test_a_rule_prior_of_one_class_applies_to_its_events_only():
+    cat = read_catalogue("canada")
+    prob = make_problem(cat, "coulomb", ["phi_b"], rule_priors={"d_w_ratio@Substrate=Saturated": "uniform(0, 1)", "theta": "uniform(30, 40)"}, rule_draws=5)
+    for i, e in enumerate(cat.events):
+        mine = [v for v, o in zip(prob.variants, prob.owner) if o == i]
+        dw = {round(v.scenario.params.d_w / v.scenario.params.H, 12) for v in mine}
+        assert len(mine) == 5
+        assert (len(dw) == 5) if e.attr("Substrate") == "Saturated" else (dw == {1.0})  # dry unless the class maps it
+    only = make_problem(cat, "coulomb", ["phi_b"], rule_priors={"d_w_ratio@Substrate=Saturated": "uniform(0, 1)"}, rule_draws=5)
+    assert len(only.variants) == 15 * 5 + 9  # the other events are not varied
+    with pytest.raises(ParameterError, match="no event has Substrate = 'Wet'"):
+        make_problem(cat, "coulomb", ["phi_b"], rule_priors={"d_w_ratio@Substrate=Wet": None})

@@ -294,15 +294,17 @@ def _rule_priors(items) -> dict:
 
     out = {}
     for item in items or []:
+        item, at, cond = item.partition("@")
         name, _, text = item.partition("=")
         name = name.strip()
         names = list(EventRule.PRIORS) if name == "all" else [name]
         for n in names:
             if n not in EventRule.PRIORS:
                 raise ParameterError(f"--rule-prior {name!r}: not a field of the event rule; choose one of {', '.join(EventRule.PRIORS)}, or all")
-            if n in out:
-                raise ParameterError(f"--rule-prior names {n!r} twice")
-            out[n] = text.strip() or None
+            key = n + (at + cond.strip() if at else "")
+            if key in out:
+                raise ParameterError(f"--rule-prior names {key!r} twice")
+            out[key] = text.strip() or None
     return out
 
 
@@ -469,9 +471,9 @@ def _inference_options(p, steps, burn, compare: bool = False):
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a material parameter shared by all events (repeatable)")
     p.add_argument("--rule", action="append", metavar="NAME=VALUE",
                    help="event rule for H/L-only events: theta, alpha, length_ratio, thickness_ratio, d_w_ratio (repeatable)")
-    p.add_argument("--rule-prior", action="append", metavar="FIELD[=KIND(a,b)]",
+    p.add_argument("--rule-prior", action="append", metavar="FIELD[=KIND(a,b)][@COLUMN=CLASS]",
                    help="carry an unknown of the event rule (theta, alpha, length_ratio, thickness_ratio, d_w_ratio, or all), "
-                        "with its documented prior or the one given; marginalised per event (repeatable)")
+                        "with its documented prior or the one given, for every event or those of one class; marginalised per event (repeatable)")
     p.add_argument("--rule-draws", type=int, default=4, metavar="K", help="Latin-hypercube variants per event for the rule's unknowns (default 4)")
     p.add_argument("--walkers", type=int, metavar="N", help="emcee walkers (even; default 16, or 2 x dimension + 2 if more)")
     p.add_argument("--hierarchical", action="store_true",

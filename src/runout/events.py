@@ -162,7 +162,7 @@ class Catalogue:
         one per point of a Latin hypercube (McKay et al. 1979) in the priors ``priors``
         (``{field: runout.inference.priors.Prior}``), seeded by the event's name so that an
         event gets the same points in every fold; an event with a case file (its path is
-        known) stays one.  Returns the variants and, for each, the index of its event.
+        known), or to which no prior applies (:meth:`applicable`), stays one.  Returns the variants and, for each, the index of its event.
 
         The likelihood averages over an event's variants (a Monte Carlo marginal, exact as
         ``draws`` grows); ``alpha`` draws at or below ``-theta`` are moved just above it."""
@@ -170,16 +170,17 @@ class Catalogue:
 
         base = base or Params()
         nominal = self.shaped(base)
-        names = list(priors)
         out, owner = [], []
         for i, (e, sh) in enumerate(zip(self.events, nominal)):
+            mine = self.applicable(priors, e)
+            names = list(mine)
             if e.case is not None or not names:
                 out.append(sh)
                 owner.append(i)
                 continue
             u = qmc.LatinHypercube(d=len(names), seed=int.from_bytes(hashlib.sha256(e.name.encode()).digest()[:4], "little")).random(draws)
             for k in range(draws):
-                vals = {n: float(priors[n].ppf(u[k, j])) for j, n in enumerate(names)}
+                vals = {n: float(mine[n].ppf(u[k, j])) for j, n in enumerate(names)}
                 th = vals.get("theta", self.rule.theta)
                 if "alpha" in vals and vals["alpha"] <= -th:
                     vals["alpha"] = math.nextafter(-th, 0.0)
@@ -188,6 +189,23 @@ class Catalogue:
                 out.append(ShapedEvent(e, sc, short))
                 owner.append(i)
         return out, owner
+
+    @staticmethod
+    def applicable(priors: dict, event: "Event") -> dict:
+        """The rule priors that apply to ``event``, ``{field: prior}``.  A key ``FIELD`` applies
+        to every event; ``FIELD@COLUMN=CLASS`` only to events of that class, and before the
+        unconditioned one (a documented mapping from a catalogue column, docs/backanalysis.md)."""
+        out = {}
+        for key, prior in priors.items():
+            name, _, cond = key.partition("@")
+            if cond:
+                col, _, cls = cond.partition("=")
+                if event.attr(col) == cls:
+                    out[name] = prior
+        for key, prior in priors.items():
+            if "@" not in key:
+                out.setdefault(key, prior)
+        return out
 
     def shaped(self, base: Params | None = None) -> list[ShapedEvent]:
         """Every event's scenario: from its case file, or by the rule with the materials ``base``."""

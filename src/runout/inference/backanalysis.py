@@ -277,10 +277,18 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     from ..events import BUILTIN
 
     rp = {}
-    for name, text in (rule_priors or {}).items():
+    for key, text in (rule_priors or {}).items():
+        name, _, cond = key.partition("@")
         if name not in EventRule.RANGES:
             raise ParameterError(f"--rule-prior {name!r}: not a field of the event rule; choose one of {', '.join(EventRule.RANGES)}")
-        rp[name] = parse_prior(f"rule.{name}", EventRule.PRIORS[name] if text is None else text)
+        if cond:
+            col, eq, cls = cond.partition("=")
+            if not eq or not col or not cls:
+                raise ParameterError(f"--rule-prior {key!r}: a condition is @COLUMN=CLASS, e.g. d_w_ratio=uniform(0, 1)@Substrate=Saturated")
+            if not any(e.attr(col) == cls for e in catalogue.events):
+                seen = sorted({e.attr(col) for e in catalogue.events if e.attr(col)})
+                raise ParameterError(f"--rule-prior {key!r}: no event has {col} = {cls!r}" + (f" (its classes: {', '.join(seen)})" if seen else f" (no column {col!r})"))
+        rp[key] = parse_prior(f"rule.{name}", EventRule.PRIORS[name] if text is None else text)
     if rp and (isinstance(rule_draws, bool) or not isinstance(rule_draws, int) or not 1 <= rule_draws <= MAX_RULE_DRAWS):
         raise ParameterError(f"--rule-draws {rule_draws!r} is outside the allowed range [1, {MAX_RULE_DRAWS}]")
     if group_by is not None:
