@@ -145,7 +145,7 @@ def test_log_posterior_is_the_normal_likelihood_of_engine_runs():
     for row, got in zip(theta, lp):
         L = [simulate(s.scenario, "coulomb", phi_b=row[0]).summary["crown_to_front_horizontal_m"] for s in prob.events]
         want = stats.norm.logpdf(np.log10([e.L for e in cat.events]), np.log10(L), row[1]).sum()
-        want += stats.uniform(5, 25).logpdf(row[0]) + stats.loguniform(0.01, 1).logpdf(row[1])
+        want += stats.uniform(5, 25).logpdf(row[0]) + stats.lognorm(0.42, scale=0.159).logpdf(row[1])
         assert got == pytest.approx(want, abs=1e-3)
 
 

@@ -67,7 +67,7 @@ def test_student_likelihood_is_that_of_engine_runs():
         L = [simulate(s.scenario, "coulomb", phi_b=row[0]).summary["crown_to_front_horizontal_m"] for s in prob.events]
         z = (np.log10([e.L for e in cat.events]) - np.log10(L)) / row[1]
         want = (stats.t.logpdf(z, row[2]) - math.log(row[1])).sum()
-        want += stats.uniform(5, 25).logpdf(row[0]) + stats.loguniform(0.01, 1).logpdf(row[1]) + stats.gamma(2, scale=10).logpdf(row[2])
+        want += stats.uniform(5, 25).logpdf(row[0]) + stats.lognorm(0.42, scale=0.159).logpdf(row[1]) + stats.gamma(2, scale=10).logpdf(row[2])
         assert got == pytest.approx(want, abs=1e-3)
     given = make_problem(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(5, 30)"}, error="student", nu=5.0)
     assert given.names == ["phi_b", "sigma"]

@@ -1,17 +1,22 @@
-"""Bayesian back-analysis on a catalogue of past events (pooled), and the posterior predictive.
+"""Bayesian back-analysis on a catalogue of past events, and the posterior predictive.
 
 Model of the observations (docs/backanalysis.md): for event ``i`` with observed horizontal
 runout ``L_i`` (crown to distal end) and the model's runout ``L(theta; event i)``,
 
-    log10 L_i = log10 L(theta; event i) + eps_i,   eps_i ~ Normal(0, sigma),
+    log10 L_i = log10 L(theta; event i) + eps_i,   eps_i independent with scale sigma,
 
-independent across events, one parameter set ``theta`` for all (pooled).  ``sigma`` [log10
-units] is fitted (prior :func:`runout.inference.priors.default_prior`) or given.  With
-``observable = "reach"`` the observation is ``log10(H_i / L_i)`` instead (the tangent of
-the reach angle), compared with the model's crown-to-front drop over its runout.
+from the error model (:mod:`runout.inference.errors`: normal, or Student-t).  ``theta`` is one
+parameter set for all events (pooled), or per event or per class of a catalogue column
+from a fitted population (hierarchical, non-centred).  ``sigma`` [log10 units] is fitted
+(prior :func:`runout.inference.priors.default_prior`) or given.  With ``observable =
+"reach"`` the observation is ``log10(H_i / L_i)`` instead (the tangent of the reach angle).
+
+The rule's unknowns (``rule_priors``): an event built by the event rule is run as several
+variants, Latin-hypercube points in the priors of the rule's fields, and its likelihood is
+the mean over them (a Monte Carlo marginal; :meth:`Problem.per_event`).
 
 A member that does not come to rest (it never stops, or reaches ``t_max``) or that never
-starts gives the event likelihood zero: the observed event did move, and did stop.
+starts gives zero likelihood: the observed event did move, and did stop.
 
 The posterior is sampled with emcee's ensemble sampler (Foreman-Mackey et al. 2013) and
 its differential-evolution moves (:func:`moves`) with ``vectorize=True``: each call evaluates the walkers

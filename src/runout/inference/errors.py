@@ -12,7 +12,7 @@ Each error model is one row of :data:`ERRORS`; nothing else branches on its name
 object gives the likelihood (:meth:`ErrorModel.logpdf`) and the predictive's draws
 (:meth:`ErrorModel.draw`), so the two cannot disagree.
 
-``SIGMA_PUBLISHED`` is an informative prior for ``sigma`` from published scatter: the 13
+``SIGMA_PUBLISHED``, the default prior of ``sigma``, is informative, from published scatter: the 13
 regressions of Corominas (1996), Table 1 (``runout/data/corominas1996_table1.csv``) each
 give a 95% limit ``CL`` on ``log10(H/L)`` from ``N`` cases; ``s = CL / t(0.975, N - 2)``
 is the residual scale of each.  Their geometric mean is 0.159 and the sd of ``ln s`` 0.42
@@ -46,7 +46,7 @@ def published_sigma() -> tuple[float, float]:
     return float(np.exp(np.mean(np.log(s)))), float(np.std(np.log(s), ddof=1))
 
 
-SIGMA_PUBLISHED = "lognormal(0.159, 0.42)"  # published_sigma(), rounded; tested against it
+from .priors import SIGMA_PUBLISHED  # noqa: E402  (the default prior of sigma: published_sigma(), rounded; tested against it)
 
 
 @dataclass(frozen=True)

@@ -33,8 +33,12 @@ KINDS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("
 # parameter's own are its declaration's (runout.params.Spec.prior, docs/backanalysis.md);
 # a parameter without a prior needs --prior.
 ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False)}
+# sigma [log10]: the residual scales of the 13 regressions of Corominas (1996), Table 1
+# (geometric mean 0.159, log-sd 0.42; runout.inference.errors.published_sigma recomputes them).
+# Until 2026-12-18 it was loguniform(0.01, 1); give that with --prior to reproduce older results.
+SIGMA_PUBLISHED = "lognormal(0.159, 0.42)"
 ERROR_PRIORS = {
-    "sigma": "loguniform(0.01, 1)",  # log10 units; the informative alternative: runout.inference.errors.SIGMA_PUBLISHED
+    "sigma": SIGMA_PUBLISHED,
     "nu": "gamma(2, 0.1)",  # Juarez & Steel (2010), J. Business & Economic Statistics 28(1), 52-66
 }
 SIGMA_RANGE = ERROR_RANGES["sigma"][:2]
