@@ -93,7 +93,7 @@ def test_crossvalidate_refuses_too_few_events_before_announcing_a_run(tmp_path):
     lines = BUILTIN["canada"].read_text().splitlines()
     (tmp_path / "one.csv").write_text("\n".join(lines[:2]) + "\n")
     proc = cli("crossvalidate", str(tmp_path / "one.csv"), "--model", "coulomb", "--fit", "phi_b", "--quiet")
-    assert proc.returncode == 2 and "leave-one-out needs at least 4 events; the catalogue has 1" in proc.stderr
+    assert proc.returncode == 2 and "cross-validation needs at least 4 events; the catalogue has 1" in proc.stderr
     assert "back-analyses of" not in proc.stderr  # before: it announced the run, then refused it
 
 

@@ -71,11 +71,16 @@ class Problem:
     owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # the event of each variant
     _cache: dict = field(default_factory=dict, repr=False)
 
+    def __post_init__(self):
+        if not self.variants:  # the fixed rule: each event runs once
+            self.variants = list(self.events)
+            self.owner = np.arange(len(self.events))
+
     @property
     def names(self) -> list[str]:
         """The sampled quantities: the fitted parameters (pooled), or per fitted parameter its
-        population mean and spread and one standard-normal deviate per event
-        (hierarchical); then ``sigma`` when fitted."""
+        population mean and spread and one standard-normal deviate per unit (event, or class
+        of ``group_by``; hierarchical); then the error model's fitted quantities."""
         if not self.hierarchical:
             return list(self.fit) + self.error_names
         out = [f"{q}_{p}" for p in self.fit for q in ("mu", "tau")]
