@@ -342,3 +342,21 @@ def test_a_rule_prior_of_one_class_applies_to_its_events_only():
     assert len(only.variants) == 15 * 5 + 9  # the other events are not varied
     with pytest.raises(ParameterError, match="no event has Substrate = 'Wet'"):
         make_problem(cat, "coulomb", ["phi_b"], rule_priors={"d_w_ratio@Substrate=Wet": None})
+
+
+def test_a_posterior_with_the_rule_unknowns_predicts_new_sites_with_them(tmp_path):
+    """backanalyze --rule-prior writes the rule's priors into the posterior; predict on a
+    catalogue of new sites (no L) draws the same variants; inputs.toml records them."""
+    out = tmp_path / "ba"
+    proc = cli("backanalyze", "canada", "--model", "coulomb", "--fit", "phi_b", "--rule-prior", "theta", "--rule-prior", "alpha=uniform(-2, 2)",
+               "--rule-draws", "3", "--walkers", "8", "--steps", "60", "--burn", "20", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((out / "posterior.json").read_text())
+    assert doc["settings"]["rule_priors"] == {"theta": "uniform(25, 45)", "alpha": "uniform(-2, 2)"} and doc["settings"]["rule_draws"] == 3
+    assert "rule_priors" in (out / "inputs.toml").read_text()
+    new = tmp_path / "new.csv"
+    new.write_text("name,volume_m3,H_m\nsite A,5e6,600\nsite B,2e7,900\n")
+    proc = cli("predict", str(new), "--posterior", str(out), "--json")
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads(proc.stdout)
+    assert [r["name"] for r in rows] == ["site A", "site B"] and all(r["L_p10_m"] < r["L_p50_m"] < r["L_p90_m"] for r in rows)
