@@ -101,7 +101,7 @@ def plot_calibration(cal: dict, path: FsPath) -> FsPath:
         ax.axhline(n / bins, color="k", lw=1, ls="--", label="calibrated")
         lo, hi = stats.binom.ppf([0.05, 0.95], n, 1 / bins)
         ax.axhspan(lo, hi, color="gray", alpha=0.2, label="90% band")
-        ax.set_xlabel("PIT = F(L observed)"), ax.set_ylabel("events"), ax.set_title(name[:45], fontsize=9)
+        ax.set_xlabel("PIT = F(L observed)"), ax.set_ylabel("events"), ax.set_title(_short(name, 45), fontsize=9)
         ax.legend(fontsize=8)
     ax = axes[-1]
     nom = np.linspace(0.5, 0.95, 10)
@@ -110,8 +110,12 @@ def plot_calibration(cal: dict, path: FsPath) -> FsPath:
     ax.plot([0.5, 0.95], [0.5, 0.95], color="k", lw=1, ls="--")
     for name in names:
         c = cal[name]["coverage"]
-        ax.plot([float(k) for k in c], list(c.values()), marker="o", label=name[:40])
+        ax.plot([float(k) for k in c], list(c.values()), marker="o", label=_short(name, 40))
     ax.set_xlabel("nominal coverage"), ax.set_ylabel("observed coverage (held out)"), ax.set_xlim(0.45, 1), ax.set_ylim(0, 1.02)
     ax.legend(fontsize=7, loc="upper left"), ax.grid(alpha=0.3)
     fig.suptitle(f"calibration of the held-out predictions ({n} events)")
     return save_figure(fig, path, dpi=100)
+
+
+def _short(text: str, n: int) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
