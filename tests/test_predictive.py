@@ -12,7 +12,7 @@ import pytest
 from scipy import stats
 
 from runout import simulate
-from runout.events import Catalogue, Event, EventRule, read_catalogue
+from runout.events import Catalogue, Event, read_catalogue
 from runout.inference import backanalyze, errors, loo, make_problem, predictive
 from runout.inference.priors import parse_prior
 from runout.inference.workflow import calibration, check_folds, crossvalidate, fold_of

@@ -338,7 +338,7 @@ def cmd_backanalyze(args):
     lo = res["diagnostics"].get("loo", {})
     if lo.get("elpd_loo") is not None:
         print(f"PSIS-LOO: elpd_loo {lo['elpd_loo']:.2f} (se {lo['se']:.2f}), p_loo {lo['p_loo']:.2f}"
-              + (f"; Pareto k > 0.7 for {', '.join(lo['k_above_0.7'])}" if lo["k_above_0.7"] else ""))
+              + (f"; Pareto k above {lo['good_k']:.2f} (unreliable) for {', '.join(lo['k_above_good'])}" if lo["k_above_good"] else ""))
     print(f"80% predictive intervals cover {res['coverage_80']:.0%} of the events; outputs in {res['out']}")
     return 0
 

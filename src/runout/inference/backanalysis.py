@@ -398,9 +398,10 @@ class Posterior:
 
     def sigma(self) -> np.ndarray:
         """The observation error of every sample [log10]."""
-        return self._error_value("sigma")
+        return self.error_value("sigma")
 
-    def _error_value(self, name: str) -> np.ndarray:
+    def error_value(self, name: str) -> np.ndarray:
+        """``sigma`` or ``nu`` of every sample: fitted, given (a setting), or NaN (not in the error model)."""
         if name in self.names:
             return self.column(name)
         v = self.settings.get(name)
@@ -415,7 +416,7 @@ class Posterior:
         """Observation errors for the predictive [log10], ``(len(idx), sites)``: one per
         site for each of the samples ``idx``, from the error model with their ``sigma``
         (and ``nu``)."""
-        return self.error.draw(rng, (idx.size, sites), self.sigma()[idx], self._error_value("nu")[idx])
+        return self.error.draw(rng, (idx.size, sites), self.sigma()[idx], self.error_value("nu")[idx])
 
 
 def initial_walkers(problem: Problem, nwalkers: int, rng: np.random.Generator, rounds: int = 50) -> np.ndarray:

@@ -46,7 +46,7 @@ def published_sigma() -> tuple[float, float]:
     return float(np.exp(np.mean(np.log(s)))), float(np.std(np.log(s), ddof=1))
 
 
-from .priors import SIGMA_PUBLISHED  # noqa: E402  (the default prior of sigma: published_sigma(), rounded; tested against it)
+from .priors import SIGMA_PUBLISHED  # noqa: E402,F401  (re-exported: the default prior of sigma: published_sigma(), rounded; tested against it)
 
 
 @dataclass(frozen=True)

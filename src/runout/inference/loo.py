@@ -4,7 +4,8 @@ A back-analysis stores the log likelihood of each event under a thinned set of i
 posterior samples (``log_likelihood.parquet``: one row per sample, its walker and step, one
 column per event).  From it ArviZ's ``loo`` gives the expected log pointwise predictive
 density ``elpd_loo`` with its standard error, the effective number of parameters ``p_loo``
-and a Pareto ``k`` per event (``k > 0.7``: that event's estimate is unreliable), and
+and a Pareto ``k`` per event (above ``good_k``, 0.62 for 400 draws and at most 0.7, that
+event's estimate is unreliable; Vehtari et al. 2024, arXiv:1507.02646), and
 ``compare`` ranks several back-analyses of the same events, with the standard error
 ``dse`` of each difference from the best.
 
@@ -59,7 +60,8 @@ def _idata(ll: np.ndarray, events: list[str]):
 
 def loo(ll: np.ndarray, events: list[str]) -> dict:
     """ArviZ's PSIS-LOO of the log likelihood ``(steps, walkers, events)``: ``elpd_loo``, its
-    ``se``, ``p_loo``, the Pareto ``k`` of each event and those above 0.7."""
+    ``se``, ``p_loo``, the Pareto ``k`` of each event and those above ArviZ's threshold
+    ``good_k = min(1 - 1/log10(S), 0.7)`` for ``S`` draws (0.62 for 400)."""
     import arviz as az
 
     if not np.isfinite(ll).all():
@@ -69,8 +71,9 @@ def loo(ll: np.ndarray, events: list[str]) -> dict:
         warnings.simplefilter("ignore")
         res = az.loo(_idata(ll, events), pointwise=True)
     k = np.asarray(res.pareto_k)
+    good = float(res.get("good_k", 0.7))
     return {"elpd_loo": float(res.elpd_loo), "se": float(res.se), "p_loo": float(res.p_loo),
-            "pareto_k": {e: float(v) for e, v in zip(events, k)}, "k_above_0.7": [e for e, v in zip(events, k) if v > 0.7],
+            "pareto_k": {e: float(v) for e, v in zip(events, k)}, "good_k": good, "k_above_good": [e for e, v in zip(events, k) if v > good],
             "draws": int(ll.shape[0] * ll.shape[1])}
 
 
@@ -126,7 +129,7 @@ def label(settings: dict) -> str:
 def compare(folders: list[str]) -> dict:
     """ArviZ's ``compare`` (PSIS-LOO, log scale) of back-analyses of the same events and
     observable: a row per folder, best first, with ``elpd_loo``, ``p_loo``, ``elpd_diff``,
-    ``se``, ``dse``, stacking ``weight``, whether any Pareto ``k`` exceeds 0.7, and
+    ``se``, ``dse``, stacking ``weight``, whether any Pareto ``k`` exceeds ``good_k``, and
     ``tell_apart`` (``|elpd_diff| >= 2 dse`` from the best)."""
     import arviz as az
 
@@ -163,7 +166,7 @@ def compare_table(res: dict) -> str:
     for r in res["rows"]:
         verdict = "best" if r["tell_apart"] is None else ("worse" if r["tell_apart"] else "cannot be told apart from the best")
         if r["pareto_k_warning"]:
-            verdict += "; Pareto k > 0.7 (unreliable)"
+            verdict += "; a Pareto k too high (unreliable)"
         lines.append(f"{r['model'][:64]:64s} {r['elpd_loo']:9.2f} {r['se']:6.2f} {r['p_loo']:6.2f} {r['elpd_diff']:7.2f} {r['dse']:6.2f} "
                      f"{r['weight']:6.2f}  {verdict}")
     lines.append(f"verdict: 'worse' when elpd_diff is at least {TELL_APART:g} x dse below the best")

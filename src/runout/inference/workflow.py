@@ -195,8 +195,6 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     (:func:`calibration`, the same for the fold's least-squares line) and by the log
     predictive density of each held-out observation, ``log mean_s p(y_i | theta_s)``
     (the exact cross-validated counterpart of PSIS-LOO's elpd)."""
-    from . import errors as _errors
-
     ne = len(catalogue)
     folds = ne if folds is None else folds
     check_folds(ne, folds)
@@ -231,7 +229,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         idx = pr["draws"]
         with np.errstate(divide="ignore", invalid="ignore"):
             r = np.log10(obs[test_i])[None, :] - np.log10(pr["L_model"])
-            dens = _errors.get(error).logpdf(r, post.sigma()[idx], post._error_value("nu")[idx])
+            dens = post.error.logpdf(r, post.sigma()[idx], post.error_value("nu")[idx])
         dens = np.where(np.isfinite(pr["L_model"]), dens, -np.inf)
         with np.errstate(divide="ignore"):
             lpd[test_i] = np.log(np.mean(np.exp(dens), axis=0)) - np.log(np.log(10.0) * obs[test_i])  # density of L [1/m]
