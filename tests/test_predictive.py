@@ -340,8 +340,14 @@ def test_a_rule_prior_of_one_class_applies_to_its_events_only():
         assert (len(dw) == 5) if e.attr("Substrate") == "Saturated" else (dw == {1.0})  # dry unless the class maps it
     only = make_problem(cat, "coulomb", ["phi_b"], rule_priors={"d_w_ratio@Substrate=Saturated": "uniform(0, 1)"}, rule_draws=5)
     assert len(only.variants) == 15 * 5 + 9  # the other events are not varied
+    from runout.inference.backanalysis import check_rule_classes
+
     with pytest.raises(ParameterError, match="no event has Substrate = 'Wet'"):
-        make_problem(cat, "coulomb", ["phi_b"], rule_priors={"d_w_ratio@Substrate=Wet": None})
+        check_rule_classes(cat, {"d_w_ratio@Substrate=Wet": None})
+    held = make_problem(cat.subset([0]), "coulomb", ["phi_b"], rule_priors={"d_w_ratio@Substrate=Saturated": None})  # a fold without the class
+    assert len(held.variants) == 1 and cat.events[0].attr("Substrate") == "Unsaturated"
+    proc = cli("crossvalidate", "canada", "--model", "coulomb", "--fit", "phi_b", "--rule-prior", "d_w_ratio@Substrate=Wet", "--quiet")
+    assert proc.returncode == 2 and "no event has Substrate = 'Wet' (its classes: Bedrock, Saturated, Unsaturated)" in proc.stderr
 
 
 def test_a_posterior_with_the_rule_unknowns_predicts_new_sites_with_them(tmp_path):
@@ -360,3 +366,11 @@ def test_a_posterior_with_the_rule_unknowns_predicts_new_sites_with_them(tmp_pat
     assert proc.returncode == 0, proc.stderr
     rows = json.loads(proc.stdout)
     assert [r["name"] for r in rows] == ["site A", "site B"] and all(r["L_p10_m"] < r["L_p50_m"] < r["L_p90_m"] for r in rows)
+
+
+def test_leave_one_out_with_a_class_mapping_runs_every_fold():
+    """A held-out event outside the mapped class is a fold without the class: it runs once."""
+    cat = _classed(n=5)
+    res = crossvalidate(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(8, 26)"}, 0.05, walkers=8, steps=40, burn=10, n_pred=100, progress=False,
+                        rule_priors={"d_w_ratio@Kind=soft": "uniform(0.5, 1)"}, rule_draws=3)
+    assert len(res["per_event"]) == 5 and all(np.isfinite(r["log_predictive_density"]) for r in res["per_event"])

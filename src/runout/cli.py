@@ -316,6 +316,9 @@ def cmd_backanalyze(args):
     prepare_out(args.out)
     cat = _catalogue(args)
     fit, priors, base = _inference_request(args)
+    from .inference.backanalysis import check_rule_classes
+
+    check_rule_classes(cat, args.rule_priors)
     prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
                         rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
@@ -358,6 +361,9 @@ def cmd_crossvalidate(args):
     folds = len(cat) if args.folds is None else args.folds
     check_folds(len(cat), folds)
     fit, priors, base = _inference_request(args)
+    from .inference.backanalysis import check_rule_classes
+
+    check_rule_classes(cat, args.rule_priors)
     # the dimension of a fold's fit: that of the catalogue less one event's deviates (hierarchical)
     ndim = make_problem(cat.subset(range(len(cat) - 1)), args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical,
                         error=args.error, nu=args.nu, rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by).ndim

@@ -295,9 +295,6 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
             col, eq, cls = cond.partition("=")
             if not eq or not col or not cls:
                 raise ParameterError(f"--rule-prior {key!r}: a condition is @COLUMN=CLASS, e.g. d_w_ratio=uniform(0, 1)@Substrate=Saturated")
-            if not any(e.attr(col) == cls for e in catalogue.events):
-                seen = sorted({e.attr(col) for e in catalogue.events if e.attr(col)})
-                raise ParameterError(f"--rule-prior {key!r}: no event has {col} = {cls!r}" + (f" (its classes: {', '.join(seen)})" if seen else f" (no column {col!r})"))
         rp[key] = parse_prior(f"rule.{name}", EventRule.PRIORS[name] if text is None else text)
     if rp and (isinstance(rule_draws, bool) or not isinstance(rule_draws, int) or not 1 <= rule_draws <= MAX_RULE_DRAWS):
         raise ParameterError(f"--rule-draws {rule_draws!r} is outside the allowed range [1, {MAX_RULE_DRAWS}]")
@@ -319,6 +316,18 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     if hierarchical:
         prob.priors = hierarchical_priors(pri, fit, len(prob.classes), prob.error_names)
     return prob
+
+
+def check_rule_classes(catalogue: Catalogue, rule_priors: dict | None) -> None:
+    """A rule prior's condition ``@COLUMN=CLASS`` must name a class some event of the whole
+    catalogue has (a typo would silently apply to none).  Checked once on the catalogue,
+    not per fold: a fold, or a catalogue of new sites, may lack the class."""
+    for key in rule_priors or {}:
+        _, _, cond = key.partition("@")
+        col, _, cls = cond.partition("=")
+        if cond and not any(e.attr(col) == cls for e in catalogue.events):
+            seen = sorted({e.attr(col) for e in catalogue.events if e.attr(col)})
+            raise ParameterError(f"--rule-prior {key!r}: no event has {col} = {cls!r}" + (f" (its classes: {', '.join(seen)})" if seen else f" (no column {col!r})"))
 
 
 def population_log(prior: Prior) -> bool:

@@ -200,6 +200,9 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     check_folds(ne, folds)
     if any(e.L is None or e.H is None for e in catalogue.events):
         raise ParameterError("cross-validation needs the observed runout L and the fall height H of every event")
+    from .backanalysis import check_rule_classes
+
+    check_rule_classes(catalogue, rule_priors)
     fold = fold_of(ne, folds, seed)
     bar = Progress(folds, unit="folds", enabled=progress)
     obs = np.array([e.L for e in catalogue.events])
