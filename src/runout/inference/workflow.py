@@ -298,7 +298,8 @@ def crossvalidation_table(res: dict) -> str:
     for name, m in res["methods"].items():
         if "calibration" in m:
             cov = m["calibration"]["coverage"]
-            lines.append(f"coverage of {name[:40]}: " + ", ".join(f"{float(k):.0%} -> {v:.0%}" for k, v in cov.items()))
+            short = name if len(name) <= 44 else name[:41] + "..."
+            lines.append(f"coverage of {short}: " + ", ".join(f"{float(k):.0%} -> {v:.0%}" for k, v in cov.items()))
     return "\n".join(lines)
 
 
