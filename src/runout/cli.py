@@ -323,7 +323,7 @@ def cmd_backanalyze(args):
                         rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
-    print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{' (hierarchical)' if prob.hierarchical else ''}; "
+    print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{(' (by ' + args.group_by + ')') if args.group_by else ' (hierarchical)' if prob.hierarchical else ''}; "
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
     if args.json:
