@@ -220,12 +220,11 @@ def test_crossvalidate_compare_ranks_back_analyses(two_fits, tmp_path):
 
 
 def test_compare_refuses_back_analyses_of_other_events(two_fits, tmp_path):
-    sub = tmp_path / "sub.csv"
-    rows = (read_catalogue("canada").events)[:6]
-    sub.write_text("name,volume_m3,H_m,L_m\n" + "".join(f"{e.name},{e.V},{e.H},{e.L}\n" for e in rows))
+    from runout.inference.workflow import run_backanalysis
+
     out = tmp_path / "sub"
-    proc = cli("backanalyze", str(sub), "--model", "coulomb", "--fit", "phi_b", "--walkers", "8", "--steps", "60", "--burn", "20", "--out", str(out), "--quiet")
-    assert proc.returncode == 0, proc.stderr
+    prob = make_problem(read_catalogue("canada").subset(range(6)), "coulomb", ["phi_b"])
+    run_backanalysis(prob, out, 8, 60, 20, 0, progress=False, plots=False)
     proc = cli("crossvalidate", "--compare", str(two_fits[0][0]), str(out))
     assert proc.returncode == 2 and "other events" in proc.stderr
 
