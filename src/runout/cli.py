@@ -292,16 +292,16 @@ def _rule_priors(items) -> dict:
     """``--rule-prior FIELD[=KIND(a,b)]`` as ``{field: text or None (the documented prior)}``; ``all``: every field."""
     from .events import EventRule
 
+    from .events import rule_key
+
     out = {}
     for item in items or []:
-        item, at, cond = item.partition("@")
-        name, _, text = item.partition("=")
+        head, at, cond = item.partition("@")
+        name, _, text = head.partition("=")
         name = name.strip()
-        names = list(EventRule.PRIORS) if name == "all" else [name]
-        for n in names:
-            if n not in EventRule.PRIORS:
-                raise ParameterError(f"--rule-prior {name!r}: not a field of the event rule; choose one of {', '.join(EventRule.PRIORS)}, or all")
+        for n in list(EventRule.PRIORS) if name == "all" else [name]:
             key = n + (at + cond.strip() if at else "")
+            rule_key(key)  # the field and the condition's form, checked where they are declared
             if key in out:
                 raise ParameterError(f"--rule-prior names {key!r} twice")
             out[key] = text.strip() or None

@@ -107,6 +107,20 @@ class EventRule:
         return Scenario(Planes(self.theta, self.alpha, S - 0.5 * l), params), shortened
 
 
+def rule_key(key: str) -> tuple[str, str | None, str | None]:
+    """A rule prior's key, ``FIELD`` or ``FIELD@COLUMN=CLASS``, as ``(field, column, class)``
+    (``None, None`` without a condition); errors name the key and the form."""
+    name, at, cond = key.partition("@")
+    if name not in EventRule.RANGES:
+        raise ParameterError(f"--rule-prior {name!r}: not a field of the event rule; choose one of {', '.join(EventRule.RANGES)}")
+    if not at:
+        return name, None, None
+    col, eq, cls = cond.partition("=")
+    if not (eq and col.strip() and cls.strip()):
+        raise ParameterError(f"--rule-prior {key!r}: a condition is @COLUMN=CLASS, e.g. d_w_ratio=uniform(0, 1)@Substrate=Saturated")
+    return name, col.strip(), cls.strip()
+
+
 @dataclass(frozen=True)
 class Event:
     """One past event: ``L`` observed horizontal runout, crown to distal end [m]; ``V`` volume
@@ -197,14 +211,13 @@ class Catalogue:
         unconditioned one (a documented mapping from a catalogue column, docs/backanalysis.md)."""
         out = {}
         for key, prior in priors.items():
-            name, _, cond = key.partition("@")
-            if cond:
-                col, _, cls = cond.partition("=")
-                if event.attr(col) == cls:
-                    out[name] = prior
+            name, col, cls = rule_key(key)
+            if col is not None and event.attr(col) == cls:
+                out[name] = prior
         for key, prior in priors.items():
-            if "@" not in key:
-                out.setdefault(key, prior)
+            name, col, _ = rule_key(key)
+            if col is None:
+                out.setdefault(name, prior)
         return out
 
     def shaped(self, base: Params | None = None) -> list[ShapedEvent]:

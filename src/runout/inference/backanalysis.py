@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import outcome, rheology
 from ..batch import run_columns
-from ..events import Catalogue, EventRule, ShapedEvent
+from ..events import Catalogue, EventRule, ShapedEvent, rule_key
 from ..params import SPECS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
 from . import errors
@@ -288,13 +288,7 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
 
     rp = {}
     for key, text in (rule_priors or {}).items():
-        name, _, cond = key.partition("@")
-        if name not in EventRule.RANGES:
-            raise ParameterError(f"--rule-prior {name!r}: not a field of the event rule; choose one of {', '.join(EventRule.RANGES)}")
-        if cond:
-            col, eq, cls = cond.partition("=")
-            if not eq or not col or not cls:
-                raise ParameterError(f"--rule-prior {key!r}: a condition is @COLUMN=CLASS, e.g. d_w_ratio=uniform(0, 1)@Substrate=Saturated")
+        name, _, _ = rule_key(key)
         rp[key] = parse_prior(f"rule.{name}", EventRule.PRIORS[name] if text is None else text)
     if rp and (isinstance(rule_draws, bool) or not isinstance(rule_draws, int) or not 1 <= rule_draws <= MAX_RULE_DRAWS):
         raise ParameterError(f"--rule-draws {rule_draws!r} is outside the allowed range [1, {MAX_RULE_DRAWS}]")
@@ -318,14 +312,34 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     return prob
 
 
+def describe(settings: dict) -> str:
+    """A back-analysis as one line, from its settings (:attr:`Posterior.settings`): the model,
+    the fitted quantities, the shared materials that differ from the defaults, the error
+    model, the rule's unknowns and the hierarchy; the label of ``crossvalidate`` and ``--compare``."""
+    s = settings
+    rh = rheology.get(s["model"])
+    parts = list(s["fit"]) + (["sigma"] if s.get("sigma") is None else [f"sigma={s['sigma']:g}"])
+    default = Params().values
+    parts += [f"{k}={v:g}" for k, v in (s.get("base") or {}).items()
+              if k in default and v != default[k] and rh.reads(k) and isinstance(v, (int, float)) and k not in EventRule.SETS]
+    if s.get("error", "normal") != "normal":
+        parts.append(f"{s['error']} error" + (f" nu={s['nu']:g}" if s.get("nu") is not None else ", nu"))
+    if s.get("rule_priors"):
+        parts.append(f"rule {','.join(s['rule_priors'])} x{s.get('rule_draws', 1)}")
+    if s.get("group_by"):
+        parts.append(f"by {s['group_by']}")
+    elif s.get("hierarchical"):
+        parts.append("hierarchical")
+    return f"{rh.label} ({', '.join(parts)})"
+
+
 def check_rule_classes(catalogue: Catalogue, rule_priors: dict | None) -> None:
     """A rule prior's condition ``@COLUMN=CLASS`` must name a class some event of the whole
     catalogue has (a typo would silently apply to none).  Checked once on the catalogue,
     not per fold: a fold, or a catalogue of new sites, may lack the class."""
     for key in rule_priors or {}:
-        _, _, cond = key.partition("@")
-        col, _, cls = cond.partition("=")
-        if cond and not any(e.attr(col) == cls for e in catalogue.events):
+        _, col, cls = rule_key(key)
+        if col is not None and not any(e.attr(col) == cls for e in catalogue.events):
             seen = sorted({e.attr(col) for e in catalogue.events if e.attr(col)})
             raise ParameterError(f"--rule-prior {key!r}: no event has {col} = {cls!r}" + (f" (its classes: {', '.join(seen)})" if seen else f" (no column {col!r})"))
 

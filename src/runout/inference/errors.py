@@ -29,6 +29,7 @@ import numpy as np
 from scipy import special, stats
 
 from ..params import ParameterError
+from .priors import SIGMA_PUBLISHED  # noqa: F401  (re-exported: the default prior of sigma, published_sigma() rounded; tested against it)
 
 
 def published_sigma() -> tuple[float, float]:
@@ -46,7 +47,6 @@ def published_sigma() -> tuple[float, float]:
     return float(np.exp(np.mean(np.log(s)))), float(np.std(np.log(s), ddof=1))
 
 
-from .priors import SIGMA_PUBLISHED  # noqa: E402,F401  (re-exported: the default prior of sigma: published_sigma(), rounded; tested against it)
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from ..params import ParameterError
+from .backanalysis import describe
 
 FILE = "log_likelihood.parquet"
 N_DRAWS = 400  # posterior samples the log likelihood is stored for (thinned evenly along each walker)
@@ -108,24 +109,6 @@ def read(folder) -> tuple[np.ndarray, list[str], dict]:
     return ll.reshape(-1, walkers, len(events)), events, doc["settings"]
 
 
-def label(settings: dict) -> str:
-    """A back-analysis as one line: model, fitted quantities, error model, options."""
-    from ..rheology import REGISTRY
-
-    s = settings
-    parts = list(s["fit"]) + (["sigma"] if s.get("sigma") is None else [f"sigma={s['sigma']:g}"])
-    err = s.get("error", "normal")
-    if err != "normal":
-        parts.append(err + (f" nu={s['nu']:g}" if s.get("nu") is not None else " nu"))
-    if s.get("group_by"):
-        parts.append(f"by {s['group_by']}")
-    elif s.get("hierarchical"):
-        parts.append("hierarchical")
-    if s.get("rule_priors"):
-        parts.append("rule " + ",".join(s["rule_priors"]))
-    return f"{REGISTRY[s['model']].label} ({', '.join(parts)})"
-
-
 def compare(folders: list[str]) -> dict:
     """ArviZ's ``compare`` (PSIS-LOO, log scale) of back-analyses of the same events and
     observable: a row per folder, best first, with ``elpd_loo``, ``p_loo``, ``elpd_diff``,
@@ -146,7 +129,7 @@ def compare(folders: list[str]) -> dict:
                                  "PSIS-LOO compares models of the same observations")
         if not np.isfinite(ll).all():
             raise ParameterError(f"--compare {f!r}: some samples give an event zero likelihood; PSIS-LOO needs finite values")
-        name = f"{label(s)} [{f}]"
+        name = f"{describe(s)} [{f}]"
         data[name] = _idata(ll, events)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

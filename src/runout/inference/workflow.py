@@ -16,7 +16,7 @@ from ..io import json_text
 from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
 from ..progress import Progress
-from .backanalysis import Posterior, Problem, arviz_summary, backanalyze, intervals, make_problem, predictive
+from .backanalysis import Posterior, Problem, arviz_summary, backanalyze, describe, intervals, make_problem, predictive
 
 Z80 = stats.norm.ppf(0.9)  # half-width of a central 80% interval in standard deviations
 Z95 = stats.norm.ppf(0.975)
@@ -252,14 +252,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
                 for lv in LEVELS:
                     inside["ls"][lv][test_i] = np.abs(z) <= stats.t.ppf(0.5 + lv / 2, dof)
         bar.update(1)
-    from ..params import Params
-
-    changed = {k: v for k, v in (base or Params()).values.items() if v != Params().values[k] and MODELS[model].reads(k)}
-    shown = [n for n in prob.names if not n.startswith("z_")]
-    label = (f"{MODELS[model].label} ({', '.join(shown)}" + "".join(f"; {k}={v:g}" for k, v in changed.items())
-             + ("" if error == "normal" else f"; {error} error" + ("" if nu is None else f" nu={nu:g}"))
-             + (f"; rule {','.join(rule_priors)} x{rule_draws}" if rule_priors else "")
-             + (f"; by {group_by}" if group_by else "; hierarchical" if hierarchical else "") + ")")
+    label = describe(post.settings)  # the folds differ only in their events
     methods = {}
     per_event = []
     for name, q, kind in [(label, pred["model"], "model")] + [(k, v, "empirical") for k, v in emp.items()]:
