@@ -272,3 +272,163 @@ def test_zones_without_their_own_rate_take_the_parameter_and_calibrate_recovers_
     cal = calibrate(case, "travel_m", observed, "E_s", model="coulomb", bounds=(0.0, 0.002))
     assert cal.matched
     assert cal.value == pytest.approx(truth, rel=1e-6)
+
+
+# -- the erodible depth as data: a profile's column, a DEM's raster ------------------------------
+
+def _depth_profile(tmp_path, depth_of_x, name="p.csv", spacing=25.0):
+    """A 30 deg plane to x = 1000 m, flat beyond to 4000 m, with the depth column ``depth_of_x``."""
+    x = np.arange(0.0, 4000.0 + 0.5 * spacing, spacing)
+    z = np.maximum(0.0, math.tan(math.radians(30.0)) * (1000.0 - x))
+    d = depth_of_x(x)
+    lines = ["x,z,erodible_depth"] + [f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in zip(x, z, d)]
+    (tmp_path / name).write_text("\n".join(lines) + "\n")
+    return x, z, d
+
+
+def _profile_case(tmp_path, body="E_s = 5e-3\n", path_extra="", name="case.toml", csv="p.csv"):
+    (tmp_path / name).write_text(f'case = "paper-fig8"\nl = 50.0\nphi_b = 8.0\nd_w = "dry"\n{body}[path]\nkind = "profile"\n'
+                                 f'profile = "{csv}"\nstart = 300.0\ncurvature = false\n{path_extra}')
+    return str(tmp_path / name)
+
+
+def test_an_erodible_depth_column_gives_the_zones_its_depth_integral_says(tmp_path):
+    """A run of positive depth is one zone, from the last vertex before it with none to the first
+    after it; its cap is the layer's volume under the swept strip, int depth ds x Omega / l.  A
+    depth ramping from 0 at x = 1500 m to 3 m at 2000 m, then 3 m to 2200 m and 0 at 2225 m (all
+    on the flat, s = x): int depth ds = 3 (500 / 2 + 200 + 25 / 2) = 1387.5 m^2; with a rate
+    high enough for the cap to bind, the block takes exactly that times its width."""
+    from runout.casefile import load_toml
+
+    _depth_profile(tmp_path, lambda x: np.where(x <= 2000.0, np.clip((x - 1500.0) / 500.0, 0.0, 1.0), np.where(x <= 2200.0, 1.0, 0.0)) * 3.0)
+    sc = load_toml(_profile_case(tmp_path))
+    assert len(sc.entrainment) == 1
+    zone = sc.entrainment[0]
+    assert (zone.start, zone.end) == (1500.0, 2225.0) and zone.E_s is None and not zone.saturated
+    assert zone.max_depth == pytest.approx(1387.5 / 725.0, rel=1e-12)
+    width = sc.params.Omega / sc.params.l
+    r = simulate(sc, "coulomb")
+    assert r.summary["entrained_m3"] == pytest.approx(1387.5 * width, rel=1e-9)
+    # the same zone as a table gives the same run
+    (tmp_path / "plain.csv").write_text("\n".join(["x,z"] + [",".join(row.split(",")[:2]) for row in (tmp_path / "p.csv").read_text().splitlines()[1:]]) + "\n")
+    table = f"[[entrainment]]\nstart = 1500.0\nend = 2225.0\nmax_depth = {zone.max_depth!r}\n"
+    same = simulate(load_toml(_profile_case(tmp_path, "E_s = 5e-3\n", "\n" + table, "t.toml", "plain.csv")), "coulomb").summary
+    assert same["travel_m"] == r.summary["travel_m"] and same["entrained_m3"] == r.summary["entrained_m3"]
+    uncapped = simulate(load_toml(_profile_case(tmp_path, "E_s = 5e-3\n", "\n" + table.split("max_depth")[0], "u.toml", "plain.csv")), "coulomb")
+    assert uncapped.summary["entrained_m3"] > 1.5 * r.summary["entrained_m3"]  # the cap binds
+
+
+def test_separate_runs_of_depth_are_separate_zones_and_a_zero_column_is_none(tmp_path):
+    from runout.casefile import load_toml
+
+    _depth_profile(tmp_path, lambda x: np.where((x >= 1500.0) & (x <= 1600.0), 1.0, 0.0) + np.where((x >= 2000.0) & (x <= 2050.0), 2.0, 0.0))
+    zones = load_toml(_profile_case(tmp_path, path_extra="erodible_saturated = true\n")).entrainment
+    assert [(z.start, z.end) for z in zones] == [(1475.0, 1625.0), (1975.0, 2075.0)] and all(z.saturated for z in zones)
+    assert zones[0].max_depth == pytest.approx(1.0 * 125.0 / 150.0) and zones[1].max_depth == pytest.approx(2.0 * 75.0 / 100.0)
+    _depth_profile(tmp_path, lambda x: 0.0 * x, "zero.csv")
+    assert load_toml(_profile_case(tmp_path, csv="zero.csv", name="z.toml")).entrainment == ()
+
+
+def test_a_case_with_an_erodible_depth_writes_it_to_its_outputs_and_runs_again_from_them(tmp_path):
+    import json
+
+    _depth_profile(tmp_path, lambda x: np.where((x >= 1500.0) & (x <= 2500.0), 2.0, 0.0))
+    case = _profile_case(tmp_path, "E_s = 4e-4\n")
+    p = subprocess.run([sys.executable, "-m", "runout.cli", "run", case, "--model", "coulomb", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "out" / "profile.csv").read_text().splitlines()[0] == "x,z,erodible_depth"
+    assert "[[entrainment]]" not in (tmp_path / "out" / "inputs.toml").read_text()  # the profile's column gives them again
+    again = subprocess.run([sys.executable, "-m", "runout.cli", "run", str(tmp_path / "out" / "inputs.toml"), "--model", "coulomb", "--json"],
+                           capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    first, second = json.loads((tmp_path / "out" / "summary.json").read_text())[0], json.loads(again.stdout)
+    assert first["entrained_m3"] > 0.0 and second["entrained_m3"] == pytest.approx(first["entrained_m3"], rel=1e-12)
+    assert second["travel_m"] == pytest.approx(first["travel_m"], rel=1e-12)
+
+
+@pytest.mark.parametrize("column, extra, words", [
+    ("-1.0", "", "line 3: erodible_depth = -1 m must be >= 0"),
+    ("nan", "", "must be finite"),
+    (None, "erodible_saturated = true\n", "erodible_saturated is given but the path has no erodible depth"),
+    ("1.0", "erodible_saturated = 1\n", "erodible_saturated must be true or false"),
+    ("1.0", "[[entrainment]]\nstart = 0.0\nend = 100.0\n", "give the erodible zones one way"),
+])
+def test_a_bad_erodible_depth_is_refused_naming_it(tmp_path, column, extra, words):
+    rows = ["x,z" if column is None else "x,z,erodible_depth"] + [f"{x},{z}" + ("" if column is None else f",{column if k == 1 else 0.0}")
+                                                                  for k, (x, z) in enumerate([(0.0, 500.0), (1000.0, 0.0), (3000.0, 0.0)])]
+    (tmp_path / "p.csv").write_text("\n".join(rows) + "\n")
+    case = _profile_case(tmp_path, path_extra=extra)
+    p = subprocess.run([sys.executable, "-m", "runout.cli", "run", case, "--model", "coulomb"], capture_output=True, text=True)
+    assert p.returncode == 2 and words in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+def _asc(path, z, cell, nodata=-9999.0):
+    ny, nx = z.shape
+    head = f"ncols {nx}\nnrows {ny}\nxllcorner 0.0\nyllcorner 0.0\ncellsize {cell}\nNODATA_value {nodata}\n"
+    path.write_text(head + "\n".join(" ".join(f"{v:.6f}" for v in row) for row in np.where(np.isfinite(z), z, nodata)) + "\n")
+    return path.name
+
+
+def _dem_case(tmp_path, depth_band=(1200.0, 1600.0), depth=1.0, params='phi_b = 12.0\nE_s = 1e-2\n', nodata_outside=False):
+    """A plane falling east at 30 deg to E = 1000 m, flat beyond (10 m cells, 31 rows), and an
+    erodible layer ``depth`` deep on the cells whose centres lie in ``depth_band`` (E)."""
+    cell, nx, ny = 10.0, 300, 31
+    E = (np.arange(nx) + 0.5) * cell
+    _asc(tmp_path / "dem.asc", np.tile(np.maximum(0.0, math.tan(math.radians(30.0)) * (1000.0 - E)), (ny, 1)), cell)
+    band = (E > depth_band[0]) & (E < depth_band[1])
+    d = np.where(band, depth, np.nan if nodata_outside else 0.0)
+    _asc(tmp_path / "depth.asc", np.tile(d, (ny, 1)), cell)
+    (tmp_path / "case.toml").write_text(f'l = 50.0\nH = 5.0\nOmega = 2000.0\nd_w = "dry"\n{params}[path]\nkind = "dem"\ndem = "dem.asc"\n'
+                                        f'start = [300.0, 155.0]\ncurvature = false\nspacing = 10.0\nsmooth = 1\nerodible_depth = "depth.asc"\n'
+                                        "[map]\nexponent = 50.0\npersistence = 0.0\n")
+    return str(tmp_path / "case.toml")
+
+
+@pytest.mark.parametrize("nodata_outside", [False, True])
+def test_an_erodible_raster_gives_the_layer_under_the_strip_the_block_sweeps(tmp_path, nodata_outside):
+    """A layer 1 m deep on the cells of the flat from E = 1200 to 1600 m: bilinear sampling ramps
+    it over one cell at each edge, symmetrically, so int depth ds along the path is 400 m^2
+    (nodata cells have none); with a binding cap the block takes 400 m^2 x Omega / l."""
+    from runout.casefile import load_toml
+
+    sc = load_toml(_dem_case(tmp_path, nodata_outside=nodata_outside))
+    assert len(sc.entrainment) == 1
+    r = simulate(sc, "coulomb")
+    assert r.summary["entrained_m3"] == pytest.approx(400.0 * 2000.0 / 50.0, rel=1e-9)
+    uncapped = simulate(replace(sc, entrainment=(replace(sc.entrainment[0], max_depth=None),)), "coulomb")
+    assert uncapped.summary["entrained_m3"] > 1.5 * r.summary["entrained_m3"]  # the cap binds
+
+
+def test_a_map_entrains_on_every_routed_path_and_reaches_no_further_than_without(tmp_path):
+    """The joining only brakes a dry C-M block, whose friction per unit mass does not depend on
+    the mass; on the same seed (the same paths) no cell is reached more often with the layer."""
+    from runout.maps import MapRun, run_map
+    import rasterio
+
+    case = _dem_case(tmp_path, params='phi_b = 16.0\nE_s = 2e-3\n', depth=3.0)
+    got = []
+    for name, extra in (("with", {}), ("without", {"E_s": 0.0})):
+        res = run_map(MapRun(case, "coulomb", n=8, seed=1, overrides=extra or None), tmp_path / name, progress=False, workers=1)
+        with rasterio.open(tmp_path / name / "p_reach.tif") as ds:
+            got.append(np.nan_to_num(ds.read(1, masked=True).filled(np.nan)))
+        if name == "with":
+            assert res["entrainment"]["members_that_entrained"] == 8
+            assert res["entrainment"]["entrained_m3_p10_p50_p90"][0] > 0.0
+    assert np.all(got[0] <= got[1] + 1e-12) and got[0].sum() < got[1].sum()
+
+
+@pytest.mark.parametrize("values, words", [
+    (lambda d: np.where(d > 0, -1.0, 0.0), "erodible depth -1 m at row 1"),
+])
+def test_a_bad_erodible_raster_is_refused(tmp_path, values, words):
+    from runout.casefile import load_toml
+
+    case = _dem_case(tmp_path)
+    d = np.loadtxt(tmp_path / "depth.asc", skiprows=6)
+    _asc(tmp_path / "depth.asc", values(d), 10.0)
+    with pytest.raises(ParameterError, match=words):
+        load_toml(case)
+    _asc(tmp_path / "depth.asc", np.zeros((30, 300)), 10.0)
+    with pytest.raises(ParameterError, match="is on another grid than"):
+        load_toml(case)

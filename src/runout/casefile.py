@@ -34,7 +34,7 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
     """A scenario from a case file (module docstring), with ``extra`` overriding its values."""
     from .cases import CASES, DEFAULT_CASE, get_case
     from .io import read_toml
-    from .paths import from_table, get_kind
+    from .paths import from_table, get_kind, zones_of
 
     path = FsPath(path)
     where = f"{str(path)!r}"
@@ -71,6 +71,10 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
     own = {k: v for k, v in path_extra.items() if k in takes}  # --set corrects the [path] table's own parameters before they are checked
     path_obj, block = from_table({**path_table, **own} if own else path_table, f"{where} [path]", path.parent, base.path)
     params = base.params.replace(**{**block, **overrides})
-    scenario = Scenario(path_obj, params, base.entrainment)
+    own_zones = zones_of(path_obj)
+    if own_zones and zones is not None:
+        raise ParameterError(f"{where}: give the erodible zones one way: [[entrainment]] tables or the path's erodible depth "
+                             "(a profile's erodible_depth column, a DEM case's erodible_depth raster), not both")
+    scenario = Scenario(path_obj, params, own_zones or base.entrainment)
     rest = {k: v for k, v in path_extra.items() if k not in own}
     return scenario.replace(**rest) if rest else scenario

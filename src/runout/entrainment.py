@@ -119,6 +119,44 @@ def zones_from_tables(tables: Any, where: str) -> tuple[Zone, ...]:
     return tuple(zones)
 
 
+DEPTH_COLUMN = "erodible_depth"  # the optional third column of a profile CSV [m]; a DEM case's raster key of the same name
+
+
+def zones_from_depth(x, z, depth, saturated: bool = False, where: str = "erodible depth") -> tuple[Zone, ...]:
+    """The zones of an erodible depth [m] given at the vertices ``(x, z)`` [m] of a path (a
+    profile CSV's column, a raster sampled along a DEM transect), linear between them.
+
+    Each run of vertices with a positive depth is one zone, from the last vertex before it
+    with none to the first after it (where the interpolated depth is positive), with the
+    rate of the parameter ``E_s`` and ``max_depth`` the run's mean depth along the path:
+    ``int depth ds / (zone length)``, so the zone's cap (:func:`zone_table`) is the volume
+    of the erodible layer under the strip the block's width sweeps, ``int depth ds x Omega/l``.
+    Within a run the cap is the run's total: where the depth varies along it the block
+    takes at ``E_s`` until the run's volume is used up (docs/entrainment.md)."""
+    x, z, d = (np.asarray(a, dtype=float) for a in (x, z, depth))
+    bad = np.flatnonzero(~np.isfinite(d) | (d < 0.0))
+    if bad.size:
+        k = int(bad[0])
+        raise ParameterError(f"{where}: {DEPTH_COLUMN} = {d[k]!r} at x = {x[k]:g} m must be a finite depth >= 0 m")
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
+    pos = d > 0.0
+    zones = []
+    k, n = 0, d.size
+    while k < n:
+        if not pos[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and pos[j + 1]:
+            j += 1
+        a, b = max(k - 1, 0), min(j + 1, n - 1)
+        if b > a:  # a path of one vertex has no length to erode
+            volume = float(np.sum(0.5 * (d[a:b] + d[a + 1:b + 1]) * np.diff(s[a:b + 1])))  # int depth ds [m^2]
+            zones.append(Zone(float(x[a]), float(x[b]), max_depth=volume / float(s[b] - s[a]), saturated=bool(saturated)))
+        k = j + 1
+    return tuple(zones)
+
+
 def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: float, E_s: float | None = None) -> np.ndarray:
     """The ``(N_ZROWS, n)`` table of a member's zones on ``profile``: per zone the path
     coordinates ``A, C`` [m] over which the centroid entrains (the zone, less what lies behind

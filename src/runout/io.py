@@ -38,9 +38,14 @@ def read_toml(path, what: str = "case file") -> dict:
         raise ParameterError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
-def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
-    """A terrain profile from a CSV file with the header ``x,z``: horizontal distance and
-    elevation [m], ``x`` strictly increasing, at least two points, every value finite."""
+def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """A terrain profile from a CSV file with the header ``x,z``, or ``x,z,erodible_depth``:
+    horizontal distance and elevation [m], ``x`` strictly increasing, at least two points,
+    every value finite; the optional third column is the depth of erodible material at each
+    point [m] (:func:`runout.entrainment.zones_from_depth`).  Returns ``(x, z, depth)``,
+    ``depth`` ``None`` without the column."""
+    from .entrainment import DEPTH_COLUMN
+
     path = FsPath(path)
     try:
         text = path.read_text(encoding="utf-8-sig")
@@ -49,28 +54,34 @@ def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray]:
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
         raise ParameterError(f"profile file {str(path)!r} cannot be read: {exc}") from None
     rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
-    if not rows or [c.strip().lower() for c in rows[0]] != ["x", "z"]:
-        raise ParameterError(f"profile file {str(path)!r}: the first line must be the header 'x,z' (horizontal distance, elevation in m)")
-    x, z = [], []
+    header = [c.strip().lower() for c in rows[0]] if rows else []
+    if header not in (["x", "z"], ["x", "z", DEPTH_COLUMN]):
+        raise ParameterError(f"profile file {str(path)!r}: the first line must be the header 'x,z' (horizontal distance, elevation in m), "
+                             f"or 'x,z,{DEPTH_COLUMN}' (and the depth of erodible material in m)")
+    names = ",".join(header)
+    cols = [[] for _ in header]
     for k, r in enumerate(rows[1:], start=2):
-        if len(r) != 2:
-            raise ParameterError(f"profile file {str(path)!r}, line {k}: expected two values x,z; got {len(r)}")
+        if len(r) != len(header):
+            raise ParameterError(f"profile file {str(path)!r}, line {k}: expected {('two', 'three')[len(header) - 2]} values {names}; got {len(r)}")
         try:
-            xv, zv = float(r[0]), float(r[1])
+            vals = [float(c) for c in r]
         except ValueError:
-            raise ParameterError(f"profile file {str(path)!r}, line {k}: {','.join(r)!r} is not two numbers") from None
-        if not (np.isfinite(xv) and np.isfinite(zv)):
-            raise ParameterError(f"profile file {str(path)!r}, line {k}: x and z must be finite; got {xv}, {zv}")
-        x.append(xv)
-        z.append(zv)
+            raise ParameterError(f"profile file {str(path)!r}, line {k}: {','.join(r)!r} is not {('two', 'three')[len(header) - 2]} numbers") from None
+        if not all(np.isfinite(vals)):
+            raise ParameterError(f"profile file {str(path)!r}, line {k}: {names} must be finite; got {', '.join(map(str, vals))}")
+        if len(vals) == 3 and vals[2] < 0.0:
+            raise ParameterError(f"profile file {str(path)!r}, line {k}: {DEPTH_COLUMN} = {vals[2]:g} m must be >= 0")
+        for c, v in zip(cols, vals):
+            c.append(v)
+    x = cols[0]
     if len(x) < 2:
         raise ParameterError(f"profile file {str(path)!r}: a profile needs at least two points; got {len(x)}")
-    x, z = np.array(x), np.array(z)
+    x, z = np.array(cols[0]), np.array(cols[1])
     bad = np.flatnonzero(np.diff(x) <= 0)
     if bad.size:
         k = int(bad[0])
         raise ParameterError(f"profile file {str(path)!r}: x must increase strictly; it goes from {x[k]:g} to {x[k + 1]:g} m at line {k + 3}")
-    return x, z
+    return x, z, (np.array(cols[2]) if len(cols) == 3 else None)
 
 
 def read_polyline(path: FsPath) -> tuple[np.ndarray, np.ndarray]:
@@ -111,13 +122,21 @@ def read_polyline(path: FsPath) -> tuple[np.ndarray, np.ndarray]:
     return a[:, 0], a[:, 1]
 
 
-def write_profile_csv(profile, path: FsPath) -> FsPath:
-    """The profile used by a run, as the CSV a case file reads back (``x,z``)."""
+def write_profile_csv(profile, path: FsPath, depth=None) -> FsPath:
+    """The profile used by a run, as the CSV a case file reads back (``x,z``; with ``depth``,
+    the erodible depth at each vertex [m], ``x,z,erodible_depth``)."""
+    from .entrainment import DEPTH_COLUMN
+
     with FsPath(path).open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["x", "z"])
-        for h, z in zip(profile.h, profile.z):
-            w.writerow([f"{h:.6f}", f"{z:.6f}"])
+        if depth is None:
+            w.writerow(["x", "z"])
+            for h, z in zip(profile.h, profile.z):
+                w.writerow([f"{h:.6f}", f"{z:.6f}"])
+        else:
+            w.writerow(["x", "z", DEPTH_COLUMN])
+            for h, z, d in zip(profile.h, profile.z, depth):
+                w.writerow([f"{h:.6f}", f"{z:.6f}", f"{d:.6f}"])
     return FsPath(path)
 
 

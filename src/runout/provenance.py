@@ -81,7 +81,12 @@ def inputs_toml(scenario, origin: Mapping[str, str], header: Iterable[str] = ())
     for k, v in table.items():
         note = f"  # {origin[k]}" if k in origin else ""
         lines.append(f"{k} = {toml_value(v)}{note}")
-    for zone in getattr(scenario, "entrainment", ()):
+    from .paths import zones_of
+
+    zones = tuple(getattr(scenario, "entrainment", ()))
+    if zones and zones == zones_of(scenario.path):
+        zones = ()  # the path's own erodible depth gives them: its [path] table builds them again
+    for zone in zones:
         lines += ["", "[[entrainment]]"] + [f"{k} = {toml_value(v)}" for k, v in zone.table().items()]
     return "\n".join(lines) + "\n"
 

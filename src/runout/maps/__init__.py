@@ -35,7 +35,7 @@ import numpy as np
 
 from ..params import ParameterError
 
-MAP_FORMAT = 2  # the chunk files' layout; part of the map's name
+MAP_FORMAT = 3  # the chunk files' layout; part of the map's name
 # the bins of the speed [m/s] and arrival [s] histograms of every cell (about 15 % wide: the
 # percentiles are interpolated within a bin); the first bin holds 0, the last everything above
 SPEED_EDGES = np.concatenate([[0.0], np.geomspace(0.25, 250.0, 48)])
@@ -93,6 +93,7 @@ class _Member:
     E: np.ndarray
     N: np.ndarray
     route_end: int
+    zones: tuple = ()  # its erodible zones (runout.entrainment), from the case's erodible-depth raster along its path
 
 
 class MapRun:
@@ -114,16 +115,23 @@ class MapRun:
         rheology.get(model)
         self.case, self.model, self.n, self.seed, self.paths = str(case), model, n, seed, paths
         self.scenario = resolve(self.case, overrides or None)
-        if self.scenario.entrainment:
-            raise ParameterError(f"{case}: its [[entrainment]] zones are positions along its own path; the routed paths of a map "
-                                 "have others, so a map of a case with entrainment is not made (docs/entrainment.md)")
         path = self.scenario.path
         if not getattr(path, "dem", ""):
             raise ParameterError(f"runout map needs a DEM case (a case file with kind = \"dem\", or frank-1903-dem); {self.case!r} is a {path.kind!r} path")
+        table = dict(path.built_from)
+        if self.scenario.entrainment and "erodible_depth" not in table:
+            raise ParameterError(f"{case}: its [[entrainment]] zones are positions along its own path; the routed paths of a map "
+                                 "have others, so give the erodible ground as an erodible_depth raster in [path] instead (docs/entrainment.md)")
         self.settings = MapSettings.from_table(_case_table(self.case), repr(self.case))
         self.dem = terrain.read_grid(path.dem, "DEM")
         self.release = terrain.read_grid(path.release, "release raster") if path.release else None
-        table = dict(path.built_from)
+        if "erodible_depth" in table:  # each routed path samples it (the case's own path has its zones already)
+            from ..paths.dem import erodible_grid
+
+            self.erodible = erodible_grid(table["erodible_depth"], self.dem)
+            self.erodible_saturated = path.erodible_saturated
+        else:
+            self.erodible = None
         self.spacing = float(table.get("spacing", 2.0 * self.dem.cell))
         self.smooth = int(table.get("smooth", 5))
         self.runup = (float(table.get("runup_length", 5000.0)), float(table.get("runup_height", 300.0)))
@@ -170,7 +178,7 @@ class MapRun:
         """Hash of everything that decides the result: the map's folder of chunks."""
         path = self.scenario.path
         digest = hashlib.sha256()
-        for f in (path.dem, path.release):
+        for f in (path.dem, path.release, dict(path.built_from).get("erodible_depth")):
             if f:
                 digest.update(FsPath(f).read_bytes())
         text = json.dumps({"format": MAP_FORMAT, "spec": self.spec.name, "paths": self.paths, "settings": asdict(self.settings),
@@ -231,7 +239,12 @@ class MapRun:
             return "path shorter than the block"
         prof = Profile.from_points(tr.h, tr.z, start=start, curvature=self.scenario.path.curvature, bounded=True,
                                    bend_width=self.scenario.path.bend_width)
-        return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end))
+        zones = ()
+        if self.erodible is not None:
+            from ..entrainment import zones_from_depth
+
+            zones = zones_from_depth(tr.h, tr.z, self.erodible.sample(tr.E, tr.N, "the path"), self.erodible_saturated, self.erodible.source)
+        return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end), zones)
 
     def run_chunk(self, c: int) -> dict:
         """Chunk ``c``: its members' counts on the grid and a row per member."""
@@ -250,7 +263,7 @@ class MapRun:
         members, why = [], {}
         if self.paths == "steepest":
             sc = self.scenario
-            members = [_Member(sc.profile(), np.asarray(sc.path.E), np.asarray(sc.path.N), -1)] * m_ids.size
+            members = [_Member(sc.profile(), np.asarray(sc.path.E), np.asarray(sc.path.N), -1, tuple(sc.entrainment))] * m_ids.size
         else:
             for i, m in enumerate(m_ids):
                 res = self._member_path(int(m), float(starts[i, 0]), float(starts[i, 1]), float(l_all[i]), bufE, bufN)
@@ -267,14 +280,17 @@ class MapRun:
         ds = LATTICE * self.dem.cell
         rows = {"member": m_ids, "start_E": starts[:, 0], "start_N": starts[:, 1], "route_end": np.full(m_ids.size, -1, np.int64),
                 "end_code": np.full(m_ids.size, -1, np.int64), "travel_m": np.full(m_ids.size, np.nan), "front_E": np.full(m_ids.size, np.nan),
-                "front_N": np.full(m_ids.size, np.nan), "vmax_ms": np.full(m_ids.size, np.nan), "stopped": np.zeros(m_ids.size, bool)}
+                "front_N": np.full(m_ids.size, np.nan), "vmax_ms": np.full(m_ids.size, np.nan), "stopped": np.zeros(m_ids.size, bool),
+                "entrained_m3": np.zeros(m_ids.size)}
         if ok.any():
             idx = np.flatnonzero(ok)
             sub = {k: (np.asarray(v)[idx] if np.ndim(v) else v) for k, v in ncol.items()}
             profiles = [members[i].profile for i in idx]
             # the centroid positions at which the front reaches each line of the footprint lattice
             lines = [np.interp(np.arange(int(pr.h[-1] // ds) + 1) * ds, pr.h, pr.s) - 0.5 * float(l_all[i]) for pr, i in zip(profiles, idx)]
-            out = run_columns(sub, self.model, rtol=spec.rtol, path=profiles, path_index=np.arange(idx.size), passages=lines)
+            zone_sets = [members[i].zones for i in idx]
+            out = run_columns(sub, self.model, rtol=spec.rtol, path=profiles, path_index=np.arange(idx.size), passages=lines,
+                              entrainment=zone_sets if any(zone_sets) else None)
             v0 = np.broadcast_to(np.asarray(sub["v0"], float), idx.shape)
             mark_r, mark_d = np.full(shape, -1, np.int64), np.full(shape, -1, np.int64)
             Omega = np.broadcast_to(np.asarray(sub["Omega"], float), idx.shape)
@@ -298,8 +314,8 @@ class MapRun:
                 hf = h_of(x_end + 0.5 * l)
                 rows["front_E"][i], rows["front_N"][i] = float(np.interp(hf, prof.h, mb.E)), float(np.interp(hf, prof.h, mb.N))
                 rows["route_end"][i] = mb.route_end
-            for key in ("end_code", "travel_m", "vmax_ms", "stopped"):
-                rows[key][idx] = np.asarray(out[key])
+            for key in ("end_code", "travel_m", "vmax_ms", "stopped", "entrained_m3"):
+                rows[key][idx] = np.nan_to_num(np.asarray(out[key]), nan=0.0) if key == "entrained_m3" else np.asarray(out[key])
         n_sample = max(0, min(self.settings.sample_paths - start, stop - start))
         sample = [(int(m_ids[i]), members[i].E, members[i].N) for i in range(n_sample) if members[i] is not None]
         return {"reach": reach, "deposit": deposit, "hist_v": hist_v, "hist_t": hist_t, "rows": rows, "why": why, "sample": sample}

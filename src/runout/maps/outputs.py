@@ -134,6 +134,12 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
         "cells": {"reached_any": int(np.sum(reach > 0)), "shape": list(dem.values.shape), "cell_m": dem.cell},
         "crs": None if dem.crs is None else dem.crs.to_string(), "timings": timings, "notes": notes,
     }
+    if request.erodible is not None or request.scenario.entrainment:
+        ran = rows["end_code"] >= 0
+        got = rows["entrained_m3"][ran]
+        result["entrainment"] = {"erodible_depth": getattr(request.erodible, "source", None), "saturated": bool(getattr(request, "erodible_saturated", False)),
+                                 "members_that_entrained": int(np.sum(got > 0)),
+                                 "entrained_m3_p10_p50_p90": [float(q) for q in np.percentile(got, [10, 50, 90])] if got.size else None}
     from ..plots.maps import plot_map
 
     written.append(plot_map(request, p_reach, zones, out / "map.png"))

@@ -42,6 +42,12 @@ A path kind is a frozen dataclass with
 ``outputs``, ``write_outputs(results, out, title)``
     The names of the files it adds to ``runout run --out`` (``profile.csv``, ``map.png``,
     ...) and the function that writes them; returns the paths written.
+
+Optional:
+
+``zones()``
+    The erodible zones its own data give (:class:`runout.entrainment.Zone`: an erodible-depth
+    column of a profile, a raster along a DEM transect); a kind without it gives none.
 """
 
 from __future__ import annotations
@@ -155,6 +161,24 @@ def curvature_of(table: dict, where: str, default: bool = True) -> bool:
     value = table.get("curvature", default)
     if not isinstance(value, bool):
         raise ParameterError(f"{where}: curvature must be true or false; got {value!r}")
+    return value
+
+
+def zones_of(path) -> tuple:
+    """The erodible zones a path's own data give (its optional ``zones()``), else ``()``."""
+    fn = getattr(path, "zones", None)
+    return tuple(fn()) if fn is not None else ()
+
+
+def erodible_saturated_of(table: dict, where: str, has_depth: bool) -> bool:
+    """The ``erodible_saturated`` switch of a ``[path]`` table: whether the material an erodible
+    depth gives is saturated (runout.entrainment; default false)."""
+    value = table.get("erodible_saturated", False)
+    if not isinstance(value, bool):
+        raise ParameterError(f"{where}: erodible_saturated must be true or false; got {value!r}")
+    if "erodible_saturated" in table and not has_depth:
+        raise ParameterError(f"{where}: erodible_saturated is given but the path has no erodible depth (a profile's erodible_depth "
+                             "column, a DEM case's erodible_depth raster)")
     return value
 
 

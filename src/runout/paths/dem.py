@@ -13,6 +13,34 @@ from ..params import ParameterError
 from .profile import ProfilePath
 
 
+def on_grid_of(grid, dem) -> None:
+    """Refuse a raster that does not share the DEM's cells, naming how they differ."""
+    if grid.same_grid(dem):
+        return
+    crs = lambda g: "no CRS" if g.crs is None else g.crs.to_string()  # noqa: E731
+    raise ParameterError(f"{grid.source} is on another grid than {dem.source}: shape {grid.values.shape} against {dem.values.shape}, "
+                         f"origin ({grid.x0:.10g}, {grid.y0:.10g}) against ({dem.x0:.10g}, {dem.y0:.10g}), "
+                         f"cell {grid.dx:g} x {grid.dy:g} against {dem.dx:g} x {dem.dy:g} m, {crs(grid)} against {crs(dem)} "
+                         f"(it must share the DEM's cells: the same CRS, cell size and origin to a thousandth of a cell)")
+
+
+def erodible_grid(file, dem):
+    """The erodible-depth raster [m] of a DEM case, on the DEM's grid: nodata cells have no
+    erodible material (0 m), a negative depth is refused."""
+    from dataclasses import replace as dc_replace
+
+    from .. import terrain
+
+    g = terrain.read_grid(file, "erodible-depth raster")
+    on_grid_of(g, dem)
+    v = g.values
+    neg = np.argwhere(np.isfinite(v) & (v < 0.0))
+    if neg.size:
+        r, c = (int(a) for a in neg[0])
+        raise ParameterError(f"{g.source}: erodible depth {v[r, c]:g} m at row {r + 1}, column {c + 1}; depths must be >= 0 m (nodata: none)")
+    return dc_replace(g, values=np.nan_to_num(v, nan=0.0))
+
+
 @dataclass(frozen=True)
 class DemPath(ProfilePath):
     """A profile cut from a DEM along a plan path: the plan coordinates ``E, N`` [m] of its
@@ -27,7 +55,8 @@ class DemPath(ProfilePath):
     built_from: tuple = ()  # the [path] table, as (key, value) pairs, file names absolute
     kind = "dem"
     DATA_KEY = None  # a DEM path always names its kind
-    KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "curvature", "bend_width", "runup_length", "runup_height", "toe")
+    KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "curvature", "bend_width", "runup_length", "runup_height", "toe",
+            "erodible_depth", "erodible_saturated")
     outputs = ("profile.csv", "profile.png", "map.png", "path.gpkg", "path.geojson")
 
     @classmethod
@@ -38,10 +67,12 @@ class DemPath(ProfilePath):
         of the moving average, default 5), ``curvature`` (default true), ``bend_width`` [m]
         (:data:`runout.paths.BEND_WIDTH`), ``runup_length`` and
         ``runup_height`` [m] (how far the traced path goes on up the opposite side, default 5000
-        and 300), ``toe`` [m].  Returns the path and the block parameters a release raster gives
-        (``H``, ``Omega``, ``l``)."""
+        and 300), ``toe`` [m], ``erodible_depth`` (a raster of the depth of erodible material [m]
+        on the DEM's grid, nodata: none; sampled along the transect, it gives the path's
+        erodible zones) and ``erodible_saturated`` (default false).  Returns the path and the
+        block parameters a release raster gives (``H``, ``Omega``, ``l``)."""
         from .. import terrain
-        from . import bend_width_of, check_keys, curvature_of
+        from . import bend_width_of, check_keys, curvature_of, erodible_saturated_of
 
         check_keys(table, cls.KEYS, where, cls.kind)
         root = FsPath(root)
@@ -64,12 +95,9 @@ class DemPath(ProfilePath):
             raise ParameterError(f"{where}: dem (a raster file) is required")
         dem = terrain.read_grid(file_of("dem"), "DEM")
         release = terrain.read_grid(file_of("release"), "release raster") if file_of("release") else None
-        if release is not None and not release.same_grid(dem):
-            crs = lambda g: "no CRS" if g.crs is None else g.crs.to_string()  # noqa: E731
-            raise ParameterError(f"{release.source} is on another grid than {dem.source}: shape {release.values.shape} against {dem.values.shape}, "
-                                 f"origin ({release.x0:.10g}, {release.y0:.10g}) against ({dem.x0:.10g}, {dem.y0:.10g}), "
-                                 f"cell {release.dx:g} x {release.dy:g} against {dem.dx:g} x {dem.dy:g} m, {crs(release)} against {crs(dem)} "
-                                 "(the release raster must share the DEM's cells: the same CRS, cell size and origin to a thousandth of a cell)")
+        if release is not None:
+            on_grid_of(release, dem)
+        erodible = erodible_grid(file_of("erodible_depth"), dem) if file_of("erodible_depth") else None
         curvature = curvature_of(table, where)
         bend_width = bend_width_of(table, where)
         spacing = number("spacing", 2.0 * dem.cell, 0.0)
@@ -119,12 +147,21 @@ class DemPath(ProfilePath):
                 raise ParameterError(f"{where}: without a release raster, give start: [E, N] in m, or the path coordinate of the initial "
                                      "centroid along the polyline [m]")
         toe = table.get("toe")
-        absolute = {k: (str(file_of(k)) if k in ("dem", "release", "polyline") else tuple(v) if isinstance(v, list) else v)
+        absolute = {k: (str(file_of(k)) if k in ("dem", "release", "polyline", "erodible_depth") else tuple(v) if isinstance(v, list) else v)
                     for k, v in table.items() if k != "kind"}
+        depth = () if erodible is None else tuple(erodible.sample(tr.E, tr.N, "the path"))
         path = cls(tuple(tr.h), tuple(tr.z), float(start), curvature, None if toe is None else number("toe", 0.0), str(file_of("dem")),
-                   bend_width=bend_width, E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
+                   bend_width=bend_width, depth=depth, erodible_saturated=erodible_saturated_of(table, where, erodible is not None), E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
                    crs=None if dem.crs is None else dem.crs.to_string(), built_from=tuple(sorted(absolute.items())))
         return path, block
+
+    def zones(self) -> tuple:
+        """The erodible zones of the raster along the transect (:func:`runout.entrainment.zones_from_depth`), or none."""
+        if not self.depth:
+            return ()
+        from ..entrainment import zones_from_depth
+
+        return zones_from_depth(self.x, self.z, self.depth, self.erodible_saturated, dict(self.built_from).get("erodible_depth", self.kind))
 
     def table(self) -> dict:
         t = {"kind": self.kind, **{k: list(v) if isinstance(v, tuple) else v for k, v in self.built_from}}
@@ -133,7 +170,7 @@ class DemPath(ProfilePath):
         return t
 
     def files(self) -> list[str]:
-        return [v for k, v in self.built_from if k in ("dem", "release", "polyline")]
+        return [v for k, v in self.built_from if k in ("dem", "release", "polyline", "erodible_depth")]
 
     def write_outputs(self, results, out: FsPath, title: str) -> list[FsPath]:
         """The profile's outputs, ``map.png`` and the path as vectors (``path.gpkg``, and

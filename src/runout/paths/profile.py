@@ -37,7 +37,9 @@ class ProfilePath(_DataPath):
     elevation), the initial centroid at path coordinate ``start`` [m] (arc length from the
     first point), the centripetal load at bends on or off, the toe (where
     ``front_beyond_toe_m`` is measured; default the lowest point), and the window over which
-    each vertex's turning is spread (``bend_width`` [m], :data:`runout.paths.BEND_WIDTH`)."""
+    each vertex's turning is spread (``bend_width`` [m], :data:`runout.paths.BEND_WIDTH`);
+    ``depth``: the erodible depth at each point [m] (empty: none), its material saturated
+    or not (``erodible_saturated``), which give the path's erodible zones (:meth:`zones`)."""
 
     x: tuple
     z: tuple
@@ -46,18 +48,21 @@ class ProfilePath(_DataPath):
     toe: float | None = None
     source: str = ""
     bend_width: float = math.inf  # runout.paths.BEND_WIDTH (a module default cannot be imported here: the package imports this module)
+    depth: tuple = ()
+    erodible_saturated: bool = False
     kind = "profile"
     DATA_KEY = "profile"  # a [path] table without kind but with this key is a profile
-    KEYS = ("profile", "start", "curvature", "bend_width", "toe")
+    KEYS = ("profile", "start", "curvature", "bend_width", "toe", "erodible_saturated")
     outputs = ("profile.csv", "profile.png")
 
     @classmethod
     def from_table(cls, table: dict, where: str, root: FsPath, base) -> tuple["ProfilePath", dict]:
         """A ``[path]`` table of kind ``profile``: ``profile`` (a CSV file with the header
-        ``x,z``, relative to the case file), ``start`` [m], optional ``curvature`` (default
-        true), ``bend_width`` [m] and ``toe`` [m]."""
+        ``x,z``, or ``x,z,erodible_depth``, relative to the case file), ``start`` [m], optional
+        ``curvature`` (default true), ``bend_width`` [m], ``toe`` [m] and ``erodible_saturated``
+        (with the depth column; default false)."""
         from ..io import read_profile_csv
-        from . import bend_width_of, check_keys, curvature_of
+        from . import bend_width_of, check_keys, curvature_of, erodible_saturated_of
 
         check_keys(table, cls.KEYS, where, cls.kind)
         if not isinstance(table.get("profile"), str):
@@ -69,10 +74,19 @@ class ProfilePath(_DataPath):
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
                 raise ParameterError(f"{where}: {key} must be a finite number in m; got {v!r}")
         csv_path = (FsPath(root) / table["profile"]).resolve()
-        x, z = read_profile_csv(csv_path)
+        x, z, depth = read_profile_csv(csv_path)
         toe = table.get("toe")
         return cls(tuple(x), tuple(z), float(table["start"]), curvature_of(table, where), None if toe is None else float(toe), str(csv_path),
-                   bend_width_of(table, where)), {}
+                   bend_width_of(table, where), () if depth is None else tuple(depth),
+                   erodible_saturated_of(table, where, depth is not None)), {}
+
+    def zones(self) -> tuple:
+        """The erodible zones of the depth at the points (:func:`runout.entrainment.zones_from_depth`), or none."""
+        if not self.depth:
+            return ()
+        from ..entrainment import zones_from_depth
+
+        return zones_from_depth(self.x, self.z, self.depth, self.erodible_saturated, f"{self.kind} {self.source}".strip())
 
     def amend(self, table: dict, where: str) -> "ProfilePath":
         """The same profile with the centripetal load switched (``curvature``) or its bends
@@ -108,17 +122,20 @@ class ProfilePath(_DataPath):
         t = {"kind": self.kind, "profile": self.source, "start": self.start, "curvature": self.curvature, "bend_width": self.bend_width}
         if self.toe is not None:
             t["toe"] = self.toe
+        if self.depth:
+            t["erodible_saturated"] = self.erodible_saturated
         return t
 
     def files(self) -> list[str]:
         return [self.source] if self.source else []
 
     def write_outputs(self, results, out: FsPath, title: str) -> list[FsPath]:
-        """``profile.csv`` (the profile as run, readable as a case's profile) and ``profile.png``."""
+        """``profile.csv`` (the profile as run, readable as a case's profile, with its erodible
+        depth if it has one) and ``profile.png``."""
         from .. import io, plots
 
         prof = results[0].scenario.profile()
-        return [io.write_profile_csv(prof, FsPath(out) / "profile.csv"), plots.plot_profile(results, prof, FsPath(out) / "profile.png", title)]
+        return [io.write_profile_csv(prof, FsPath(out) / "profile.csv", self.depth or None), plots.plot_profile(results, prof, FsPath(out) / "profile.png", title)]
 
 
 @dataclass(frozen=True, eq=False)
