@@ -432,3 +432,33 @@ def test_a_bad_erodible_raster_is_refused(tmp_path, values, words):
     _asc(tmp_path / "depth.asc", np.zeros((30, 300)), 10.0)
     with pytest.raises(ParameterError, match="is on another grid than"):
         load_toml(case)
+
+
+def test_a_back_analysis_recovers_a_synthetic_rate_from_events_whose_paths_entrain(tmp_path):
+    """Issue 17, test 5.  Five events on paper-fig8-like slopes of 25 to 35 deg, each a case file
+    whose runout slope is erodible at the parameter E_s; their runouts are the C-M's at
+    E_s = 6e-4 1/m with 2 % noise.  The back-analysis of E_s (its default prior) has the truth
+    inside its posterior, and without the zones the likelihood would not depend on E_s."""
+    from runout.events import Catalogue, Event
+    from runout.inference.backanalysis import backanalyze, make_problem
+
+    from runout.casefile import load_toml
+    from runout.params import Params
+
+    truth, rng = 6e-4, np.random.default_rng(7)
+    base = Params().replace(phi_b=14.0, d_w="dry")  # the materials of a back-analysis; the case files give the paths
+    events = []
+    for k, theta in enumerate((25.0, 27.5, 30.0, 32.5, 35.0)):
+        f = tmp_path / f"e{k}.toml"
+        f.write_text(f'case = "paper-fig8"\n[path]\ntheta = {theta}\n[[entrainment]]\nstart = 0.0\nend = 1e6\n')
+        sc = load_toml(f)
+        events.append(Event(f"e{k}", sc.params.Omega * sc.params.H, 1.0, None, str(f)))
+    shaped = Catalogue(tuple(events)).shaped(base)
+    L = [simulate(s.scenario, "coulomb", E_s=truth).summary["crown_to_front_horizontal_m"] * 10 ** (0.02 * rng.standard_normal()) for s in shaped]
+    prob = make_problem(Catalogue(tuple(replace(e, L=float(x)) for e, x in zip(events, L))), "coulomb", ["E_s"], sigma=0.02, base=base)
+    lp = prob.log_prob(np.array([[1e-5], [truth], [5e-3]]))
+    assert lp[1] > lp[0] + 10 and lp[1] > lp[2] + 10  # the zones are run: the rate moves the runouts
+    post = backanalyze(prob, 8, 150, 50, seed=1, progress=False)
+    x = post.column("E_s")
+    lo, hi = np.percentile(x, [2.5, 97.5])
+    assert lo < truth < hi and hi / lo < 3.0

@@ -166,7 +166,10 @@ SPECS: dict[str, Spec] = {
              fit_bounds=(10.0, 1e4), log_scale=True, prior="loguniform(50, 5000)", alternative="Mbar"),
         # entrainment (runout.entrainment, docs/entrainment.md)
         Spec("E_s", "1/m", None, 0.0, 1.0, "entrainment rate of the [[entrainment]] zones that give neither E_s nor final_volume "
-             "(dV/ds = E_s V, McDougall and Hungr 2005); none: every zone gives its own", optional=True, fit_bounds=(0.0, 0.01)),
+             "(dV/ds = E_s V, McDougall and Hungr 2005); none: every zone gives its own", optional=True, fit_bounds=(0.0, 0.01),
+             # the back-analysis prior: E_s = ln(V_f / V_0) / S for growths V_f / V_0 of 1.1 to 10 over zones of
+             # S = 10 km to 100 m spans ln(1.1) / 1e4 = 1e-5 to ln(10) / 100 = 0.023 1/m; uniform in log over that (a judgement)
+             prior="loguniform(1e-5, 0.02)"),
         # physical constant and run control
         Spec("g", "m/s^2", physics.G_STANDARD, 0.1, 30.0, "gravitational acceleration (at least 0.1: Ceres has 0.28)"),
         Spec("v0", "m/s", 0.0, 0.0, 500.0, "initial speed of the centroid, down-path"),

@@ -158,6 +158,8 @@ class Problem:
             rows = [s.scenario.params.values for s in self.variants]
             self._cache["cols"] = {k: np.array([np.nan if r[k] is None else r[k] for r in rows], dtype=float) for k in SPECS}
             self._cache["profiles"] = [s.scenario.profile() for s in self.variants]
+            zones = [tuple(s.scenario.entrainment) for s in self.variants]  # an event's case file may have erodible zones
+            self._cache["zones"] = zones if any(zones) else None
         return self._cache["cols"], self._cache["profiles"]
 
     @property
@@ -198,7 +200,8 @@ class Problem:
         while valid.any():
             sel = np.flatnonzero(valid)
             try:
-                res = run_columns({k: v[sel] for k, v in cols.items()}, self.model, rtol=self.rtol, path=profiles, path_index=index[sel])
+                res = run_columns({k: v[sel] for k, v in cols.items()}, self.model, rtol=self.rtol, path=profiles, path_index=index[sel],
+                                  entrainment=self._cache["zones"])
             except MemberParameterError as exc:  # a draw breaks a rule for one event: drop that draw everywhere
                 row = sel[exc.member] // ne
                 valid[row * ne:(row + 1) * ne] = False
