@@ -238,16 +238,21 @@ def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_le
     return a[:, 0], a[:, 1]
 
 
+def moving_average(a, points: int) -> np.ndarray:
+    """``a`` smoothed by a moving average over ``points`` points, the ``points // 2`` at each end kept."""
+    a = np.asarray(a, float)
+    if points <= 1 or a.size <= points:
+        return a
+    out = np.convolve(a, np.ones(points) / points, mode="same")
+    half = points // 2
+    out[:half], out[-half:] = a[:half], a[-half:]
+    return out
+
+
 def resample(E, N, spacing: float, smooth: int = 5) -> tuple[np.ndarray, np.ndarray]:
     """A plan polyline smoothed by a moving average over ``smooth`` points (ends kept) and
     resampled at equal horizontal ``spacing`` [m]."""
-    E, N = np.asarray(E, float), np.asarray(N, float)
-    if smooth > 1 and E.size > smooth:
-        w = np.ones(smooth) / smooth
-        Es, Ns = np.convolve(E, w, mode="same"), np.convolve(N, w, mode="same")
-        half = smooth // 2
-        Es[:half], Ns[:half], Es[-half:], Ns[-half:] = E[:half], N[:half], E[-half:], N[-half:]
-        E, N = Es, Ns
+    E, N = moving_average(E, smooth), moving_average(N, smooth)
     d = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(E), np.diff(N)))])
     keep = np.concatenate([[True], np.diff(d) > 0])
     E, N, d = E[keep], N[keep], d[keep]
@@ -256,8 +261,10 @@ def resample(E, N, spacing: float, smooth: int = 5) -> tuple[np.ndarray, np.ndar
     return np.interp(u, d, E), np.interp(u, d, N)
 
 
-def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5) -> Transect:
-    """The DEM along a plan polyline, smoothed and resampled (``spacing`` >= the cell size; default twice it)."""
+def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5, smooth_z: int = 1) -> Transect:
+    """The DEM along a plan polyline, smoothed and resampled (``spacing`` >= the cell size;
+    default twice it); the sampled elevations smoothed by a moving average over ``smooth_z``
+    points (default 1: as sampled; docs/paths.md)."""
     spacing = 2.0 * dem.cell if spacing is None else float(spacing)
     if not spacing >= dem.cell:
         raise ParameterError(f"{dem.source}: spacing = {spacing:g} m is finer than the cell size {dem.cell:g} m")
@@ -266,7 +273,7 @@ def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5) -> 
         raise ParameterError(f"{dem.source}: spacing = {spacing:g} m is too coarse for a path {length:.6g} m long in plan "
                              f"(at least 10 spacings: at most {length / 10.0:.6g} m)")
     Er, Nr = resample(E, N, spacing, smooth)
-    z = dem.sample(Er, Nr)
+    z = moving_average(dem.sample(Er, Nr), smooth_z)
     h = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(Er), np.diff(Nr)))])
     return Transect(Er, Nr, h, z, spacing, dem.crs)
 

@@ -134,6 +134,7 @@ class MapRun:
             self.erodible = None
         self.spacing = float(table.get("spacing", 2.0 * self.dem.cell))
         self.smooth = int(table.get("smooth", 5))
+        self.smooth_z = int(table.get("smooth_z", 1))
         self.runup = (float(table.get("runup_length", 5000.0)), float(table.get("runup_height", 300.0)))
         if self.release is not None:
             t = np.nan_to_num(self.release.values, nan=0.0)
@@ -178,7 +179,7 @@ class MapRun:
         """Hash of everything that decides the result: the map's folder of chunks."""
         path = self.scenario.path
         digest = hashlib.sha256()
-        for f in (path.dem, path.release, dict(path.built_from).get("erodible_depth")):
+        for f in path.files():  # the DEM, release, polyline and erodible-depth files
             if f:
                 digest.update(FsPath(f).read_bytes())
         text = json.dumps({"format": MAP_FORMAT, "spec": self.spec.name, "paths": self.paths, "settings": asdict(self.settings),
@@ -230,7 +231,7 @@ class MapRun:
         Eb, Nb = np.concatenate([Eq[first:], E]), np.concatenate([Nq[first:], N])
         h_start = float(j[first] * g.cell) if first < j.size else 0.0
         try:
-            tr = terrain.transect(g, Eb, Nb, self.spacing, self.smooth)
+            tr = terrain.transect(g, Eb, Nb, self.spacing, self.smooth, self.smooth_z)
         except ParameterError as exc:
             return str(exc)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(tr.h), np.diff(tr.z)))])

@@ -129,7 +129,7 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
         "left_grid_unstopped": int(left_grid.sum()),
         "route_ends": {END_WORDS[int(k)]: int(np.sum(route_end == k)) for k in np.unique(route_end) if int(k) in END_WORDS},
         "settings": {**{k: getattr(request.settings, k) for k in request.settings.__dataclass_fields__}, "spacing_m": request.spacing,
-                     "smooth": request.smooth, "runup_length_m": request.runup[0], "runup_height_m": request.runup[1]},
+                     "smooth": request.smooth, "smooth_z": request.smooth_z, "runup_length_m": request.runup[0], "runup_height_m": request.runup[1]},
         "materials": request.spec_raw, "block": {k: request.scenario.values[k] for k in ("l", "H", "Omega")},
         "cells": {"reached_any": int(np.sum(reach > 0)), "shape": list(dem.values.shape), "cell_m": dem.cell},
         "crs": None if dem.crs is None else dem.crs.to_string(), "timings": timings, "notes": notes,

@@ -55,16 +55,18 @@ class DemPath(ProfilePath):
     built_from: tuple = ()  # the [path] table, as (key, value) pairs, file names absolute
     kind = "dem"
     DATA_KEY = None  # a DEM path always names its kind
-    KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "curvature", "bend_width", "runup_length", "runup_height", "toe",
+    KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "smooth_z", "curvature", "bend_width", "runup_length", "runup_height", "toe",
             "erodible_depth", "erodible_saturated")
     outputs = ("profile.csv", "profile.png", "map.png", "path.gpkg", "path.geojson")
+    FILE_KEYS = ("dem", "release", "polyline", "erodible_depth")  # the keys that name files (absolute in built_from)
 
     @classmethod
     def from_table(cls, table: dict, where: str, root: FsPath, base) -> tuple["DemPath", dict]:
         """A ``[path]`` table of kind ``dem``: ``dem`` (a raster), and ``release`` (a thickness
         raster on the same grid) or ``start = [E, N]``; optional ``polyline`` (a CSV of ``E,N``),
         ``spacing`` [m] (default twice the cell size, never finer than it), ``smooth`` (points
-        of the moving average, default 5), ``curvature`` (default true), ``bend_width`` [m]
+        of the moving average of the plan path, default 5), ``smooth_z`` (points of the moving
+        average of the sampled elevations, default 1: none), ``curvature`` (default true), ``bend_width`` [m]
         (:data:`runout.paths.BEND_WIDTH`), ``runup_length`` and
         ``runup_height`` [m] (how far the traced path goes on up the opposite side, default 5000
         and 300), ``toe`` [m], ``erodible_depth`` (a raster of the depth of erodible material [m]
@@ -102,6 +104,7 @@ class DemPath(ProfilePath):
         bend_width = bend_width_of(table, where)
         spacing = number("spacing", 2.0 * dem.cell, 0.0)
         smooth = int(number("smooth", 5, 1))
+        smooth_z = int(number("smooth_z", 1, 1))
         if file_of("polyline") is not None:
             from ..io import read_polyline
 
@@ -121,7 +124,7 @@ class DemPath(ProfilePath):
             else:
                 raise ParameterError(f"{where}: give release (a thickness raster), start = [E, N] or polyline")
             E, N = terrain.trace(dem, E0, N0, release, number("runup_length", 5000.0, 0.0), number("runup_height", 300.0, 0.0))
-        tr = terrain.transect(dem, E, N, spacing, smooth)
+        tr = terrain.transect(dem, E, N, spacing, smooth, smooth_z)
         prof = Profile.from_points(tr.h, tr.z)
         block = {}
         if release is not None:
@@ -147,21 +150,19 @@ class DemPath(ProfilePath):
                 raise ParameterError(f"{where}: without a release raster, give start: [E, N] in m, or the path coordinate of the initial "
                                      "centroid along the polyline [m]")
         toe = table.get("toe")
-        absolute = {k: (str(file_of(k)) if k in ("dem", "release", "polyline", "erodible_depth") else tuple(v) if isinstance(v, list) else v)
+        absolute = {k: (str(file_of(k)) if k in cls.FILE_KEYS else tuple(v) if isinstance(v, list) else v)
                     for k, v in table.items() if k != "kind"}
         depth = () if erodible is None else tuple(erodible.sample(tr.E, tr.N, "the path"))
         path = cls(tuple(tr.h), tuple(tr.z), float(start), curvature, None if toe is None else number("toe", 0.0), str(file_of("dem")),
-                   bend_width=bend_width, depth=depth, erodible_saturated=erodible_saturated_of(table, where, erodible is not None), E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
+                   bend_width=bend_width, depth=depth, erodible_saturated=erodible_saturated_of(table, where, erodible is not None),
+                   E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
                    crs=None if dem.crs is None else dem.crs.to_string(), built_from=tuple(sorted(absolute.items())))
         return path, block
 
-    def zones(self) -> tuple:
-        """The erodible zones of the raster along the transect (:func:`runout.entrainment.zones_from_depth`), or none."""
-        if not self.depth:
-            return ()
-        from ..entrainment import zones_from_depth
-
-        return zones_from_depth(self.x, self.z, self.depth, self.erodible_saturated, dict(self.built_from).get("erodible_depth", self.kind))
+    @property
+    def depth_source(self) -> str:
+        """What the erodible depth came from (messages): the raster."""
+        return dict(self.built_from).get("erodible_depth", self.kind)
 
     def table(self) -> dict:
         t = {"kind": self.kind, **{k: list(v) if isinstance(v, tuple) else v for k, v in self.built_from}}
@@ -170,7 +171,7 @@ class DemPath(ProfilePath):
         return t
 
     def files(self) -> list[str]:
-        return [v for k, v in self.built_from if k in ("dem", "release", "polyline", "erodible_depth")]
+        return [v for k, v in self.built_from if k in self.FILE_KEYS]
 
     def write_outputs(self, results, out: FsPath, title: str) -> list[FsPath]:
         """The profile's outputs, ``map.png`` and the path as vectors (``path.gpkg``, and

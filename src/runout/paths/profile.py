@@ -86,7 +86,12 @@ class ProfilePath(_DataPath):
             return ()
         from ..entrainment import zones_from_depth
 
-        return zones_from_depth(self.x, self.z, self.depth, self.erodible_saturated, f"{self.kind} {self.source}".strip())
+        return zones_from_depth(self.x, self.z, self.depth, self.erodible_saturated, self.depth_source)
+
+    @property
+    def depth_source(self) -> str:
+        """What the erodible depth came from (messages): the profile's file."""
+        return f"{self.kind} {self.source}".strip()
 
     def amend(self, table: dict, where: str) -> "ProfilePath":
         """The same profile with the centripetal load switched (``curvature``) or its bends
