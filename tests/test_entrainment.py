@@ -462,3 +462,70 @@ def test_a_back_analysis_recovers_a_synthetic_rate_from_events_whose_paths_entra
     x = post.column("E_s")
     lo, hi = np.percentile(x, [2.5, 97.5])
     assert lo < truth < hi and hi / lo < 3.0
+
+
+def _entraining_events(tmp_path, truth, rng, n=5):
+    """``n`` events on slopes of 25 to 35 deg whose case files make the runout slope erodible at
+    the parameter E_s, with the C-M's runout and final volume at ``truth`` (2 % noise on L,
+    5 % on V_final), and the materials of their back-analysis."""
+    from runout.casefile import load_toml
+    from runout.events import Catalogue, Event
+    from runout.params import Params
+
+    base = Params().replace(phi_b=14.0, d_w="dry")
+    events = []
+    for k, theta in enumerate(np.linspace(25.0, 35.0, n)):
+        f = tmp_path / f"e{k}.toml"
+        f.write_text(f'case = "paper-fig8"\n[path]\ntheta = {theta}\n[[entrainment]]\nstart = 0.0\nend = 1e6\n')
+        sc = load_toml(f)
+        events.append(Event(f"e{k}", sc.params.Omega * sc.params.H, 1.0, None, str(f)))
+    out = []
+    for e, s in zip(events, Catalogue(tuple(events)).shaped(base)):
+        r = simulate(s.scenario, "coulomb", E_s=truth).summary
+        out.append(replace(e, L=float(r["crown_to_front_horizontal_m"] * 10 ** (0.02 * rng.standard_normal())),
+                           V_final=float(r["volume_final_m3"] * 10 ** (0.02 * rng.standard_normal()))))
+    return out, base
+
+
+def test_an_observed_final_volume_adds_its_log_normal_term_and_narrows_the_rate(tmp_path):
+    """A catalogue's final_volume_m3 is a second observation of each event: log10 V_final is
+    normal about the model's with sd errors.VOLUME_SIGMA (checked against scipy on engine
+    runs).  Volumes carry information on E_s that runouts alone do not: the posterior of E_s
+    is narrower with them, and holds the truth."""
+    from scipy import stats
+
+    from runout.events import Catalogue
+    from runout.inference import errors
+    from runout.inference.backanalysis import backanalyze, make_problem
+
+    truth = 6e-4
+    events, base = _entraining_events(tmp_path, truth, np.random.default_rng(3))
+    with_v = make_problem(Catalogue(tuple(events)), "coulomb", ["E_s"], sigma=0.05, base=base)
+    without = make_problem(Catalogue(tuple(replace(e, V_final=None) for e in events)), "coulomb", ["E_s"], sigma=0.05, base=base)
+    theta = np.array([[3e-4], [9e-4]])
+    extra = with_v.pointwise(theta) - without.pointwise(theta)
+    for row, got in zip(theta, extra):
+        vf = [simulate(s.scenario, "coulomb", E_s=row[0]).summary["volume_final_m3"] for s in with_v.events]
+        want = stats.norm.logpdf(np.log10([e.V_final for e in events]), np.log10(vf), errors.VOLUME_SIGMA)
+        assert np.allclose(got, want, atol=1e-3)
+    widths = []
+    for prob in (with_v, without):
+        x = backanalyze(prob, 8, 150, 50, seed=2, progress=False).column("E_s")
+        lo, hi = np.percentile(x, [5, 95])
+        assert lo < truth < hi
+        widths.append(math.log(hi / lo))
+    assert widths[0] < 0.8 * widths[1]
+
+
+def test_a_final_volume_is_refused_below_the_initial_or_without_erodible_zones(tmp_path):
+    from runout.events import Catalogue, Event, read_catalogue
+    from runout.inference.backanalysis import make_problem
+
+    (tmp_path / "cat.csv").write_text("name,volume_m3,H_m,L_m,final_volume_m3\na,1e6,500,1500,5e5\n")
+    with pytest.raises(ParameterError, match="the final volume 500000 m3 is below the initial 1e\\+06 m3"):
+        read_catalogue(tmp_path / "cat.csv")
+    (tmp_path / "cat.csv").write_text("name,volume_m3,H_m,L_m,final_volume_m3\na,1e6,500,1500,2e6\nb,1e6,600,1700,\n")
+    cat = read_catalogue(tmp_path / "cat.csv")
+    assert cat.events[0].V_final == 2e6 and cat.events[1].V_final is None
+    with pytest.raises(ParameterError, match="event 'a' has a final volume .* but its path has no erodible zones"):
+        make_problem(cat, "coulomb", ["phi_b"])

@@ -9,7 +9,8 @@ and the volume.
 Catalogue files (:func:`read_catalogue`):
 
 * CSV with a header.  Our columns: ``name, volume_m3, H_m, L_m`` and optional ``case``
-  (a ``.toml`` case file, relative to the catalogue).  The layout of the compilation of
+  (a ``.toml`` case file, relative to the catalogue) and ``final_volume_m3`` (the observed
+  volume after entrainment; the event's case file must have erodible zones).  The layout of the compilation of
   Mitchell et al. (2019; header ``Event Name,H,L,Volume,...``, volume in 10^6 m3) is read
   as it is, so ``runout/data/events/canada_calibration.csv`` ships unchanged.
 * TOML: ``[[event]]`` tables with the same keys, and an optional ``[rule]`` table (the
@@ -132,6 +133,7 @@ class Event:
     H: float | None = None
     case: str | None = None
     attrs: tuple = ()  # the catalogue's other columns, as (column, text) pairs (e.g. Mitchell et al.'s Confinement)
+    V_final: float | None = None  # observed final volume [m3] (entrainment; its case file's path must have erodible zones)
 
     def attr(self, column: str) -> str | None:
         """The text of one of the catalogue's other columns (case-insensitive name), or None if blank or absent."""
@@ -254,8 +256,8 @@ def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool 
 
 
 # header names: ours, and those of the Mitchell et al. (2019) compilation (volume in 10^6 m3)
-_OURS = {"name": "name", "volume_m3": "V", "h_m": "H", "l_m": "L", "case": "case"}
-_TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case"}
+_OURS = {"name": "name", "volume_m3": "V", "h_m": "H", "l_m": "L", "case": "case", "final_volume_m3": "V_final"}
+_TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case", "final_volume_m3": "V_final"}
 _MITCHELL = {"event name": "name", "volume": "V", "h": "H", "l": "L"}
 
 
@@ -272,7 +274,11 @@ def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float, attrs: 
     V = _number(where, "the volume", row.get("V"), volume_scale)
     L = _number(where, "the runout L", row.get("L"), required=False)
     H = _number(where, "the fall height H", row.get("H"), required=case is None)
-    return Event(name, V, L, H, case, attrs)
+    V_final = _number(where, "the final volume", row.get("V_final"), volume_scale, required=False)
+    if V_final is not None and V_final < V:
+        raise ParameterError(f"{where}: the final volume {V_final:.6g} m3 is below the initial {V:.6g} m3; the model's mass only grows "
+                             "(entrainment), nothing is deposited on the way")
+    return Event(name, V, L, H, case, attrs, V_final)
 
 
 def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
@@ -330,10 +336,10 @@ def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
         names = _MITCHELL if "event name" in header else _OURS
         scale = 1e6 if names is _MITCHELL else 1.0
         shown = {"h_m": "H_m", "l_m": "L_m", "h": "H", "l": "L", "event name": "Event Name", "volume": "Volume"}
-        optional = {"case"} | (set() if require_L else {"l_m", "l"})
+        optional = {"case", "final_volume_m3"} | (set() if require_L else {"l_m", "l"})
         missing = [shown.get(h, h) for h in names if h not in optional and h not in header]
         if missing:
-            raise ParameterError(f"{where0}: the header lacks {', '.join(missing)} (columns: name, volume_m3, H_m, L_m and optional case; "
+            raise ParameterError(f"{where0}: the header lacks {', '.join(missing)} (columns: name, volume_m3, H_m, L_m and optional case, final_volume_m3; "
                                  "or the layout of Mitchell et al. 2019: Event Name, H, L, Volume in 10^6 m3)")
         events = []
         for k, r in enumerate(reader[1:], start=2):

@@ -195,7 +195,7 @@ class Problem:
             lo, hi = allowed_range(name)
             out_of_range = ((values[:, j, :] < lo) | (values[:, j, :] > hi) | ~np.isfinite(values[:, j, :])).any(axis=1)
             valid &= np.repeat(~out_of_range, ne)
-        keys = ("crown_to_front_horizontal_m", "crown_to_front_drop_m", "end_code", "stopped")
+        keys = ("crown_to_front_horizontal_m", "crown_to_front_drop_m", "end_code", "stopped", "volume_final_m3")
         out = {k: np.full(m * ne, np.nan) for k in keys}
         while valid.any():
             sel = np.flatnonzero(valid)
@@ -215,7 +215,10 @@ class Problem:
 
     def runout(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(log10 of the modelled observable, came to rest after moving)``, each ``(rows, variants)``."""
-        r = self.run(values)
+        return self._observable(self.run(values))
+
+    def _observable(self, r: dict) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`runout` of the runs ``r`` (:meth:`run`)."""
         code = r["end_code"]
         moved_and_stopped = r["valid"] & np.isin(code, (outcome.REST, outcome.REST_COLL))
         L = r["crown_to_front_horizontal_m"]
@@ -245,10 +248,18 @@ class Problem:
         not move and come to rest (the ``log_likelihood`` group of PSIS-LOO)."""
         if "y_obs" not in self._cache:
             self._cache["y_obs"] = self.observed()
-        y, ok = self.runout(self.event_values(theta))
+            self._cache["v_obs"] = np.log10([np.nan if s.event.V_final is None else s.event.V_final for s in self.events])
+        r = self.run(self.event_values(theta))
+        y, ok = self._observable(r)
         ev = self.error_values(theta)
         with np.errstate(invalid="ignore"):
             ll = errors.get(self.error).logpdf(self._cache["y_obs"][self.owner][None, :] - y, ev["sigma"], ev["nu"])
+        v_obs = self._cache["v_obs"][self.owner]
+        if np.isfinite(v_obs).any():  # the observed final volumes (entrainment): log10-normal about the model's, sd errors.VOLUME_SIGMA
+            seen = np.isfinite(v_obs)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                lv = errors.get("normal").logpdf(v_obs[None, :] - np.log10(r["volume_final_m3"]), np.full(y.shape[0], errors.VOLUME_SIGMA))
+            ll = ll + np.where(seen[None, :], lv, 0.0)
         return self.per_event(np.where(ok, ll, -np.inf))
 
 
@@ -305,6 +316,11 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         hierarchical = True
     variants, owner = catalogue.variants(base, rp, rule_draws)
     nominal = catalogue.shaped(base)
+    for ev in nominal:
+        if ev.event.V_final is not None and not ev.scenario.entrainment:
+            raise ParameterError(f"event {ev.event.name!r} has a final volume ({ev.event.V_final:.6g} m3) but its path has no erodible zones, "
+                                 "so its volume cannot grow: give it a case file with [[entrainment]] zones or an erodible depth "
+                                 "(docs/entrainment.md), or leave final_volume_m3 blank")
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
                    rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int), group_by=group_by)
