@@ -325,6 +325,12 @@ def cmd_backanalyze(args):
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{(' (by ' + args.group_by + ')') if args.group_by else ' (hierarchical)' if prob.hierarchical else ''}; "
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
+    n_vol = sum(e.V_final is not None for e in cat.events)
+    if n_vol:
+        from .inference.errors import VOLUME_SIGMA
+
+        print(f"runout: {n_vol} event(s) with an observed final volume: it enters their likelihood, log10-normal with sd {VOLUME_SIGMA:g}",
+              file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
     if args.json:
         print_json(res)
