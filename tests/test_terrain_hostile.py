@@ -394,7 +394,7 @@ def test_a_release_with_a_gap_across_the_trace_still_gets_its_whole_block_on_the
     assert sc.values["l"] > 11 * 20.0  # the block spans the release beyond the gap (12 columns of 20 m)
 
 
-def _plane_dem(tmp_path, bend=False):
+def _smooth_plane_dem(tmp_path, bend=False):
     """A plane falling east at 25 deg (10 m cells); with ``bend``, flat beyond E = 1500 m."""
     cell, nx, ny = 10.0, 300, 21
     E = (np.arange(nx) + 0.5) * cell
@@ -405,7 +405,7 @@ def _plane_dem(tmp_path, bend=False):
     (tmp_path / "dem.asc").write_text(head + "\n".join(" ".join(f"{v:.6f}" for v in z) for _ in range(ny)) + "\n")
 
 
-def _dem_case(tmp_path, smooth_z):
+def _smooth_case(tmp_path, smooth_z):
     (tmp_path / f"c{smooth_z}.toml").write_text(f'l = 50.0\nH = 5.0\nOmega = 2000.0\nphi_b = 20.0\nd_w = "dry"\n[path]\nkind = "dem"\n'
                                                 f'dem = "dem.asc"\nstart = [300.0, 105.0]\nspacing = 10.0\nsmooth = 1\nsmooth_z = {smooth_z}\n')
     return tmp_path / f"c{smooth_z}.toml"
@@ -416,11 +416,11 @@ def test_smoothing_the_elevations_keeps_a_plane_and_the_ends_and_rounds_a_bend(t
     bend it lowers the corner's neighbourhood by no more than the corner's own offset from the chord."""
     from runout.casefile import load_toml
 
-    _plane_dem(tmp_path)
-    one, five = load_toml(_dem_case(tmp_path, 1)), load_toml(_dem_case(tmp_path, 5))
+    _smooth_plane_dem(tmp_path)
+    one, five = load_toml(_smooth_case(tmp_path, 1)), load_toml(_smooth_case(tmp_path, 5))
     assert np.allclose(one.path.z, five.path.z, rtol=0, atol=2e-4)  # to the float32 the raster is read as
-    _plane_dem(tmp_path, bend=True)
-    one, five = load_toml(_dem_case(tmp_path, 1)), load_toml(_dem_case(tmp_path, 5))
+    _smooth_plane_dem(tmp_path, bend=True)
+    one, five = load_toml(_smooth_case(tmp_path, 1)), load_toml(_smooth_case(tmp_path, 5))
     z1, z5 = np.asarray(one.path.z), np.asarray(five.path.z)
     assert z5[0] == z1[0] and z5[-1] == z1[-1]  # the ends as sampled
     moved = np.flatnonzero(np.abs(z5 - z1) > 2e-4)
@@ -432,6 +432,6 @@ def test_a_bad_smooth_z_is_refused_naming_it(tmp_path):
     from runout.casefile import load_toml
     from runout.params import ParameterError
 
-    _plane_dem(tmp_path)
+    _smooth_plane_dem(tmp_path)
     with pytest.raises(ParameterError, match="smooth_z must be a finite number >= 1"):
-        load_toml(_dem_case(tmp_path, 0))
+        load_toml(_smooth_case(tmp_path, 0))
