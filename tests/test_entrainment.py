@@ -504,10 +504,13 @@ def test_an_observed_final_volume_adds_its_log_normal_term_and_narrows_the_rate(
     without = make_problem(Catalogue(tuple(replace(e, V_final=None) for e in events)), "coulomb", ["E_s"], sigma=0.05, base=base)
     theta = np.array([[3e-4], [9e-4]])
     extra = with_v.pointwise(theta) - without.pointwise(theta)
-    for row, got in zip(theta, extra):
+    wider = make_problem(Catalogue(tuple(events)), "coulomb", ["E_s"], sigma=0.05, base=base, volume_sigma=0.2)
+    extra_wider = wider.pointwise(theta) - without.pointwise(theta)
+    for row, got, got_wider in zip(theta, extra, extra_wider):
         vf = [simulate(s.scenario, "coulomb", E_s=row[0]).summary["volume_final_m3"] for s in with_v.events]
         want = stats.norm.logpdf(np.log10([e.V_final for e in events]), np.log10(vf), errors.VOLUME_SIGMA)
         assert np.allclose(got, want, atol=1e-3)
+        assert np.allclose(got_wider, stats.norm.logpdf(np.log10([e.V_final for e in events]), np.log10(vf), 0.2), atol=1e-3)
     widths = []
     for prob in (with_v, without):
         x = backanalyze(prob, 8, 150, 50, seed=2, progress=False).column("E_s")
@@ -529,3 +532,5 @@ def test_a_final_volume_is_refused_below_the_initial_or_without_erodible_zones(t
     assert cat.events[0].V_final == 2e6 and cat.events[1].V_final is None
     with pytest.raises(ParameterError, match="event 'a' has a final volume .* but its path has no erodible zones"):
         make_problem(cat, "coulomb", ["phi_b"])
+    with pytest.raises(ParameterError, match=r"--volume-sigma 0.0 is outside the allowed range \(0, 2\]"):
+        make_problem(cat, "coulomb", ["phi_b"], volume_sigma=0.0)

@@ -320,16 +320,14 @@ def cmd_backanalyze(args):
 
     check_rule_classes(cat, args.rule_priors)
     prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
-                        rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by)
+                        rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{(' (by ' + args.group_by + ')') if args.group_by else ' (hierarchical)' if prob.hierarchical else ''}; "
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
     n_vol = sum(e.V_final is not None for e in cat.events)
     if n_vol:
-        from .inference.errors import VOLUME_SIGMA
-
-        print(f"runout: {n_vol} event(s) with an observed final volume: it enters their likelihood, log10-normal with sd {VOLUME_SIGMA:g}",
+        print(f"runout: {n_vol} event(s) with an observed final volume: it enters their likelihood, log10-normal with sd {prob.volume_sigma:g}",
               file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
     if args.json:
@@ -372,7 +370,8 @@ def cmd_crossvalidate(args):
     check_rule_classes(cat, args.rule_priors)
     # the dimension of a fold's fit: that of the catalogue less one event's deviates (hierarchical)
     ndim = make_problem(cat.subset(range(len(cat) - 1)), args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical,
-                        error=args.error, nu=args.nu, rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by).ndim
+                        error=args.error, nu=args.nu, rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by,
+                        volume_sigma=args.volume_sigma).ndim
     args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
     check_sampler(ndim, args.walkers, args.steps, args.burn)
     what = "leave-one-out" if folds == len(cat) else f"{folds}-fold cross-validation"
@@ -380,7 +379,7 @@ def cmd_crossvalidate(args):
           f"{args.walkers} walkers x {args.steps} steps", file=sys.stderr, flush=True)
     res = crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet,
                         hierarchical=args.hierarchical, error=args.error, nu=args.nu, folds=folds, rule_priors=args.rule_priors,
-                        rule_draws=args.rule_draws, group_by=args.group_by)
+                        rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma)
     if args.out:
         write_crossvalidation(res, args.out)
     if args.json:
@@ -480,6 +479,8 @@ def _inference_options(p, steps, burn, compare: bool = False):
     p.add_argument("--error", default="normal", choices=["normal", "student"],
                    help="observation-error model: normal (default) or student, a robust Student-t likelihood and predictive")
     p.add_argument("--nu", type=float, metavar="NU", help="the Student-t's degrees of freedom, given (default with --error student: fitted, prior gamma(2, 0.1))")
+    p.add_argument("--volume-sigma", type=float, metavar="S",
+                   help="observation error of log10 of a final volume (a catalogue's final_volume_m3; default 0.1)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a material parameter shared by all events (repeatable)")
     p.add_argument("--rule", action="append", metavar="NAME=VALUE",
                    help="event rule for H/L-only events: theta, alpha, length_ratio, thickness_ratio, d_w_ratio (repeatable)")

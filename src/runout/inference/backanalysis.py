@@ -67,6 +67,7 @@ class Problem:
     group_by: str | None = None  # hierarchical over the classes of this catalogue column (None: over events)
     rule_priors: dict = field(default_factory=dict)  # the rule's unknowns: {field: Prior} (empty: the fixed rule)
     rule_draws: int = 1  # variants per rule-built event (Latin hypercube in rule_priors)
+    volume_sigma: float = errors.VOLUME_SIGMA  # sd of log10 of an observed final volume (a catalogue's final_volume_m3)
     variants: list = field(default_factory=list)  # what is run: the events, or each rule-built one's variants
     owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # the event of each variant
     _cache: dict = field(default_factory=dict, repr=False)
@@ -255,10 +256,10 @@ class Problem:
         with np.errstate(invalid="ignore"):
             ll = errors.get(self.error).logpdf(self._cache["y_obs"][self.owner][None, :] - y, ev["sigma"], ev["nu"])
         v_obs = self._cache["v_obs"][self.owner]
-        if np.isfinite(v_obs).any():  # the observed final volumes (entrainment): log10-normal about the model's, sd errors.VOLUME_SIGMA
+        if np.isfinite(v_obs).any():  # the observed final volumes (entrainment): log10-normal about the model's, sd volume_sigma
             seen = np.isfinite(v_obs)
             with np.errstate(invalid="ignore", divide="ignore"):
-                lv = errors.get("normal").logpdf(v_obs[None, :] - np.log10(r["volume_final_m3"]), np.full(y.shape[0], errors.VOLUME_SIGMA))
+                lv = errors.get("normal").logpdf(v_obs[None, :] - np.log10(r["volume_final_m3"]), np.full(y.shape[0], self.volume_sigma))
             ll = ll + np.where(seen[None, :], lv, 0.0)
         return self.per_event(np.where(ok, ll, -np.inf))
 
@@ -266,7 +267,7 @@ class Problem:
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
                  base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False,
                  error: str = "normal", nu: float | None = None, rule_priors: dict[str, str] | None = None, rule_draws: int = 4,
-                 group_by: str | None = None) -> Problem:
+                 group_by: str | None = None, volume_sigma: float | None = None) -> Problem:
     """Check the request and build the :class:`Problem` (errors name the option and what is allowed)."""
     rh = rheology.get(model)
     fit = tuple(fit)
@@ -291,6 +292,9 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         raise ParameterError(f"--observable {observable!r}: choose one of {', '.join(OBSERVABLES)}")
     if sigma is not None and not (0.0 < sigma <= 2.0):
         raise ParameterError(f"--sigma {sigma!r} is outside the allowed range (0, 2] (log10 units)")
+    volume_sigma = errors.VOLUME_SIGMA if volume_sigma is None else volume_sigma
+    if isinstance(volume_sigma, bool) or not isinstance(volume_sigma, (int, float)) or not (0.0 < volume_sigma <= 2.0):
+        raise ParameterError(f"--volume-sigma {volume_sigma!r} is outside the allowed range (0, 2] (log10 units)")
     em = errors.get(error)
     if nu is not None:
         if not em.shape:
@@ -323,7 +327,8 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
                                  "(docs/entrainment.md), or leave final_volume_m3 blank")
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
-                   rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int), group_by=group_by)
+                   rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int), group_by=group_by,
+                   volume_sigma=float(volume_sigma))
     pri = priors_for(list(fit) + prob.error_names, dict(priors or {}))
     prob.priors = prob.base_priors = pri
     if hierarchical:
@@ -534,7 +539,7 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
     settings = {
         "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.base_priors.items()},
         "sampled_priors": {n: p.text for n, p in problem.priors.items() if not n.startswith("z_")},
-        "sigma": problem.sigma, "error": problem.error, "nu": problem.nu,
+        "sigma": problem.sigma, "error": problem.error, "nu": problem.nu, "volume_sigma": problem.volume_sigma,
         "rule_priors": {n: p.text for n, p in problem.rule_priors.items()}, "rule_draws": problem.rule_draws, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
         "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
         "rule": problem.rule, "hierarchical": problem.hierarchical, "group_by": problem.group_by,

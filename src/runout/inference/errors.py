@@ -85,7 +85,7 @@ ERRORS = {
 # The error of an observed final volume (a catalogue's final_volume_m3; entrainment), sd of
 # log10 V_final about the model's: 0.1, a factor of 1.26 (95 %: 1.58). A stated judgement:
 # a deposit's volume is measured no better than some 25 %, before bulking is accounted for.
-# Normal, fixed, and one for all events (not an option yet; docs/backanalysis.md).
+# Normal, given (--volume-sigma), one for all events; docs/backanalysis.md.
 VOLUME_SIGMA = 0.1
 
 

@@ -92,6 +92,7 @@ def _write_provenance(problem: Problem, out: FsPath, walkers: int, steps: int, b
         "fit": {"model": problem.model, "parameters": list(problem.fit), "observable": problem.observable, "hierarchical": problem.hierarchical,
                 "sigma": "fitted" if problem.sigma is None else problem.sigma, "error": problem.error,
                 **({} if problem.nu is None else {"nu": problem.nu}), **({"group_by": problem.group_by} if problem.group_by else {}),
+                **({"volume_sigma": problem.volume_sigma} if any(s.event.V_final is not None for s in problem.events) else {}),
                 "walkers": walkers, "steps": steps, "burn": burn, "seed": seed},
         "priors": {k: p.text for k, p in problem.priors.items() if not k.startswith("z_")},
         **({"rule_priors": {k: p.text for k, p in problem.rule_priors.items()}, "rule_draws": {"draws": problem.rule_draws}} if problem.rule_priors else {}),
@@ -186,7 +187,8 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
-                  folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None) -> dict:
+                  folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None,
+                  volume_sigma: float | None = None) -> dict:
     """Cross-validation: for each fold, back-analyse on the other events and predict the
     fold's; the same metrics on the same folds for the empirical relations.  ``folds``:
     None or the number of events is leave-one-out.
@@ -216,7 +218,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         test_i = np.flatnonzero(fold == k)
         train = catalogue.subset(np.flatnonzero(fold != k))
         test = catalogue.subset(test_i)
-        kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws)
+        kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws, volume_sigma=volume_sigma)
         prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, **kw)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, **kw)
@@ -273,7 +275,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
     return {"model": label, "events": ne, "folds": folds, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn,
             "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "rule_priors": dict(rule_priors or {}),
-            "rule_draws": rule_draws, "group_by": group_by, "catalogue": catalogue.source},
+            "rule_draws": rule_draws, "group_by": group_by, "volume_sigma": volume_sigma, "catalogue": catalogue.source},
             "methods": methods, "best_empirical": best_emp, "per_event": per_event}
 
 
@@ -325,7 +327,8 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
     rule = s.get("rule") or {}
     cat = catalogue.with_rule(**rule) if rule else catalogue
     return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"),
-                        error=s.get("error", "normal"), nu=s.get("nu"), rule_priors=s.get("rule_priors") or None, rule_draws=int(s.get("rule_draws", 1)))
+                        error=s.get("error", "normal"), nu=s.get("nu"), rule_priors=s.get("rule_priors") or None, rule_draws=int(s.get("rule_draws", 1)),
+                        volume_sigma=s.get("volume_sigma"))
 
 
 def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0) -> list[dict]:
