@@ -435,3 +435,5 @@ def test_a_bad_smooth_z_is_refused_naming_it(tmp_path):
     _smooth_plane_dem(tmp_path)
     with pytest.raises(ParameterError, match="smooth_z must be a finite number >= 1"):
         load_toml(_smooth_case(tmp_path, 0))
+    with pytest.raises(ParameterError, match="smooth_z must be an odd whole number of points"):
+        load_toml(_smooth_case(tmp_path, 4))

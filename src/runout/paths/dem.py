@@ -104,7 +104,11 @@ class DemPath(ProfilePath):
         bend_width = bend_width_of(table, where)
         spacing = number("spacing", 2.0 * dem.cell, 0.0)
         smooth = int(number("smooth", 5, 1))
-        smooth_z = int(number("smooth_z", 1, 1))
+        smooth_z = number("smooth_z", 1, 1)
+        if smooth_z != int(smooth_z) or int(smooth_z) % 2 == 0:
+            raise ParameterError(f"{where}: smooth_z must be an odd whole number of points (a centred window: an even one shifts the "
+                                 f"profile by half a spacing); got {table['smooth_z']!r}")
+        smooth_z = int(smooth_z)
         if file_of("polyline") is not None:
             from ..io import read_polyline
 
