@@ -290,9 +290,7 @@ def _inference_request(args):
 
 def _rule_priors(items) -> dict:
     """``--rule-prior FIELD[=KIND(a,b)]`` as ``{field: text or None (the documented prior)}``; ``all``: every field."""
-    from .events import EventRule
-
-    from .events import rule_key
+    from .events import EventRule, rule_key
 
     out = {}
     for item in items or []:

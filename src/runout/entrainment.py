@@ -139,21 +139,13 @@ def zones_from_depth(x, z, depth, saturated: bool = False, where: str = "erodibl
         k = int(bad[0])
         raise ParameterError(f"{where}: {DEPTH_COLUMN} = {d[k]!r} at x = {x[k]:g} m must be a finite depth >= 0 m")
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(z)))])
-    pos = d > 0.0
+    cuts = np.flatnonzero(np.diff(np.concatenate([[0], (d > 0.0).astype(int), [0]])))  # each run's first point, and one past its last
+    layer = np.concatenate([[0.0], np.cumsum(0.5 * (d[1:] + d[:-1]) * np.diff(s))])  # int depth ds from the first point [m^2]
     zones = []
-    k, n = 0, d.size
-    while k < n:
-        if not pos[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and pos[j + 1]:
-            j += 1
-        a, b = max(k - 1, 0), min(j + 1, n - 1)
-        if b > a:  # a path of one vertex has no length to erode
-            volume = float(np.sum(0.5 * (d[a:b] + d[a + 1:b + 1]) * np.diff(s[a:b + 1])))  # int depth ds [m^2]
-            zones.append(Zone(float(x[a]), float(x[b]), max_depth=volume / float(s[b] - s[a]), saturated=bool(saturated)))
-        k = j + 1
+    for first, end in zip(cuts[::2], cuts[1::2]):
+        a, b = max(first - 1, 0), min(end, d.size - 1)
+        if b > a:  # a path of one point has no length to erode
+            zones.append(Zone(float(x[a]), float(x[b]), max_depth=float(layer[b] - layer[a]) / float(s[b] - s[a]), saturated=bool(saturated)))
     return tuple(zones)
 
 

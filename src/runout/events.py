@@ -32,7 +32,7 @@ from typing import Any
 from .cases import DATA, resolve
 from .paths import Planes
 from .scenario import Scenario
-from .params import Params, ParameterError
+from .params import Params, ParameterError, interval_text
 
 BUILTIN = {"canada": DATA / "events" / "canada_calibration.csv"}
 
@@ -85,7 +85,7 @@ class EventRule:
             lo = max(lo, -self.theta) if name == "alpha" else lo
             ok = not isinstance(v, bool) and isinstance(v, (int, float)) and ((lo <= v <= hi) if closed else (lo < v < hi))
             if not ok:
-                raise ParameterError(f"event rule {name!r} = {v!r} is outside the allowed range {'[' if closed else '('}{lo:g}, {hi:g}{']' if closed else ')'}"
+                raise ParameterError(f"event rule {name!r} = {v!r} is outside the allowed range {interval_text(lo, hi, not closed, not closed)}"
                                      + (" (alpha must exceed -theta)" if name == "alpha" else ""))
 
     def block(self, V: float) -> tuple[float, float, float]:

@@ -30,6 +30,12 @@ class MemberParameterError(ParameterError):
         self.member, self.detail = member, detail
 
 
+def interval_text(lo, hi, lo_open: bool, hi_open: bool) -> str:
+    """An interval as printed: ``(0, 89]``, ``[1, 1000]`` (numbers by ``format`` ``g`` unless given as text)."""
+    lo, hi = (v if isinstance(v, str) else f"{v:g}" for v in (lo, hi))
+    return f"{'(' if lo_open else '['}{lo}, {hi}{')' if hi_open else ']'}"
+
+
 @dataclass(frozen=True)
 class Spec:
     """The one declaration of a parameter: every table, record and check derives from it.
@@ -93,7 +99,7 @@ class Spec:
         else:
             lo = "-inf" if self.lo is None else format_value(self.lo)
             hi = "inf" if self.hi is None else format_value(self.hi)
-            text = f"{'(' if self.lo_open or self.lo is None else '['}{lo}, {hi}{')' if self.hi_open or self.hi is None else ']'}"
+            text = interval_text(lo, hi, self.lo_open or self.lo is None, self.hi_open or self.hi is None)
         if self.words:
             text += ", " + ", ".join(f'"{w}"' for w in self.words)
         return text + (" or none" if self.optional else "")

@@ -37,7 +37,7 @@ from ..events import Catalogue, EventRule, ShapedEvent, rule_key
 from ..params import SPECS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
 from . import errors
-from .priors import Prior, allowed_range, default_prior, parse_prior, priors_for
+from .priors import Prior, allowed_range, check_given, default_prior, parse_prior, priors_for
 
 OBSERVABLES = ("L", "reach")
 DEFAULT_WALKERS = 16
@@ -290,18 +290,14 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         raise ParameterError("--fit names a parameter twice")
     if observable not in OBSERVABLES:
         raise ParameterError(f"--observable {observable!r}: choose one of {', '.join(OBSERVABLES)}")
-    if sigma is not None and not (0.0 < sigma <= 2.0):
-        raise ParameterError(f"--sigma {sigma!r} is outside the allowed range (0, 2] (log10 units)")
-    volume_sigma = errors.VOLUME_SIGMA if volume_sigma is None else volume_sigma
-    if isinstance(volume_sigma, bool) or not isinstance(volume_sigma, (int, float)) or not (0.0 < volume_sigma <= 2.0):
-        raise ParameterError(f"--volume-sigma {volume_sigma!r} is outside the allowed range (0, 2] (log10 units)")
-    em = errors.get(error)
+    if sigma is not None:
+        check_given("sigma", sigma, "sigma", "log10 units")
+    volume_sigma = check_given("volume_sigma", errors.VOLUME_SIGMA if volume_sigma is None else volume_sigma, "volume-sigma", "log10 units")
+    em = errors.get(error)  # an unknown --error is refused here, naming the choices
     if nu is not None:
         if not em.shape:
             raise ParameterError(f"--nu is the Student-t's degrees of freedom; the {error} error has none (give --error student)")
-        lo, hi = allowed_range("nu")
-        if isinstance(nu, bool) or not isinstance(nu, (int, float)) or not (lo <= nu <= hi):
-            raise ParameterError(f"--nu {nu!r} is outside the allowed range [{lo:g}, {hi:g}]")
+        check_given("nu", nu, "nu")
     from ..events import BUILTIN
 
     rp = {}
@@ -328,7 +324,7 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
                    rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int), group_by=group_by,
-                   volume_sigma=float(volume_sigma))
+                   volume_sigma=volume_sigma)
     pri = priors_for(list(fit) + prob.error_names, dict(priors or {}))
     prob.priors = prob.base_priors = pri
     if hierarchical:

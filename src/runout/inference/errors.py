@@ -47,8 +47,6 @@ def published_sigma() -> tuple[float, float]:
     return float(np.exp(np.mean(np.log(s)))), float(np.std(np.log(s), ddof=1))
 
 
-
-
 @dataclass(frozen=True)
 class ErrorModel:
     """One observation-error model (a row of :data:`ERRORS`)."""

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from ..params import SPECS, ParameterError
+from ..params import SPECS, ParameterError, interval_text
 
 KINDS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "sd"), "lognormal": ("median", "sigma_log"),
          "gamma": ("shape", "rate")}
@@ -32,7 +32,8 @@ KINDS = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("
 # The observation error's quantities: (low, high, low open) and default prior; a
 # parameter's own are its declaration's (runout.params.Spec.prior, docs/backanalysis.md);
 # a parameter without a prior needs --prior.
-ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False)}
+# volume_sigma [log10] is never fitted: given, or runout.inference.errors.VOLUME_SIGMA.
+ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False), "volume_sigma": (0.0, 2.0, True)}
 # sigma [log10]: the residual scales of the 13 regressions of Corominas (1996), Table 1
 # (geometric mean 0.159, log-sd 0.42; runout.inference.errors.published_sigma recomputes them).
 # Until 2026-12-18 it was loguniform(0.01, 1); give that with --prior to reproduce older results.
@@ -94,16 +95,35 @@ class Prior:
         return np.clip(d.ppf(c_lo + np.asarray(u, float) * (c_hi - c_lo)), self.lo, self.hi)
 
 
-def allowed_range(name: str) -> tuple[float, float]:
-    """The closed interval a prior of ``name`` is truncated to (a rule field: ``rule.NAME``)."""
+def _bounds(name: str) -> tuple[float, float, bool, bool] | None:
+    """``(low, high, low open, high open)`` of a rule field (``rule.NAME``) or an error
+    quantity (:data:`ERROR_RANGES`); None for a parameter (its :class:`runout.params.Spec`)."""
     if name.startswith("rule."):
         from ..events import EventRule
 
         lo, hi, closed = EventRule.RANGES[name[5:]]
-        return (lo, hi) if closed else (math.nextafter(lo, math.inf), math.nextafter(hi, -math.inf))
+        return lo, hi, not closed, not closed
     if name in ERROR_RANGES:
         lo, hi, lo_open = ERROR_RANGES[name]
-        return (math.nextafter(lo, math.inf) if lo_open else lo), hi
+        return lo, hi, lo_open, False
+    return None
+
+
+def check_given(name: str, value, option: str, unit: str = "") -> float:
+    """A given (not fitted) value of an error quantity, refused outside its allowed range
+    with a message naming the option ``--OPTION``."""
+    lo, hi = allowed_range(name)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (lo <= value <= hi):
+        raise ParameterError(f"--{option} {value!r} is outside the allowed range {range_text(name)}" + (f" ({unit})" if unit else ""))
+    return float(value)
+
+
+def allowed_range(name: str) -> tuple[float, float]:
+    """The closed interval a prior of ``name`` is truncated to (a rule field: ``rule.NAME``)."""
+    b = _bounds(name)
+    if b is not None:
+        lo, hi, lo_open, hi_open = b
+        return (math.nextafter(lo, math.inf) if lo_open else lo), (math.nextafter(hi, -math.inf) if hi_open else hi)
     spec = SPECS[name]
     lo = -math.inf if spec.lo is None else spec.lo
     hi = math.inf if spec.hi is None else spec.hi
@@ -117,15 +137,8 @@ def allowed_range(name: str) -> tuple[float, float]:
 def range_text(name: str) -> str:
     """The allowed range of ``name`` as printed, open ends as parentheses (``(0, 89]``), not
     the floating-point neighbours :func:`allowed_range` uses."""
-    if name.startswith("rule."):
-        from ..events import EventRule
-
-        lo, hi, closed = EventRule.RANGES[name[5:]]
-        return f"{'[' if closed else '('}{lo:g}, {hi:g}{']' if closed else ')'}"
-    if name in ERROR_RANGES:
-        lo, hi, lo_open = ERROR_RANGES[name]
-        return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
-    return SPECS[name].range_text()
+    b = _bounds(name)
+    return interval_text(*b) if b is not None else SPECS[name].range_text()
 
 
 _FORM = re.compile(r"^\s*([a-z]+)\s*\(\s*([^,()]+)\s*,\s*([^,()]+)\s*\)\s*$")
