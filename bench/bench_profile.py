@@ -16,7 +16,8 @@ ratio, and the worst deviation of the path members from the single-run engine (L
 rtol 1e-10) on a subsample.  ``--bend-width``: the paths' bend window [m] (default: the
 paths' default, docs/paths.md; 0: the turning at the vertices, as before 2026-12-17).
 ``--smooth-z K``: the DEM path's ``smooth_z`` (the moving average of its sampled elevations
-over K points; default 1, none; docs/batch.md).
+over K points; default the path's own, :func:`runout.terrain.elevation_window`, which is 5
+on this path; 1: none; docs/batch.md).
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ def columns(n, seed=0, base=None):
     return {**base.values, "e": rng.uniform(0.1, 0.9, n), "d_p": rng.uniform(0.02, 0.15, n), "phi_b": rng.uniform(12, 24, n)}
 
 
-def dem_scenario(folder: Path, smooth_z: int = 1) -> Scenario:
+def dem_scenario(folder: Path, smooth_z: int | None = None) -> Scenario:
     """The Frank DEM and release resampled to 5 m (bilinear; the release by nearest cell), traced as the built-in case."""
     from scipy.ndimage import zoom
 
@@ -76,7 +77,7 @@ def dem_scenario(folder: Path, smooth_z: int = 1) -> Scenario:
     write("dem.asc", dem.values, 1)
     write("release.asc", rel.values, 0)
     (folder / "case.toml").write_text('case = "frank-1903-dem"\n[path]\nkind = "dem"\ndem = "dem.asc"\nrelease = "release.asc"\nspacing = 5.0\n'
-                                     f'smooth_z = {smooth_z}\n')
+                                     + ('' if smooth_z is None else f'smooth_z = {smooth_z}\n'))
     return load_toml(folder / "case.toml")
 
 
@@ -87,7 +88,8 @@ def main():
     ap.add_argument("--check", type=int, default=20, help="path members checked against the engine")
     ap.add_argument("--bend-width", type=float, default=None, help="bend window of the paths [m] (default: the paths' default)")
     ap.add_argument("--paths", default="profile,dem")
-    ap.add_argument("--smooth-z", type=int, default=1, help="the DEM path's smooth_z: a moving average of its elevations over this many points (1: none)")
+    ap.add_argument("--smooth-z", type=int, default=None,
+                    help="the DEM path's smooth_z: a moving average of its elevations over this many points (1: none; default: the path's, 5 here)")
     args = ap.parse_args()
     base = get_case("paper-fig8").scenario()
     x, z = smooth_profile()
@@ -102,7 +104,8 @@ def main():
             prof = sc.profile()
             cols = columns(args.members, 2, sc)  # the path's own case: fig8 on the profile, Frank on its DEM
             planes_cols = {**cols, "theta": 30.0, "alpha": 0.0, "L": 1000.0}
-            report[name] = {"vertices": int(prof.s.size), "kinks": int(prof.kinks().size), "bend_width": sc.path.bend_width, "smooth_z": args.smooth_z}
+            report[name] = {"vertices": int(prof.s.size), "kinks": int(prof.kinks().size), "bend_width": sc.path.bend_width,
+                            "smooth_z": getattr(sc.path, "smooth_z", None)}
             print(f"{name}: {prof.s.size} vertices, bend_width {sc.path.bend_width:g} m", flush=True)
             for model in ("general", "coulomb", "voellmy"):
                 small = {k: (v[:10] if np.ndim(v) else v) for k, v in cols.items()}

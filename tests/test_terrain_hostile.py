@@ -405,10 +405,13 @@ def _smooth_plane_dem(tmp_path, bend=False):
     (tmp_path / "dem.asc").write_text(head + "\n".join(" ".join(f"{v:.6f}" for v in z) for _ in range(ny)) + "\n")
 
 
-def _smooth_case(tmp_path, smooth_z):
-    (tmp_path / f"c{smooth_z}.toml").write_text(f'l = 50.0\nH = 5.0\nOmega = 2000.0\nphi_b = 20.0\nd_w = "dry"\n[path]\nkind = "dem"\n'
-                                                f'dem = "dem.asc"\nstart = [300.0, 105.0]\nspacing = 10.0\nsmooth = 1\nsmooth_z = {smooth_z}\n')
-    return tmp_path / f"c{smooth_z}.toml"
+def _smooth_case(tmp_path, smooth_z, spacing=10.0, smooth=1):
+    """A case on :func:`_smooth_plane_dem`; ``smooth_z=None`` leaves it to its default."""
+    name = f"c{smooth_z}-{spacing:g}-{smooth}.toml"
+    (tmp_path / name).write_text(f'l = 50.0\nH = 5.0\nOmega = 2000.0\nphi_b = 20.0\nd_w = "dry"\n[path]\nkind = "dem"\n'
+                                 f'dem = "dem.asc"\nstart = [300.0, 105.0]\nspacing = {spacing}\nsmooth = {smooth}\n'
+                                 + ("" if smooth_z is None else f"smooth_z = {smooth_z}\n"))
+    return tmp_path / name
 
 
 def test_smoothing_the_elevations_keeps_a_plane_and_the_ends_and_rounds_a_bend(tmp_path):
@@ -426,6 +429,24 @@ def test_smoothing_the_elevations_keeps_a_plane_and_the_ends_and_rounds_a_bend(t
     moved = np.flatnonzero(np.abs(z5 - z1) > 2e-4)
     assert moved.size and np.ptp(np.asarray(one.path.x)[moved]) <= 4 * 10.0 + 1e-9  # only within two points of the corner
     assert np.all(z5 >= z1 - 2e-4)  # a concave corner is filled, never dug
+
+
+def test_the_elevations_are_smoothed_by_default_over_the_plan_window(tmp_path):
+    """Issue 16: by default the elevations are averaged over as many resampled points as fit in
+    the plan path's window (``smooth`` trace steps of one cell): on 10 m cells with smooth = 5,
+    5 points at a 10 m spacing, 3 at 15 m, none at 20 m (the default spacing); with smooth = 1,
+    none. The resolved window is what the path writes back (inputs.toml)."""
+    from runout.casefile import load_toml
+
+    _smooth_plane_dem(tmp_path, bend=True)
+    for spacing, smooth, points in ((10.0, 5, 5), (15.0, 5, 3), (20.0, 5, 1), (10.0, 1, 1)):
+        default = load_toml(_smooth_case(tmp_path, None, spacing, smooth))
+        given = load_toml(_smooth_case(tmp_path, points, spacing, smooth))
+        assert np.array_equal(default.path.z, given.path.z), (spacing, smooth)
+        assert default.path.table()["smooth_z"] == points
+        if points > 1:  # the bend is rounded: the default is not a no-op here
+            plain = load_toml(_smooth_case(tmp_path, 1, spacing, smooth))
+            assert np.max(np.abs(np.asarray(default.path.z) - np.asarray(plain.path.z))) > 0.1
 
 
 def test_a_bad_smooth_z_is_refused_naming_it(tmp_path):

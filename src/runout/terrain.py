@@ -141,6 +141,7 @@ class Transect:
     spacing: float
     crs: object = None
     notes: list = field(default_factory=list)
+    smooth_z: int = 1  # points of the moving average of the sampled elevations (elevation_window by default)
 
 
 def _unit(vE, vN):
@@ -261,10 +262,23 @@ def resample(E, N, spacing: float, smooth: int = 5) -> tuple[np.ndarray, np.ndar
     return np.interp(u, d, E), np.interp(u, d, N)
 
 
-def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5, smooth_z: int = 1) -> Transect:
+def elevation_window(smooth: int, cell: float, spacing: float) -> int:
+    """The default ``smooth_z`` of a DEM path: the points (odd) of the moving average of its
+    sampled elevations.  The plan path is smoothed over ``smooth`` points of the trace, one
+    cell [m] apart (:func:`resample`); the elevations are smoothed over as many resampled
+    points, ``spacing`` [m] apart, as fit in that length: the largest odd ``n`` with
+    ``n * spacing <= smooth * cell``, at least 1.  So a path resampled at the cell size gets
+    the plan's window (5 points), and one resampled at twice it or coarser (the default
+    spacing) none: its vertices are already as far apart as the plan's window is wide, or
+    nearly (docs/paths.md, smoothing the elevations)."""
+    n = int(math.floor(smooth * cell / spacing * (1.0 + 1e-12)))
+    return max(1, n if n % 2 else n - 1)
+
+
+def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5, smooth_z: int | None = None) -> Transect:
     """The DEM along a plan polyline, smoothed and resampled (``spacing`` >= the cell size;
     default twice it); the sampled elevations smoothed by a moving average over ``smooth_z``
-    points (default 1: as sampled; docs/paths.md)."""
+    points (default :func:`elevation_window`; 1: as sampled; docs/paths.md)."""
     spacing = 2.0 * dem.cell if spacing is None else float(spacing)
     if not spacing >= dem.cell:
         raise ParameterError(f"{dem.source}: spacing = {spacing:g} m is finer than the cell size {dem.cell:g} m")
@@ -272,10 +286,11 @@ def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5, smo
     if not spacing <= length / 10.0:
         raise ParameterError(f"{dem.source}: spacing = {spacing:g} m is too coarse for a path {length:.6g} m long in plan "
                              f"(at least 10 spacings: at most {length / 10.0:.6g} m)")
+    smooth_z = elevation_window(smooth, dem.cell, spacing) if smooth_z is None else int(smooth_z)
     Er, Nr = resample(E, N, spacing, smooth)
     z = moving_average(dem.sample(Er, Nr), smooth_z)
     h = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(Er), np.diff(Nr)))])
-    return Transect(Er, Nr, h, z, spacing, dem.crs)
+    return Transect(Er, Nr, h, z, spacing, dem.crs, smooth_z=smooth_z)
 
 
 @dataclass(frozen=True)

@@ -132,10 +132,7 @@ class MapRun:
             self.erodible_saturated = path.erodible_saturated
         else:
             self.erodible = None
-        self.spacing = float(table.get("spacing", 2.0 * self.dem.cell))
-        self.smooth = int(table.get("smooth", 5))
-        self.smooth_z = int(table.get("smooth_z", 1))
-        self.runup = (float(table.get("runup_length", 5000.0)), float(table.get("runup_height", 300.0)))
+        self.spacing, self.smooth, self.smooth_z, self.runup = path.spacing, path.smooth, path.smooth_z, path.runup  # as the case's path resolved them
         if self.release is not None:
             t = np.nan_to_num(self.release.values, nan=0.0)
             if not (t > 0).any():

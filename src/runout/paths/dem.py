@@ -53,6 +53,10 @@ class DemPath(ProfilePath):
     release: str = ""
     crs: str | None = None
     built_from: tuple = ()  # the [path] table, as (key, value) pairs, file names absolute
+    spacing: float = 0.0  # the resampling [m], smoothing of the plan and of the elevations [points], as resolved (defaults applied)
+    smooth: int = 5
+    smooth_z: int = 1
+    runup: tuple = (5000.0, 300.0)  # runup_length, runup_height [m]
     kind = "dem"
     DATA_KEY = None  # a DEM path always names its kind
     KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "smooth_z", "curvature", "bend_width", "runup_length", "runup_height", "toe",
@@ -66,7 +70,7 @@ class DemPath(ProfilePath):
         raster on the same grid) or ``start = [E, N]``; optional ``polyline`` (a CSV of ``E,N``),
         ``spacing`` [m] (default twice the cell size, never finer than it), ``smooth`` (points
         of the moving average of the plan path, default 5), ``smooth_z`` (points of the moving
-        average of the sampled elevations, default 1: none), ``curvature`` (default true), ``bend_width`` [m]
+        average of the sampled elevations, default :func:`runout.terrain.elevation_window`), ``curvature`` (default true), ``bend_width`` [m]
         (:data:`runout.paths.BEND_WIDTH`), ``runup_length`` and
         ``runup_height`` [m] (how far the traced path goes on up the opposite side, default 5000
         and 300), ``toe`` [m], ``erodible_depth`` (a raster of the depth of erodible material [m]
@@ -104,11 +108,14 @@ class DemPath(ProfilePath):
         bend_width = bend_width_of(table, where)
         spacing = number("spacing", 2.0 * dem.cell, 0.0)
         smooth = int(number("smooth", 5, 1))
-        smooth_z = number("smooth_z", 1, 1)
-        if smooth_z != int(smooth_z) or int(smooth_z) % 2 == 0:
-            raise ParameterError(f"{where}: smooth_z must be an odd whole number of points (a centred window: an even one shifts the "
-                                 f"profile by half a spacing); got {table['smooth_z']!r}")
-        smooth_z = int(smooth_z)
+        runup = (number("runup_length", 5000.0, 0.0), number("runup_height", 300.0, 0.0))
+        smooth_z = table.get("smooth_z")
+        if smooth_z is not None:
+            smooth_z = number("smooth_z", 1, 1)
+            if smooth_z != int(smooth_z) or int(smooth_z) % 2 == 0:
+                raise ParameterError(f"{where}: smooth_z must be an odd whole number of points (a centred window: an even one shifts the "
+                                     f"profile by half a spacing); got {table['smooth_z']!r}")
+            smooth_z = int(smooth_z)
         if file_of("polyline") is not None:
             from ..io import read_polyline
 
@@ -127,7 +134,7 @@ class DemPath(ProfilePath):
                 E0, N0 = float((Ec * t).sum() / t.sum()), float((Nc * t).sum() / t.sum())
             else:
                 raise ParameterError(f"{where}: give release (a thickness raster), start = [E, N] or polyline")
-            E, N = terrain.trace(dem, E0, N0, release, number("runup_length", 5000.0, 0.0), number("runup_height", 300.0, 0.0))
+            E, N = terrain.trace(dem, E0, N0, release, *runup)
         tr = terrain.transect(dem, E, N, spacing, smooth, smooth_z)
         prof = Profile.from_points(tr.h, tr.z)
         block = {}
@@ -160,7 +167,8 @@ class DemPath(ProfilePath):
         path = cls(tuple(tr.h), tuple(tr.z), float(start), curvature, None if toe is None else number("toe", 0.0), str(file_of("dem")),
                    bend_width=bend_width, depth=depth, erodible_saturated=erodible_saturated_of(table, where, erodible is not None),
                    E=tuple(tr.E), N=tuple(tr.N), dem=str(file_of("dem")), release=str(file_of("release") or ""),
-                   crs=None if dem.crs is None else dem.crs.to_string(), built_from=tuple(sorted(absolute.items())))
+                   crs=None if dem.crs is None else dem.crs.to_string(), built_from=tuple(sorted(absolute.items())),
+                   spacing=tr.spacing, smooth=smooth, smooth_z=tr.smooth_z, runup=runup)
         return path, block
 
     @property
@@ -172,6 +180,7 @@ class DemPath(ProfilePath):
         t = {"kind": self.kind, **{k: list(v) if isinstance(v, tuple) else v for k, v in self.built_from}}
         t["curvature"] = self.curvature
         t["bend_width"] = self.bend_width
+        t["smooth_z"] = self.smooth_z  # its default depends on the spacing and the cell (terrain.elevation_window): written as resolved
         return t
 
     def files(self) -> list[str]:
