@@ -1,6 +1,6 @@
 """Batch throughput on 1000-vertex paths against two planes, in the same run.
 
-    python bench/bench_profile.py [--members N] [--repeat R] [--bend-width W] [--paths profile,dem] [--smooth-z K]
+    python bench/bench_profile.py [--members N] [--repeat R] [--bend-width W] [--paths profile,dem] [--smooth-z K] [--zoom F] [--order 1|3]
 
 Members: the materials of the path's case with e ~ U(0.1, 0.9), d_p ~ U(0.02, 0.15) m,
 phi_b ~ U(12, 24) deg.  Paths, each with the centripetal load on:
@@ -15,6 +15,8 @@ Reported: G-M (and C-M, V-M) members per second of `run_columns` on each path, t
 ratio, and the worst deviation of the path members from the single-run engine (LSODA at
 rtol 1e-10) on a subsample.  ``--bend-width``: the paths' bend window [m] (default: the
 paths' default, docs/paths.md; 0: the turning at the vertices, as before 2026-12-17).
+``--zoom F``: the DEM resampled to 20/F m and the path traced at that spacing (default 4;
+5 gives 961 vertices); ``--order 3``: resampled by a cubic spline instead of bilinearly.
 ``--smooth-z K``: the DEM path's ``smooth_z`` (the moving average of its sampled elevations
 over K points; default the path's own, :func:`runout.terrain.elevation_window`, which is 5
 on this path; 1: none; docs/batch.md).
@@ -54,8 +56,9 @@ def columns(n, seed=0, base=None):
     return {**base.values, "e": rng.uniform(0.1, 0.9, n), "d_p": rng.uniform(0.02, 0.15, n), "phi_b": rng.uniform(12, 24, n)}
 
 
-def dem_scenario(folder: Path, smooth_z: int | None = None) -> Scenario:
-    """The Frank DEM and release resampled to 5 m (bilinear; the release by nearest cell), traced as the built-in case."""
+def dem_scenario(folder: Path, smooth_z: int | None = None, f: int = 4, order: int = 1) -> Scenario:
+    """The Frank DEM and release resampled to 20/f m (f = 4: 5 m; the DEM by a spline of ``order``, 1 bilinear, 3 cubic; the
+    release by nearest cell), traced as the built-in case at that spacing."""
     from scipy.ndimage import zoom
 
     from runout import cases, terrain
@@ -63,7 +66,6 @@ def dem_scenario(folder: Path, smooth_z: int | None = None) -> Scenario:
     data = Path(cases.__file__).parent / "data" / "frank-dem"
     dem = terrain.read_grid(data / "Frankslide_topography.asc", "DEM")
     rel = terrain.read_grid(data / "Frankslide_pile.asc", "release")
-    f = 4
 
     def write(name, values, order):
         v = zoom(np.nan_to_num(values, nan=0.0 if order == 0 else float(np.nanmean(values))), f, order=order)
@@ -74,9 +76,10 @@ def dem_scenario(folder: Path, smooth_z: int | None = None) -> Scenario:
         (folder / name).write_text(f"ncols {nx}\nnrows {ny}\nxllcorner {x0!r}\nyllcorner {y_top - ny * cell!r}\ncellsize {cell!r}\n"
                                    "NODATA_value -9999\n" + "\n".join(" ".join(f"{a:.3f}" for a in row) for row in v) + "\n")
 
-    write("dem.asc", dem.values, 1)
+    write("dem.asc", dem.values, order)
     write("release.asc", rel.values, 0)
-    (folder / "case.toml").write_text('case = "frank-1903-dem"\n[path]\nkind = "dem"\ndem = "dem.asc"\nrelease = "release.asc"\nspacing = 5.0\n'
+    (folder / "case.toml").write_text('case = "frank-1903-dem"\n[path]\nkind = "dem"\ndem = "dem.asc"\nrelease = "release.asc"\n'
+                                      f'spacing = {dem.dx / f!r}\n'
                                      + ('' if smooth_z is None else f'smooth_z = {smooth_z}\n'))
     return load_toml(folder / "case.toml")
 
@@ -90,11 +93,15 @@ def main():
     ap.add_argument("--paths", default="profile,dem")
     ap.add_argument("--smooth-z", type=int, default=None,
                     help="the DEM path's smooth_z: a moving average of its elevations over this many points (1: none; default: the path's, 5 here)")
+    ap.add_argument("--zoom", type=int, default=4, help="the DEM path's resampling of the 20 m Frank DEM: cells (and spacing) of 20/zoom m "
+                                                        "(4: 5 m, 767 vertices; 5: 4 m, 961)")
+    ap.add_argument("--order", type=int, default=1, choices=(1, 3), help="the spline that resamples the DEM: 1 bilinear (kinks at the 20 m cells' "
+                                                                           "edges), 3 cubic (smooth across them)")
     args = ap.parse_args()
     base = get_case("paper-fig8").scenario()
     x, z = smooth_profile()
     scenarios = {"profile": lambda tmp: Scenario(ProfilePath(tuple(x), tuple(z), 200.0, True), base.params),
-                 "dem": lambda tmp: dem_scenario(tmp, args.smooth_z)}
+                 "dem": lambda tmp: dem_scenario(tmp, args.smooth_z, args.zoom, args.order)}
     report = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.paths.split(","):

@@ -449,7 +449,7 @@ def test_the_elevations_are_smoothed_by_default_over_the_plan_window(tmp_path):
             assert np.max(np.abs(np.asarray(default.path.z) - np.asarray(plain.path.z))) > 0.1
 
 
-def test_a_bad_smooth_z_is_refused_naming_it(tmp_path):
+def test_a_bad_smooth_or_smooth_z_is_refused_naming_it(tmp_path):
     from runout.casefile import load_toml
     from runout.params import ParameterError
 
@@ -458,3 +458,6 @@ def test_a_bad_smooth_z_is_refused_naming_it(tmp_path):
         load_toml(_smooth_case(tmp_path, 0))
     with pytest.raises(ParameterError, match="smooth_z must be an odd whole number of points"):
         load_toml(_smooth_case(tmp_path, 4))
+    for smooth in (4, 2.5):  # the plan's window too: before 2026-12-18 a fraction was truncated without a word
+        with pytest.raises(ParameterError, match=r"smooth must be an odd whole number of points .* shifts the plan path"):
+            load_toml(_smooth_case(tmp_path, 1, smooth=smooth))

@@ -107,15 +107,17 @@ class DemPath(ProfilePath):
         curvature = curvature_of(table, where)
         bend_width = bend_width_of(table, where)
         spacing = number("spacing", 2.0 * dem.cell, 0.0)
-        smooth = int(number("smooth", 5, 1))
+        def window(key, default, what):
+            """An odd whole number of points of a centred moving average (an even one shifts the line by half a point)."""
+            v = number(key, default, 1)
+            if v != int(v) or int(v) % 2 == 0:
+                raise ParameterError(f"{where}: {key} must be an odd whole number of points (a centred window: an even one shifts the "
+                                     f"{what} by half a point); got {table[key]!r}")
+            return int(v)
+
+        smooth = window("smooth", 5, "plan path")
+        smooth_z = None if table.get("smooth_z") is None else window("smooth_z", 1, "profile")
         runup = (number("runup_length", 5000.0, 0.0), number("runup_height", 300.0, 0.0))
-        smooth_z = table.get("smooth_z")
-        if smooth_z is not None:
-            smooth_z = number("smooth_z", 1, 1)
-            if smooth_z != int(smooth_z) or int(smooth_z) % 2 == 0:
-                raise ParameterError(f"{where}: smooth_z must be an odd whole number of points (a centred window: an even one shifts the "
-                                     f"profile by half a spacing); got {table['smooth_z']!r}")
-            smooth_z = int(smooth_z)
         if file_of("polyline") is not None:
             from ..io import read_polyline
 
