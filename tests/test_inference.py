@@ -105,6 +105,21 @@ def test_toml_catalogue_with_a_rule_and_a_case_file(tmp_path):
         read_catalogue(tmp_path / "bad.toml").shaped()
 
 
+def test_a_csv_catalogue_of_case_files_needs_no_fall_height_column(tmp_path):
+    """The fall height only feeds the event rule: a CSV whose events all have case files may
+    leave out H_m (before 2026-12-18 its header was refused); a row without a case still needs it."""
+    (tmp_path / "slope.toml").write_text('l = 100.0\nH = 25.0\nOmega = 750.0\n[path]\nkind = "planes"\ntheta = 38.0\nL = 800.0\n')
+    (tmp_path / "cat.csv").write_text("name,volume_m3,L_m,case\nB,18750,1500,slope.toml\n")
+    (b,) = read_catalogue(tmp_path / "cat.csv").shaped()
+    assert b.scenario.path.theta == 38.0 and b.event.H is None
+    (tmp_path / "mixed.csv").write_text("name,volume_m3,L_m,case\nB,18750,1500,slope.toml\nA,1e6,1300,\n")
+    with pytest.raises(ParameterError, match="mixed.csv', line 3: the fall height H is missing; the event rule needs it where an event has no case file"):
+        read_catalogue(tmp_path / "mixed.csv")
+    (tmp_path / "nocase.csv").write_text("name,volume_m3,L_m\nA,1e6,1300\n")
+    with pytest.raises(ParameterError, match="lacks H_m"):
+        read_catalogue(tmp_path / "nocase.csv")
+
+
 # -- priors -------------------------------------------------------------------------------
 def test_priors_parse_and_are_truncated_to_the_allowed_range():
     p = parse_prior("phi_b", "normal(20, 50)")

@@ -8,7 +8,8 @@ and the volume.
 
 Catalogue files (:func:`read_catalogue`):
 
-* CSV with a header.  Our columns: ``name, volume_m3, H_m, L_m`` and optional ``case``
+* CSV with a header.  Our columns: ``name, volume_m3, H_m, L_m`` (``H_m`` only where an
+  event has no case file) and optional ``case``
   (a ``.toml`` case file, relative to the catalogue) and ``final_volume_m3`` (the observed
   volume after entrainment; the event's case file must have erodible zones).  The layout of the compilation of
   Mitchell et al. (2019; header ``Event Name,H,L,Volume,...``, volume in 10^6 m3) is read
@@ -273,7 +274,9 @@ def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float, attrs: 
         case = str((base_dir / case).resolve())
     V = _number(where, "the volume", row.get("V"), volume_scale)
     L = _number(where, "the runout L", row.get("L"), required=False)
-    H = _number(where, "the fall height H", row.get("H"), required=case is None)
+    H = _number(where, "the fall height H", row.get("H"), required=False)
+    if H is None and case is None:
+        raise ParameterError(f"{where}: the fall height H is missing; the event rule needs it where an event has no case file")
     V_final = _number(where, "the final volume", row.get("V_final"), volume_scale, required=False)
     if V_final is not None and V_final < V:
         raise ParameterError(f"{where}: the final volume {V_final:.6g} m3 is below the initial {V:.6g} m3; the model's mass only grows "
@@ -336,7 +339,8 @@ def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
         names = _MITCHELL if "event name" in header else _OURS
         scale = 1e6 if names is _MITCHELL else 1.0
         shown = {"h_m": "H_m", "l_m": "L_m", "h": "H", "l": "L", "event name": "Event Name", "volume": "Volume"}
-        optional = {"case", "final_volume_m3"} | (set() if require_L else {"l_m", "l"})
+        optional = ({"case", "final_volume_m3"} | (set() if require_L else {"l_m", "l"})
+                    | ({"h_m"} if "case" in header else set()))  # with case files, H is needed only on the rows without one (_event)
         missing = [shown.get(h, h) for h in names if h not in optional and h not in header]
         if missing:
             raise ParameterError(f"{where0}: the header lacks {', '.join(missing)} (columns: name, volume_m3, H_m, L_m and optional case, final_volume_m3; "
