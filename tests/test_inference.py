@@ -120,6 +120,27 @@ def test_a_csv_catalogue_of_case_files_needs_no_fall_height_column(tmp_path):
         read_catalogue(tmp_path / "nocase.csv")
 
 
+def test_the_autocorrelation_time_is_flagged_on_a_chain_too_short_to_trust_it():
+    """emcee's test (at least 50 times the autocorrelation time): on a standard normal, 40 steps
+    are flagged and 3000 are not; the estimate of the long chain is a few tens of steps (the
+    stretch move's on a 2-D Gaussian), and a chain of one step has none."""
+    import emcee
+
+    from runout.inference.backanalysis import _autocorr
+
+    rng = np.random.default_rng(3)
+    s = emcee.EnsembleSampler(16, 2, lambda x: -0.5 * np.sum(x ** 2, axis=1), vectorize=True)
+    s.random_state = np.random.RandomState(3).get_state()
+    s.run_mcmc(rng.normal(size=(16, 2)), 1)
+    tau, ok = _autocorr(s, 0, 2)
+    assert np.all(np.isnan(tau)) and not ok
+    s.run_mcmc(None, 39)
+    assert not _autocorr(s, 0, 2)[1]
+    s.run_mcmc(None, 2960)
+    tau, ok = _autocorr(s, 0, 2)
+    assert ok and np.all((5 < tau) & (tau < 60)), tau
+
+
 # -- priors -------------------------------------------------------------------------------
 def test_priors_parse_and_are_truncated_to_the_allowed_range():
     p = parse_prior("phi_b", "normal(20, 50)")

@@ -338,6 +338,12 @@ def cmd_backanalyze(args):
         if name.startswith("z_"):  # the per-event deviates of a hierarchical fit: in posterior.json
             continue
         print(f"{name:14s}{row['mean']:10.4g}{row['sd']:10.3g}{row['hdi_3%']:10.4g}{row['hdi_97%']:10.4g}{row['ess_bulk']:10.0f}{row['r_hat']:8.3f}")
+    diag = res["diagnostics"]
+    if diag.get("autocorr_reliable") is False:
+        taus = [t for t in diag.get("autocorr_steps", []) if t == t]
+        print(f"note: the {args.steps - args.burn} steps after the burn-in are fewer than 50 autocorrelation times"
+              + (f" (estimated, unreliably on so short a chain, at up to {max(taus):.3g} steps)" if taus else "")
+              + ", emcee's test for a chain long enough to trust; give more --steps (ESS and R-hat above show how it mixed)")
     for c, vals in res.get("classes", {}).items():
         print(f"  {args.group_by} = {c}: " + ", ".join(f"{p} {v[1]:.4g} (P10-P90 {v[0]:.4g}-{v[2]:.4g})" for p, v in vals.items()))
     lo = res["diagnostics"].get("loo", {})

@@ -531,7 +531,7 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
         bar.update(1)
     chain = sampler.get_chain()[burn:]
     lp = sampler.get_log_prob()[burn:]
-    tau = _autocorr(sampler, burn, problem.ndim)
+    tau, tau_reliable = _autocorr(sampler, burn, problem.ndim)
     settings = {
         "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.base_priors.items()},
         "sampled_priors": {n: p.text for n, p in problem.priors.items() if not n.startswith("z_")},
@@ -544,20 +544,29 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
                        for p in problem.fit},
     }
     diag = {"acceptance": float(np.mean(sampler.acceptance_fraction)), "autocorr_steps": [float(t) for t in tau],
+            "autocorr_reliable": tau_reliable,
             "seconds": time.perf_counter() - t0, "model_runs": int(nsteps * nwalkers * len(problem.events))}
     return Posterior(problem.names, chain, lp, settings, diag)
 
 
-def _autocorr(sampler, burn: int, ndim: int) -> np.ndarray:
-    """emcee's integrated autocorrelation time per parameter [steps] (its warning about short
-    chains is not printed: the summary reports ESS and R-hat)."""
+def _autocorr(sampler, burn: int, ndim: int) -> tuple[np.ndarray, bool]:
+    """emcee's integrated autocorrelation time per parameter [steps], and whether the chain
+    after the burn-in is long enough to trust it: emcee's own test, at least ``tol = 50``
+    times the estimate (Foreman-Mackey et al. 2013; emcee's ``get_autocorr_time``).  On a
+    shorter chain the estimate is kept but flagged; emcee's warning and NumPy's about a
+    constant chain are not printed (the summary reports ESS and R-hat)."""
     import logging
 
+    from emcee.autocorr import AutocorrError
+
     if sampler.iteration - burn < 2:
-        return np.full(ndim, np.nan)
+        return np.full(ndim, np.nan), False
     logging.disable(logging.WARNING)
     try:
-        return sampler.get_autocorr_time(discard=burn, quiet=True)
+        with np.errstate(all="ignore"):
+            return np.asarray(sampler.get_autocorr_time(discard=burn), float), True
+    except AutocorrError as exc:
+        return np.asarray(exc.tau, float), False
     finally:
         logging.disable(logging.NOTSET)
 
