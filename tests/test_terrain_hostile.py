@@ -461,3 +461,32 @@ def test_a_bad_smooth_or_smooth_z_is_refused_naming_it(tmp_path):
     for smooth in (4, 2.5):  # the plan's window too: before 2026-12-18 a fraction was truncated without a word
         with pytest.raises(ParameterError, match=r"smooth must be an odd whole number of points .* shifts the plan path"):
             load_toml(_smooth_case(tmp_path, 1, smooth=smooth))
+
+
+def test_on_a_finely_resampled_dem_path_the_batch_stays_within_1e_4_of_the_engine(tmp_path):
+    """Issue 16's goal for the stepper on DEM paths: the Frank DEM resampled bilinearly to 5 m
+    and traced at 5 m (767 vertices, the centripetal load on), so that the default smooths its
+    elevations over 5 points; ten C-M members (the model that needed it most: up to 1.8e-4
+    off without the smoothing) stay within 1e-4 of the single-run engine in travel."""
+    from scipy.ndimage import zoom
+
+    from runout import cases, terrain
+    from runout.batch import run_columns
+    from runout.casefile import load_toml
+
+    data = cases.DATA / "frank-dem"
+    for name, raster, order in (("dem.asc", "Frankslide_topography.asc", 1), ("release.asc", "Frankslide_pile.asc", 0)):
+        g = terrain.read_grid(data / raster, name)
+        v = zoom(np.nan_to_num(g.values, nan=0.0 if order == 0 else float(np.nanmean(g.values))), 4, order=order)
+        cell = g.dx / 4
+        (tmp_path / name).write_text(f"ncols {v.shape[1]}\nnrows {v.shape[0]}\nxllcorner {g.x0!r}\nyllcorner {g.y0 - v.shape[0] * cell!r}\n"
+                                     f"cellsize {cell!r}\nNODATA_value -9999\n" + "\n".join(" ".join(f"{a:.3f}" for a in row) for row in v) + "\n")
+    (tmp_path / "case.toml").write_text('case = "frank-1903-dem"\n[path]\nkind = "dem"\ndem = "dem.asc"\nrelease = "release.asc"\nspacing = 5.0\n')
+    sc = load_toml(tmp_path / "case.toml")
+    assert sc.path.smooth_z == 5 and sc.profile().s.size > 700
+    rng = np.random.default_rng(2)
+    cols = {**sc.values, "e": rng.uniform(0.1, 0.9, 10), "d_p": rng.uniform(0.02, 0.15, 10), "phi_b": rng.uniform(12, 24, 10)}
+    batch = run_columns(cols, "coulomb", path=sc.profile())["travel_m"]
+    for i in range(10):
+        ref = simulate(sc.replace(e=float(cols["e"][i]), d_p=float(cols["d_p"][i]), phi_b=float(cols["phi_b"][i])), "coulomb").summary["travel_m"]
+        assert abs(batch[i] - ref) <= 1e-4 * ref, (i, batch[i], ref)
