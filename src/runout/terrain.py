@@ -30,6 +30,10 @@ import numpy as np
 
 from .params import ParameterError
 
+# defaults of a DEM path's [path] table (docs/paths.md): the plan's moving average [points]
+# and how far a traced path goes on up the opposite side [m]; the spacing's is twice the cell
+SMOOTH, RUNUP_LENGTH, RUNUP_HEIGHT = 5, 5000.0, 300.0
+
 
 @dataclass(frozen=True, eq=False)
 class Grid:
@@ -149,7 +153,7 @@ def _unit(vE, vN):
     return (vE / n, vN / n) if n > 0 else (0.0, 0.0)
 
 
-def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_length: float = 5000.0, runup_height: float = 300.0,
+def trace(dem: Grid, E0: float, N0: float, release: Grid | None = None, runup_length: float = RUNUP_LENGTH, runup_height: float = RUNUP_HEIGHT,
           max_length: float = 50_000.0) -> tuple[np.ndarray, np.ndarray]:
     """The plan path through ``(E0, N0)``: straight up-path, against the first descent, past the
     release cell furthest up that line (or ``runup_length / 10`` without one); the steepest descent (with some
@@ -250,7 +254,7 @@ def moving_average(a, points: int) -> np.ndarray:
     return out
 
 
-def resample(E, N, spacing: float, smooth: int = 5) -> tuple[np.ndarray, np.ndarray]:
+def resample(E, N, spacing: float, smooth: int = SMOOTH) -> tuple[np.ndarray, np.ndarray]:
     """A plan polyline smoothed by a moving average over ``smooth`` points (ends kept) and
     resampled at equal horizontal ``spacing`` [m]."""
     E, N = moving_average(E, smooth), moving_average(N, smooth)
@@ -269,13 +273,13 @@ def elevation_window(smooth: int, cell: float, spacing: float) -> int:
     points, ``spacing`` [m] apart, as fit in that length: the largest odd ``n`` with
     ``n * spacing <= smooth * cell``, at least 1.  So a path resampled at the cell size gets
     the plan's window (5 points), and one resampled at twice it or coarser (the default
-    spacing) none: its vertices are already as far apart as the plan's window is wide, or
-    nearly (docs/paths.md, smoothing the elevations)."""
+    spacing) none: fewer than three of its points fit in the plan's window (docs/paths.md,
+    smoothing the elevations)."""
     n = int(math.floor(smooth * cell / spacing * (1.0 + 1e-12)))
     return max(1, n if n % 2 else n - 1)
 
 
-def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = 5, smooth_z: int | None = None) -> Transect:
+def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = SMOOTH, smooth_z: int | None = None) -> Transect:
     """The DEM along a plan polyline, smoothed and resampled (``spacing`` >= the cell size;
     default twice it); the sampled elevations smoothed by a moving average over ``smooth_z``
     points (default :func:`elevation_window`; 1: as sampled; docs/paths.md)."""

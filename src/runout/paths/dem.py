@@ -9,6 +9,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from ..geometry import Profile
+from ..terrain import RUNUP_HEIGHT, RUNUP_LENGTH, SMOOTH
 from ..params import ParameterError
 from .profile import ProfilePath
 
@@ -54,9 +55,9 @@ class DemPath(ProfilePath):
     crs: str | None = None
     built_from: tuple = ()  # the [path] table, as (key, value) pairs, file names absolute
     spacing: float = 0.0  # the resampling [m], smoothing of the plan and of the elevations [points], as resolved (defaults applied)
-    smooth: int = 5
+    smooth: int = SMOOTH
     smooth_z: int = 1
-    runup: tuple = (5000.0, 300.0)  # runup_length, runup_height [m]
+    runup: tuple = (RUNUP_LENGTH, RUNUP_HEIGHT)  # runup_length, runup_height [m]
     kind = "dem"
     DATA_KEY = None  # a DEM path always names its kind
     KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "smooth_z", "curvature", "bend_width", "runup_length", "runup_height", "toe",
@@ -106,7 +107,8 @@ class DemPath(ProfilePath):
         erodible = erodible_grid(file_of("erodible_depth"), dem) if file_of("erodible_depth") else None
         curvature = curvature_of(table, where)
         bend_width = bend_width_of(table, where)
-        spacing = number("spacing", 2.0 * dem.cell, 0.0)
+        spacing = None if table.get("spacing") is None else number("spacing", 0.0, 0.0)  # None: terrain.transect's default
+
         def window(key, default, what):
             """An odd whole number of points of a centred moving average (an even one shifts the line by half a point)."""
             v = number(key, default, 1)
@@ -115,9 +117,9 @@ class DemPath(ProfilePath):
                                      f"{what} by half a point); got {table[key]!r}")
             return int(v)
 
-        smooth = window("smooth", 5, "plan path")
+        smooth = window("smooth", SMOOTH, "plan path")
         smooth_z = None if table.get("smooth_z") is None else window("smooth_z", 1, "profile")
-        runup = (number("runup_length", 5000.0, 0.0), number("runup_height", 300.0, 0.0))
+        runup = (number("runup_length", RUNUP_LENGTH, 0.0), number("runup_height", RUNUP_HEIGHT, 0.0))
         if file_of("polyline") is not None:
             from ..io import read_polyline
 
