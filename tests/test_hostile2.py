@@ -37,6 +37,17 @@ def test_backanalyze_requests_that_cannot_work_are_refused_up_front(args, msg):
     assert proc.returncode == 2 and msg in proc.stderr and "Traceback" not in proc.stderr
 
 
+def test_crossvalidate_refuses_a_bad_event_before_it_announces_anything(tmp_path):
+    """The hostile round of 2026-12-18: crossvalidate checked the events of one fold only (all
+    but the last), so a last event that the rule cannot build was refused after the run was
+    announced, mid-way. Now every event is checked first, as backanalyze does."""
+    cat = tmp_path / "cat.csv"
+    cat.write_text("Event Name,H,L,Volume\nA,500,1500,2.0\nB,800,3000,10\nC,300,900,0.5\nX,5000,1e6,1e9\n")
+    proc = cli("crossvalidate", str(cat), "--model", "coulomb", "--fit", "phi_b", "--steps", "60", "--burn", "20", "--quiet")
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
+        "runout: error: event 'X': the block (1.25e+04 m high from V = 1e+15 m3) is higher than the fall height H = 5000 m"]
+
+
 def test_json_files_are_strict_even_with_non_finite_values(tmp_path):
     from runout.io import json_text, write_json
 
@@ -52,6 +63,7 @@ def test_posterior_json_is_strict_json_on_a_short_chain(tmp_path):
     out = tmp_path / "post"
     proc = cli("backanalyze", "canada", "--model", "coulomb", "--fit", "phi_b", "--walkers", "8", "--steps", "30", "--burn", "10", "--out", str(out), "--quiet")
     assert proc.returncode == 0, proc.stderr
+    assert "fewer than 50 autocorrelation times" in proc.stdout  # and the summary says the chain is too short to trust
     for name in ("posterior.json", "provenance.json"):
         json.loads((out / name).read_text(), parse_constant=lambda c: pytest.fail(f"{name}: {c}"))
 

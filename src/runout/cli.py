@@ -372,10 +372,13 @@ def cmd_crossvalidate(args):
     from .inference.backanalysis import check_rule_classes
 
     check_rule_classes(cat, args.rule_priors)
-    # the dimension of a fold's fit: that of the catalogue less one event's deviates (hierarchical)
-    ndim = make_problem(cat.subset(range(len(cat) - 1)), args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical,
-                        error=args.error, nu=args.nu, rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by,
-                        volume_sigma=args.volume_sigma).ndim
+
+    def problem(events):
+        return make_problem(events, args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
+                            rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma)
+
+    problem(cat)  # every event checked before anything is announced or run (each fold leaves one out)
+    ndim = problem(cat.subset(range(len(cat) - 1))).ndim  # a fold's dimension: the catalogue's less one event's deviates (hierarchical)
     args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
     check_sampler(ndim, args.walkers, args.steps, args.burn)
     what = "leave-one-out" if folds == len(cat) else f"{folds}-fold cross-validation"
