@@ -175,6 +175,10 @@ def cmd_cases(args):
                     print(f"    {k} = {format_value(v)}    [{origin}]")
             if case.path_table:
                 print(f"    path: {', '.join(f'{k} = {v}' for k, v in case.path_table.items())}")
+                resolved = {k: v for k, v in case.scenario().path.table().items()
+                            if k not in case.path_table and k not in getattr(case.scenario().path, "FILE_KEYS", ())}
+                if resolved:
+                    print(f"    path defaults: {', '.join(f'{k} = {format_value(v) if isinstance(v, float) else v}' for k, v in resolved.items())}")
             for k, (v, origin) in case.observed.items():
                 print(f"    observed {k} = {v:.6g}    [{origin}]")
     return 0

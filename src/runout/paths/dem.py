@@ -184,7 +184,9 @@ class DemPath(ProfilePath):
         t = {"kind": self.kind, **{k: list(v) if isinstance(v, tuple) else v for k, v in self.built_from}}
         t["curvature"] = self.curvature
         t["bend_width"] = self.bend_width
-        t["smooth_z"] = self.smooth_z  # its default depends on the spacing and the cell (terrain.elevation_window): written as resolved
+        # the resampling, the smoothing and the run-up as resolved, so every default is visible in inputs.toml (smooth_z's
+        # depends on the spacing and the cell: terrain.elevation_window)
+        t.update(spacing=self.spacing, smooth=self.smooth, smooth_z=self.smooth_z, runup_length=self.runup[0], runup_height=self.runup[1])
         return t
 
     def files(self) -> list[str]:
