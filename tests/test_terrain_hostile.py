@@ -458,7 +458,7 @@ def test_a_bad_smooth_or_smooth_z_is_refused_naming_it(tmp_path):
         load_toml(_smooth_case(tmp_path, 0))
     with pytest.raises(ParameterError, match="smooth_z must be an odd whole number of points"):
         load_toml(_smooth_case(tmp_path, 4))
-    with pytest.raises(ParameterError, match=r"smooth_z = 999 points is more than the path's \d+ points"):  # else silently not smoothed
+    with pytest.raises(ParameterError, match=r"smooth_z = 999 points is not fewer than the path's \d+ points"):  # else silently not smoothed
         load_toml(_smooth_case(tmp_path, 999))
     for smooth in (4, 2.5):  # the plan's window too: before 2026-12-18 a fraction was truncated without a word
         with pytest.raises(ParameterError, match=r"smooth must be an odd whole number of points .* shifts the plan path"):

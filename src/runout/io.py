@@ -73,9 +73,8 @@ def read_profile_csv(path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
             raise ParameterError(f"profile file {str(path)!r}, line {k}: {DEPTH_COLUMN} = {vals[2]:g} m must be >= 0")
         for c, v in zip(cols, vals):
             c.append(v)
-    x = cols[0]
-    if len(x) < 2:
-        raise ParameterError(f"profile file {str(path)!r}: a profile needs at least two points; got {len(x)}")
+    if len(cols[0]) < 2:
+        raise ParameterError(f"profile file {str(path)!r}: a profile needs at least two points; got {len(cols[0])}")
     x, z = np.array(cols[0]), np.array(cols[1])
     bad = np.flatnonzero(np.diff(x) <= 0)
     if bad.size:

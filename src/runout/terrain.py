@@ -292,8 +292,8 @@ def transect(dem: Grid, E, N, spacing: float | None = None, smooth: int = SMOOTH
                              f"(at least 10 spacings: at most {length / 10.0:.6g} m)")
     smooth_z = elevation_window(smooth, dem.cell, spacing) if smooth_z is None else int(smooth_z)
     Er, Nr = resample(E, N, spacing, smooth)
-    if smooth_z > Er.size:
-        raise ParameterError(f"{dem.source}: smooth_z = {smooth_z} points is more than the path's {Er.size} points at a spacing of "
+    if smooth_z > 1 and smooth_z >= Er.size:  # moving_average leaves so short a line as it is
+        raise ParameterError(f"{dem.source}: smooth_z = {smooth_z} points is not fewer than the path's {Er.size} points at a spacing of "
                              f"{spacing:g} m; the moving average would not smooth it")
     z = moving_average(dem.sample(Er, Nr), smooth_z)
     h = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(Er), np.diff(Nr)))])

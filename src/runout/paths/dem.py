@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from dataclasses import replace as dc_replace
 from pathlib import Path as FsPath
 
 import numpy as np
 
+from .. import terrain
 from ..geometry import Profile
-from ..terrain import RUNUP_HEIGHT, RUNUP_LENGTH, SMOOTH
 from ..params import ParameterError
 from .profile import ProfilePath
 
@@ -28,10 +29,6 @@ def on_grid_of(grid, dem) -> None:
 def erodible_grid(file, dem):
     """The erodible-depth raster [m] of a DEM case, on the DEM's grid: nodata cells have no
     erodible material (0 m), a negative depth is refused."""
-    from dataclasses import replace as dc_replace
-
-    from .. import terrain
-
     g = terrain.read_grid(file, "erodible-depth raster")
     on_grid_of(g, dem)
     v = g.values
@@ -55,9 +52,9 @@ class DemPath(ProfilePath):
     crs: str | None = None
     built_from: tuple = ()  # the [path] table, as (key, value) pairs, file names absolute
     spacing: float = 0.0  # the resampling [m], smoothing of the plan and of the elevations [points], as resolved (defaults applied)
-    smooth: int = SMOOTH
+    smooth: int = terrain.SMOOTH
     smooth_z: int = 1
-    runup: tuple = (RUNUP_LENGTH, RUNUP_HEIGHT)  # runup_length, runup_height [m]
+    runup: tuple = (terrain.RUNUP_LENGTH, terrain.RUNUP_HEIGHT)  # runup_length, runup_height [m]
     kind = "dem"
     DATA_KEY = None  # a DEM path always names its kind
     KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "smooth_z", "curvature", "bend_width", "runup_length", "runup_height", "toe",
@@ -78,7 +75,6 @@ class DemPath(ProfilePath):
         on the DEM's grid, nodata: none; sampled along the transect, it gives the path's
         erodible zones) and ``erodible_saturated`` (default false).  Returns the path and the
         block parameters a release raster gives (``H``, ``Omega``, ``l``)."""
-        from .. import terrain
         from . import bend_width_of, check_keys, curvature_of, erodible_saturated_of
 
         check_keys(table, cls.KEYS, where, cls.kind)
@@ -117,9 +113,9 @@ class DemPath(ProfilePath):
                                      f"{what} by half a point); got {table[key]!r}")
             return int(v)
 
-        smooth = window("smooth", SMOOTH, "plan path")
+        smooth = window("smooth", terrain.SMOOTH, "plan path")
         smooth_z = None if table.get("smooth_z") is None else window("smooth_z", 1, "profile")
-        runup = (number("runup_length", RUNUP_LENGTH, 0.0), number("runup_height", RUNUP_HEIGHT, 0.0))
+        runup = (number("runup_length", terrain.RUNUP_LENGTH, 0.0), number("runup_height", terrain.RUNUP_HEIGHT, 0.0))
         if file_of("polyline") is not None:
             from ..io import read_polyline
 
