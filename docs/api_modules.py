@@ -50,6 +50,7 @@ API_MODULES = (
     "runout.maps.route",
     "runout.maps.outputs",
     "runout.maps.bins",
+    "runout.maps.flowmap",
     "runout.distributions",
     "runout.ensemble",
     "runout.ensemble.spec",

@@ -532,7 +532,8 @@ def test_map_png_has_a_scale_bar_north_arrow_crs_and_hides_rare_reaches(monkeypa
     p = np.zeros((ny, nx))
     p[10:50, 10:70] = 0.005  # rare reaches
     p[20:40, 20:60] = 0.6
-    request = types.SimpleNamespace(dem=dem, release=None, case="c", model="coulomb", n=1000, paths="routed", seed=0)
+    request = types.SimpleNamespace(dem=dem, release=None, case="c", model="coulomb", n=1000, paths="routed", seed=0, MEANINGS=MapRun.MEANINGS,
+                                    label="on routed paths")
     figs = []
     monkeypatch.setattr(pm, "save_figure", lambda fig, path: figs.append(fig) or path)
     pm.plot_map(request, p, [], "map.png")

@@ -554,24 +554,25 @@ def cmd_flow(args):
 
 
 def cmd_map(args):
-    from .maps import MapRun, run_map
+    from .maps import map_request, run_map
 
     out = prepare_out(args.out)
     overrides = _parse_set(args.set)
     if overrides:
         refuse_ignored(overrides, _map_draws(args))
-    request = MapRun(args.case, args.model, args.n, args.seed, args.paths, posterior=args.posterior, spec=args.spec, overrides=overrides)
+    request = map_request(args.solver, args.case, args.model, n=args.n, seed=args.seed, paths=args.paths, posterior=args.posterior, spec=args.spec,
+                          overrides=overrides)
     res = run_map(request, out, progress=not args.quiet, workers=args.workers, scheduler=args.scheduler)
     if args.json:
         print_json({k: v for k, v in res.items() if k != "written"})
     else:
-        print(f"{res['case']} ({res['model']}): {res['members_run']} members on {res['paths']} paths, {res['stopped']} stopped; "
+        print(f"{res['case']} ({res['model']}): {res['members_run']} members {request.label}, {res['stopped']} stopped; "
               f"{res['cells']['reached_any']} cells reached; outputs in {args.out}")
         for note in res["notes"]:
             print(f"note: {note}")
     if not res["members_run"]:  # an empty map is no result: said, and not exit 0
-        first = next(iter(res["no_path"].values()), None)
-        print(f"runout: no member of the map ran ({res['no_path_count']} got no path, {res['failed']} failed)"
+        first = next(iter({**res.get("no_path", {}), **res.get("failed_why", {})}.values()), None)
+        print(f"runout: no member of the map ran ({res.get('no_path_count', 0)} got no path, {res['failed']} failed)"
               + (f"; the first reason: {first}" if first else ""), file=sys.stderr)
         return 1
     return 0
@@ -674,6 +675,7 @@ def _inference_options(p, steps, burn, compare: bool = False):
 
 def build_parser():
     from . import __version__
+    from .flow.case import T_END
     from .rheology import load_plugins
 
     load_plugins()  # rheologies of installed plugins: --model sees them
@@ -751,10 +753,12 @@ def build_parser():
     src = mp.add_mutually_exclusive_group()
     src.add_argument("--posterior", metavar="DIR", help="materials: the joint samples of a back-analysis (as predict)")
     src.add_argument("--spec", metavar="SPEC.toml", help="materials: an ensemble spec's [params] distributions")
-    mp.add_argument("--n", type=int, default=1000, metavar="N", help="members (default 1000)")
+    mp.add_argument("--solver", default="routed", metavar="S", help="routed (default): a lumped block on a routed path per member, the fast "
+                    "screening map; flow: a depth-averaged flow per member (runout flow), slower")
+    mp.add_argument("--n", type=int, metavar="N", help="members (default 1000 routed, 200 flow)")
     mp.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed, >= 0 (the map is deterministic under it)")
     mp.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter of the case, the same for every member (repeatable)")
-    mp.add_argument("--paths", default="routed", choices=["routed", "steepest"], help="routed (default): a stochastic path per member; steepest: the case's path")
+    mp.add_argument("--paths", metavar="P", help="--solver routed: routed (default), a stochastic path per member; steepest: the case's path")
     where = mp.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, metavar="N", help="processes running chunks side by side (default: the cores)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="run the chunks on the workers of a running Dask scheduler")
@@ -766,7 +770,7 @@ def build_parser():
     fl.add_argument("case", help="a DEM case: frank-1903-dem, or a case file with kind = \"dem\" and a release raster")
     fl.add_argument("--model", default="coulomb", metavar="M", help="rheology (default coulomb)")
     fl.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
-    fl.add_argument("--t-end", type=float, default=300.0, metavar="S", help="longest simulated time [s] (default 300; it ends at rest)")
+    fl.add_argument("--t-end", type=float, default=T_END, metavar="S", help=f"longest simulated time [s] (default {T_END:g}; it ends at rest)")
     fl.add_argument("--threads", type=int, metavar="N", help="Numba threads (default: Numba's; 1 is faster on a loaded machine)")
     fl.add_argument("--out", metavar="DIR", help="write the rasters (GeoTIFF), summary, series, picture and provenance")
     fl.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -46,6 +46,8 @@ OUTPUTS = {
 BYTES_PER_CELL = 8 * 48
 #: thickness at which a cell counts as reached [m] (h_max >= it), stated in the summary
 H_REACH = 1.0
+#: longest simulated time of a flow by default [s] (``runout flow --t-end``, a flow map's ``[map] t_end``)
+T_END = 300.0
 
 
 @dataclass
@@ -124,7 +126,8 @@ def _grids(scenario):
     return dem, b[::-1].copy(), released[::-1].copy(), filled
 
 
-def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = 300.0, threads=None, progress=None, order: int = 2):
+def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END, threads=None, progress=None, order: int = 2,
+              h_arrival: float = H_REACH):
     """Run one depth-averaged flow on a DEM case.
 
     Parameters
@@ -143,6 +146,9 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = 300.0
         ``progress(t, t_end)``.
     order : int
         The scheme's order (2; 1 for comparison).
+    h_arrival : float
+        Thickness at which ``arrival`` is taken [m] (default :data:`H_REACH`; a flow map's
+        ``[map] h_min``).
 
     Returns
     -------
@@ -168,7 +174,7 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = 300.0
     resist, rc = basal.basal_law(model, scenario.params, dx * dy, curvature=curvature)
     geo = solver.bed_geometry(b, dx, dy, curvature=curvature)
     g = float(scenario.params.g)
-    r = solver.run(geo, V0, dx, dy, float(t_end), resist, rc, g=g, h_arrival=H_REACH, threads=threads, progress=progress, order=order)
+    r = solver.run(geo, V0, dx, dy, float(t_end), resist, rc, g=g, h_arrival=h_arrival, threads=threads, progress=progress, order=order)
     summary = _summary(model, r, geo, dem, V0, filled)
     return FlowRun(case, scenario, dem, model, r, summary, float(scenario.params.rho_b))
 

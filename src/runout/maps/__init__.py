@@ -33,8 +33,9 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from ..flow.case import H_REACH, T_END
 from ..params import ParameterError
-from .bins import ARRIVAL_EDGES, SPEED_EDGES
+from .bins import ARRIVAL, SPEED
 
 MAP_FORMAT = 4  # the chunk files' layout; part of the map's name (4: histograms of the reached cells only, checksummed)
 HIST_DTYPE = np.uint16  # a chunk's histogram bins: at most its members (MapSettings.BOUNDS["chunk"] < 2**16)
@@ -59,6 +60,12 @@ class MapSettings:
         The ``p_reach`` levels [-] of ``zones.gpkg``, each in (0, 1].
     max_points : int, optional
         Longest routed walk [points].
+    h_min : float, optional
+        A flow map's thickness at which a cell counts as reached, ``h_max >= h_min`` [m]
+        (default :data:`runout.flow.case.H_REACH`), in ``(0, BOUNDS["h_min"][1]]``.
+    t_end : float, optional
+        A flow map's longest simulated time of a member [s] (default ``runout flow``'s,
+        :data:`runout.flow.case.T_END`), in ``(0, BOUNDS["t_end"][1]]``.
 
     References
     ----------
@@ -73,8 +80,12 @@ class MapSettings:
     sample_paths: int = 200  # member paths written to paths.gpkg
     levels: tuple = (0.1, 0.5, 0.9)  # the p_reach levels of zones.gpkg
     max_points: int = 20000  # longest routed walk [points]
+    h_min: float = H_REACH  # a flow map: a cell is reached where h_max >= h_min [m]
+    t_end: float = T_END  # a flow map: the longest simulated time of a member [s]
 
-    BOUNDS = {"exponent": (0.0, 50.0), "persistence": (0.0, 10.0), "chunk": (1, 20000), "sample_paths": (0, 10000), "max_points": (10, 10**6)}
+    BOUNDS = {"exponent": (0.0, 50.0), "persistence": (0.0, 10.0), "chunk": (1, 20000), "sample_paths": (0, 10000), "max_points": (10, 10**6),
+              "h_min": (0.0, 1000.0), "t_end": (0.0, 86400.0)}
+    OPEN_BELOW = ("h_min", "t_end")  # their lower bound is excluded: a value must be above it
 
     @classmethod
     def from_table(cls, table: dict | None, where: str) -> "MapSettings":
@@ -97,7 +108,8 @@ class MapSettings:
         runout.params.ParameterError
             An unknown key, ``levels`` not a non-empty list of probabilities in (0, 1], or
             a value that is not a number (an integer for ``chunk``, ``sample_paths``,
-            ``max_points``) in its range of :attr:`BOUNDS`.
+            ``max_points``) in its range of :attr:`BOUNDS` (above the lower bound for
+            :attr:`OPEN_BELOW`).
         """
         table = dict(table or {})
         known = {f for f in cls.__dataclass_fields__}
@@ -113,9 +125,10 @@ class MapSettings:
                 continue
             lo, hi = cls.BOUNDS[k]
             integer = isinstance(getattr(cls, k), int)
-            ok = not isinstance(v, bool) and isinstance(v, int if integer else (int, float)) and lo <= v <= hi
+            above = k in cls.OPEN_BELOW
+            ok = not isinstance(v, bool) and isinstance(v, int if integer else (int, float)) and (lo < v if above else lo <= v) and v <= hi
             if not ok:
-                raise ParameterError(f"{where} [map]: {k} must be {'an integer' if integer else 'a number'} in [{lo:g}, {hi:g}]; got {v!r}")
+                raise ParameterError(f"{where} [map]: {k} must be {'an integer' if integer else 'a number'} in {'(' if above else '['}{lo:g}, {hi:g}]; got {v!r}")
             out[k] = int(v) if integer else float(v)
         return cls(**out)
 
@@ -166,22 +179,34 @@ class MapRun:
         :data:`runout.params.PARAMETERS`).
     """
 
+    SOLVER = "routed"  # runout map --solver
+    QUANTITIES = (SPEED, ARRIVAL)  # the histograms of each cell (runout.maps.bins) and their percentile rasters
+    MEANINGS = {"p_reach": "fraction of members whose block covered the cell", "p_deposit": "fraction of members whose block at rest covers the cell",
+                "speed": "the block's speed when its front reached it", "arrival": "the time its front first reached it"}
+    DEFAULTS: dict = {}  # [map] defaults of this solver that differ from MapSettings'
+    WORKER_BYTES_PER_CELL = 0  # what a worker's solver holds per cell of the DEM beyond the map's own arrays [bytes] (memory_estimate)
+
     def __init__(self, case: str, model: str = "general", n: int = 1000, seed: int = 0, paths: str = "routed", posterior=None, spec=None,
                  overrides: dict | None = None):
+        if paths not in ("routed", "steepest"):
+            raise ParameterError(f"--paths must be routed or steepest; got {paths!r}")
+        self.paths = paths
+        self._setup(case, model, n, seed, posterior, spec, overrides)
+        self.check_block(self.scenario.values["l"], self.scenario.values["Omega"])
+
+    def _setup(self, case, model, n, seed, posterior, spec, overrides) -> None:
+        """What every solver's map checks and holds: the case, its DEM, release and
+        settings, and the members' materials (:meth:`_materials`)."""
         from .. import rheology, terrain
         from ..cases import resolve
-        from ..ensemble import parse_spec
-        from ..io import read_toml
         from ..paths import dem_cut_of
 
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10**7:
             raise ParameterError(f"--n must be an integer in [1, 1e7]; got {n!r}")
-        if paths not in ("routed", "steepest"):
-            raise ParameterError(f"--paths must be routed or steepest; got {paths!r}")
         if posterior is not None and spec is not None:
             raise ParameterError("give --posterior or --spec, not both")
         rheology.get(model)
-        self.case, self.model, self.n, self.seed, self.paths = str(case), model, n, seed, paths
+        self.case, self.model, self.n, self.seed = str(case), model, n, seed
         self.overrides = dict(overrides or {})
         self.scenario = resolve(self.case, overrides or None)
         path = self.scenario.path
@@ -191,7 +216,8 @@ class MapRun:
         if self.scenario.entrainment and not cut.erodible_depth:
             raise ParameterError(f"{case}: its [[entrainment]] zones are positions along its own path; the routed paths of a map "
                                  "have others, so give the erodible ground as an erodible_depth raster in [path] instead (docs/entrainment.md)")
-        self.settings = MapSettings.from_table(_case_table(self.case), repr(self.case))
+        table = _case_table(self.case)
+        self.settings = MapSettings.from_table({**self.DEFAULTS, **(table or {})}, repr(self.case))
         self.dem = terrain.read_grid(cut.dem, "DEM")
         self.release = terrain.read_grid(cut.release, "release raster") if cut.release else None
         if cut.erodible_depth:  # each routed path samples it (the case's own path has its zones already)
@@ -209,7 +235,15 @@ class MapRun:
             self.release_cells = np.flatnonzero(t.reshape(-1) > 0)
             w = t.reshape(-1)[self.release_cells]
             self.release_cdf = np.cumsum(w) / w.sum()
-        # the materials: an ensemble spec (fixed --set values, a posterior, or a spec file's distributions)
+        self._materials(posterior, spec, overrides)
+
+    def _materials(self, posterior, spec, overrides) -> None:
+        """The members' materials as an ensemble spec (``self.spec``, ``self.spec_raw``): the
+        fixed ``--set`` values, a posterior, or a spec file's distributions."""
+        from ..ensemble import parse_spec
+        from ..io import read_toml
+
+        model, n, seed = self.model, self.n, self.seed
         case_ref = str(FsPath(self.case).resolve()) if self.case.endswith(".toml") else self.case  # not relative to a --spec file's folder
         data = {"case": case_ref, "models": [model], "n": n, "seed": seed, "chunk": min(n, self.settings.chunk)}
         fixed = {}
@@ -239,7 +273,88 @@ class MapRun:
 
             _warn_materials(self.spec.posterior, self.scenario)  # as predict does: the case's materials against the calibration's
         self.spec_raw = data
-        self.check_block(self.scenario.values["l"], self.scenario.values["Omega"])
+
+    def draw(self, c: int) -> tuple[np.ndarray, dict]:
+        """The members of chunk ``c`` and their materials: the one draw of every solver's map.
+
+        Parameters
+        ----------
+        c : int
+            The chunk's number [-]; it holds members ``c * chunk`` up to the next chunk's
+            first (or ``n``).
+
+        Returns
+        -------
+        m_ids : numpy.ndarray
+            The members' numbers [-].
+        cols : dict
+            Each parameter's column over them, in user units (a scalar where every member
+            has the same value; :func:`runout.ensemble.sampling.members_for`).
+        """
+        from ..ensemble.sampling import members_for, unit_sample
+
+        spec = self.spec
+        start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
+        cols, _ = members_for(spec, unit_sample(spec, start, stop), offset=start)
+        m_ids = np.arange(start, stop)
+        return m_ids, {k: (np.broadcast_to(np.asarray(v), m_ids.shape) if np.ndim(v) else v) for k, v in cols.items()}
+
+    def say_compiling(self, enabled: bool) -> None:
+        """Tell on stderr that the stepper compiles, where it will (:func:`runout.progress.say_compiling`).
+
+        Parameters
+        ----------
+        enabled : bool
+            False: nothing (``--quiet``).
+        """
+        from ..progress import say_compiling
+
+        say_compiling([self.model], self.erodible is not None, enabled)
+
+    def failed(self, rows: dict) -> np.ndarray:
+        """Which members ran and failed (their forces became non-finite): no footprint, not counted.
+
+        Parameters
+        ----------
+        rows : dict
+            The member rows of :meth:`run_chunk`.
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            Per member.
+        """
+        from .. import outcome
+
+        return (rows["end_code"] >= 0) & ((rows["end_code"] == outcome.FAILED) | ~np.isfinite(rows["travel_m"]))
+
+    @property
+    def label(self) -> str:
+        """What the members are, for the figure's title and the provenance: on which paths."""
+        return f"on {self.paths} paths"
+
+    def outputs(self, out, rows: dict, why: dict, sample: list, failed: np.ndarray, crs) -> tuple:
+        """The routed map's own files and map.json's entries (:func:`runout.maps.outputs.routed_outputs`).
+
+        Parameters
+        ----------
+        out : Path
+            The map's folder.
+        rows, why, sample :
+            As :meth:`run_chunk` gives them, over every chunk.
+        failed : numpy.ndarray of bool
+            The members that ran and failed (:meth:`failed`).
+        crs : str or None
+            The DEM's CRS as WKT.
+
+        Returns
+        -------
+        tuple
+            ``(files, entries, notes)``.
+        """
+        from .outputs import routed_outputs
+
+        return routed_outputs(self, out, rows, why, sample, failed, crs)
 
     def check_block(self, l, Omega) -> None:
         """Refuse blocks that do not fit the DEM.
@@ -277,7 +392,7 @@ class MapRun:
         for f in self.scenario.path.files():  # the DEM, release, polyline and erodible-depth files
             if f:
                 digest.update(FsPath(f).read_bytes())
-        text = json.dumps({"format": MAP_FORMAT, "spec": self.spec.name, "paths": self.paths, "settings": asdict(self.settings),
+        text = json.dumps({"format": MAP_FORMAT, "solver": self.SOLVER, "spec": self.spec.name, "paths": self.paths, "settings": asdict(self.settings),
                            "path": sorted((k, str(v)) for k, v in self.cut.built_from), "params": self.scenario.values}, sort_keys=True, default=str)
         digest.update(text.encode())
         return digest.hexdigest()[:12]
@@ -353,8 +468,8 @@ class MapRun:
         dict
             ``reach`` and ``deposit``: members per cell of the DEM whose footprint, and
             whose deposit, cover it [-]; ``cells``: the flat indices of the cells reached,
-            with their histograms ``hist_v`` (speed bins of ``SPEED_EDGES`` [m/s]) and
-            ``hist_t`` (arrival-time bins of ``ARRIVAL_EDGES`` [s]); ``rows``: per member
+            with their histograms ``hist_v`` (speed bins of ``SPEED.edges`` [m/s]) and
+            ``hist_t`` (arrival-time bins of ``ARRIVAL.edges`` [s]); ``rows``: per member
             its start (``start_E``, ``start_N`` [m]), ``route_end``, ``end_code``,
             ``travel_m`` [m], front (``front_E``, ``front_N`` [m]), ``vmax_ms`` [m/s],
             ``stopped`` and ``entrained_m3`` [m3]; ``why``: why a member has no path, by
@@ -362,14 +477,11 @@ class MapRun:
         """
         from .. import outcome
         from ..batch import run_columns
-        from ..ensemble.sampling import members_for, unit_sample
         from .route import LATTICE, bins_of, stamp, stamp_counts
 
         spec = self.spec
         start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
-        cols, _ = members_for(spec, unit_sample(spec, start, stop), offset=start)
-        m_ids = np.arange(start, stop)
-        ncol = {k: (np.broadcast_to(np.asarray(v), m_ids.shape) if np.ndim(v) else v) for k, v in cols.items()}
+        m_ids, ncol = self.draw(c)
         l_all = np.asarray(np.broadcast_to(np.asarray(ncol["l"], float), m_ids.shape))
         self.check_block(l_all, np.broadcast_to(np.asarray(ncol["Omega"], float), m_ids.shape))  # drawn blocks too
         starts = self._starts(m_ids)
@@ -392,8 +504,8 @@ class MapRun:
         # the histograms only of the cells the chunk reaches (a row each, taken as they are
         # reached: runout.maps.route.stamp); a bin counts at most the chunk's members
         slot, used = np.full(shape, -1, np.int64), np.zeros(1, np.int64)
-        hist_v = np.zeros((1024, SPEED_EDGES.size - 1), HIST_DTYPE)
-        hist_t = np.zeros((1024, ARRIVAL_EDGES.size - 1), HIST_DTYPE)
+        hist_v = np.zeros((1024, SPEED.bins), HIST_DTYPE)
+        hist_t = np.zeros((1024, ARRIVAL.bins), HIST_DTYPE)
         ds = LATTICE * self.dem.cell
         rows = {"member": m_ids, "start_E": starts[:, 0], "start_N": starts[:, 1], "route_end": np.full(m_ids.size, -1, np.int64),
                 "end_code": np.full(m_ids.size, -1, np.int64), "travel_m": np.full(m_ids.size, np.nan), "front_E": np.full(m_ids.size, np.nan),
@@ -428,7 +540,7 @@ class MapRun:
                 v_line[np.isnan(t_line)] = np.nan
                 _, hist_v, hist_t = stamp(reach, mark_r, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x0 + float(out["rearmost_m"][j]) - 0.5 * l),
                                           h_of(x0 + float(out["furthest_m"][j]) + 0.5 * l), width, self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy,
-                                          bins_of(v_line, SPEED_EDGES), bins_of(t_line, ARRIVAL_EDGES), slot, hist_v, hist_t, used)
+                                          bins_of(v_line, SPEED.edges), bins_of(t_line, ARRIVAL.edges), slot, hist_v, hist_t, used)
                 stamp_counts(deposit, mark_d, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x_end - 0.5 * l), h_of(x_end + 0.5 * l), width,
                              self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
                 hf = h_of(x_end + 0.5 * l)
@@ -459,7 +571,7 @@ def _save_chunk(path: FsPath, res: dict) -> None:
     from ..io import write_checksummed
 
     sample = res["sample"]
-    arrays = dict(reach=res["reach"], deposit=res["deposit"], cells=res["cells"], hist_v=res["hist_v"], hist_t=res["hist_t"],
+    arrays = dict(reach=res["reach"], deposit=res["deposit"], cells=res["cells"], **{k: v for k, v in res.items() if k.startswith("hist_")},
                   **{f"row_{k}": v for k, v in res["rows"].items()}, why=np.array(json.dumps(res["why"])),
                   sample_ids=np.array([s[0] for s in sample], np.int64), sample_len=np.array([len(s[1]) for s in sample], np.int64),
                   sample_E=np.concatenate([s[1] for s in sample]) if sample else np.zeros(0),
@@ -476,12 +588,50 @@ def _load_chunk(path: FsPath, hists: bool = False) -> dict:
     its reached cells and their histogram rows)."""
     with np.load(path) as f:
         if hists:
-            return {"cells": f["cells"], "hist_v": f["hist_v"], "hist_t": f["hist_t"]}
+            return {"cells": f["cells"], **{k: f[k] for k in f.files if k.startswith("hist_")}}
         rows = {k[4:]: f[k] for k in f.files if k.startswith("row_")}
         lens = f["sample_len"]
         cuts = np.concatenate([[0], np.cumsum(lens)])
         sample = [(int(f["sample_ids"][i]), f["sample_E"][cuts[i]:cuts[i + 1]], f["sample_N"][cuts[i]:cuts[i + 1]]) for i in range(lens.size)]
         return {"reach": f["reach"], "deposit": f["deposit"], "rows": rows, "why": json.loads(str(f["why"])), "sample": sample}
+
+
+#: runout map --solver: the request class of each solver (module:class, imported when asked for)
+SOLVERS = {"routed": "runout.maps:MapRun", "flow": "runout.maps.flowmap:FlowMapRun"}
+
+
+def map_request(solver: str, case: str, model: str = "general", **kw) -> MapRun:
+    """The map request of a solver (:data:`SOLVERS`), checked before anything runs.
+
+    Parameters
+    ----------
+    solver : str
+        ``routed`` (:class:`MapRun`) or ``flow`` (:class:`runout.maps.flowmap.FlowMapRun`).
+    case : str
+        A DEM case.
+    model : str
+        A name of the rheology registry.
+    **kw
+        The request's other arguments (``n``, ``seed``, ``paths``, ``posterior``, ``spec``,
+        ``overrides``); one that is None takes the solver's default.
+
+    Returns
+    -------
+    MapRun
+        The request.
+
+    Raises
+    ------
+    ParameterError
+        An unknown solver (one line naming ``--solver`` and its choices), or the request's refusals.
+    """
+    import importlib
+
+    if solver not in SOLVERS:
+        raise ParameterError(f"--solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
+    module, name = SOLVERS[solver].split(":")
+    cls = getattr(importlib.import_module(module), name)
+    return cls(case, model, **{k: v for k, v in kw.items() if v is not None})
 
 
 def _worker_init(parent: int | None = None):
@@ -567,11 +717,13 @@ def memory_estimate(request: "MapRun") -> dict:
     """An upper bound of the memory of a map, per worker and in the combining process.
 
     Per cell of the DEM, a worker holds the grids (8 bytes each: the DEM, the release and
-    erodible-depth rasters), a chunk's counts and marks (32 bytes) and, at most (a chunk that
-    reaches every cell), the chunk's histogram rows twice over (2 x 48 bins of 2 bytes, 384
-    bytes); the combining process holds the grids, the summed counts (24 bytes), the summed
-    histograms of every cell reached (2 x 48 bins of 4 bytes, 384 bytes) and the output
-    rasters (64 bytes).
+    erodible-depth rasters), what its solver holds per cell (``WORKER_BYTES_PER_CELL``: none
+    for the routed map), a chunk's counts and marks (32 bytes) and, at most (a chunk that
+    reaches every cell), the chunk's histogram rows twice over (the bins of
+    ``request.QUANTITIES``, 2 x 48 for the routed map, of 2 bytes: 384 bytes); the combining
+    process holds the grids, the summed counts (24 bytes), the summed histograms of every
+    cell reached (4 bytes a bin: 384 bytes for the routed map) and the output rasters (64
+    bytes).
 
     Parameters
     ----------
@@ -585,8 +737,8 @@ def memory_estimate(request: "MapRun") -> dict:
     """
     cells = int(request.dem.values.size)
     grids = 8 * (1 + (request.release is not None) + (request.erodible is not None))
-    bins = SPEED_EDGES.size - 1 + ARRIVAL_EDGES.size - 1
-    worker = cells * (grids + 32 + 2 * bins * np.dtype(HIST_DTYPE).itemsize)
+    bins = sum(q.bins for q in request.QUANTITIES)
+    worker = cells * (grids + request.WORKER_BYTES_PER_CELL + 32 + 2 * bins * np.dtype(HIST_DTYPE).itemsize)
     main = cells * (grids + 24 + bins * 4 + 64)
     return {"worker": worker, "main": main, "cells": cells}
 
@@ -626,7 +778,7 @@ def fit_memory(request: "MapRun", workers: int, local: bool = True, available: i
     if fits == 0:
         ny, nx = request.dem.values.shape
         raise ParameterError(f"{request.dem.source}: a map of {ny} x {nx} cells needs up to {need(1) / 2**30:.3g} GiB (the histograms of "
-                             f"speed and arrival, 2 x 48 bins, of every cell); this machine has {avail / 2**30:.3g} GiB available: "
+                             f"{' and '.join(q.stem for q in request.QUANTITIES)}, {sum(q.bins for q in request.QUANTITIES)} bins, of every cell); this machine has {avail / 2**30:.3g} GiB available: "
                              "crop the DEM to the area the runouts can reach, or coarsen its cells (gdalwarp -tr)")
     if fits < workers:
         print(f"runout: {fits} worker(s) instead of {workers}: each needs up to {est['worker'] / 2**30:.3g} GiB for a map of "
@@ -739,9 +891,7 @@ def run_map(request: MapRun, out, progress: bool = True, workers: int | None = N
     done = _check_chunks(chunks_dir, n_chunks)
     todo = [c for c in range(n_chunks) if c not in done]
     if todo:
-        from ..progress import say_compiling
-
-        say_compiling([request.model], request.erodible is not None, progress)
+        request.say_compiling(progress)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ParameterError(f"--workers must be a positive integer; got {workers!r}")
     workers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
@@ -793,11 +943,10 @@ def _combine(request: MapRun, out: FsPath, files: list, timings: dict) -> dict:
     cells = np.flatnonzero(reach.reshape(-1) > 0)
     row_of = np.full(reach.size, -1, np.int64)
     row_of[cells] = np.arange(cells.size)
-    hist_v = np.zeros((cells.size, SPEED_EDGES.size - 1), np.uint32)  # a bin counts at most n <= 1e7 members
-    hist_t = np.zeros((cells.size, ARRIVAL_EDGES.size - 1), np.uint32)
+    hists = {q.key: np.zeros((cells.size, q.bins), np.uint32) for q in request.QUANTITIES}  # a bin counts at most n <= 1e7 members
     for f in files:
         res = _load_chunk(f, hists=True)
         k = row_of[res["cells"]]  # each cell once in a chunk
-        hist_v[k] += res["hist_v"]
-        hist_t[k] += res["hist_t"]
-    return write_outputs(request, out, reach, deposit, (cells, hist_v, hist_t), rows, why, sample, timings)
+        for key, h in hists.items():
+            h[k] += res[f"hist_{key}"]
+    return write_outputs(request, out, reach, deposit, (cells, hists), rows, why, sample, timings)

@@ -9,7 +9,6 @@ import numpy as np
 
 from .. import outcome
 from ..io import json_text
-from .bins import ARRIVAL_EDGES, SPEED_EDGES
 from .route import END_EDGE, END_FLOOR, END_NODATA, END_STEPS, END_WORDS
 
 NODATA = -9999.0
@@ -135,6 +134,10 @@ def percentile_raster(shape, cells: np.ndarray, hist: np.ndarray, edges: np.ndar
 def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample, timings) -> dict:
     """Every output of the map in ``out`` (docs/maps.md); returns map.json's content.
 
+    The rasters every solver's map writes (``p_reach``, ``p_deposit`` and the percentiles of
+    ``request.QUANTITIES``), the zones, the figure, map.json and the provenance; the solver's
+    own files and map.json's entries come from ``request.outputs``.
+
     Parameters
     ----------
     request : runout.maps.MapRun
@@ -142,14 +145,14 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
     out : Path
         Its folder.
     reach, deposit : numpy.ndarray
-        Members whose block covered each cell, on the way and at rest.
+        Members that reached each cell, on the way and at rest [-].
     hists : tuple
-        ``(cells, hist_v, hist_t)``: the flat cells any member reached, and their histograms
-        of speed [m/s] and arrival [s] (a row each).
+        ``(cells, by_key)``: the flat cells any member reached, and the histogram of each
+        quantity of ``request.QUANTITIES`` by its key (a row per cell).
     rows : dict
-        A column per member output (``end_code`` -1: no path).
+        A column per member output (``end_code`` -1: did not run).
     why : dict
-        Each member without a path: why.
+        Each member that did not run (a routed map: got no path) or failed (a flow map): why.
     sample : list
         ``(member, E, N)`` of the paths written to paths.gpkg.
     timings : dict
@@ -165,29 +168,26 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
 
     dem = request.dem
     ran = rows["end_code"] >= 0
-    failed = ran & ((rows["end_code"] == outcome.FAILED) | ~np.isfinite(rows["travel_m"]))  # not stamped (run_chunk)
+    failed = request.failed(rows)  # not counted in the fractions
     n_run = int(np.sum(ran & ~failed))
     with np.errstate(invalid="ignore", divide="ignore"):
         p_reach = np.where(np.isfinite(dem.values), reach / n_run if n_run else np.nan, np.nan)
         p_deposit = np.where(np.isfinite(dem.values), deposit / n_run if n_run else np.nan, np.nan)
     written = [
-        _write_raster(out / "p_reach.tif", p_reach, dem, "1", "fraction of members whose block covered the cell"),
-        _write_raster(out / "p_deposit.tif", p_deposit, dem, "1", "fraction of members whose block at rest covers the cell"),
+        _write_raster(out / "p_reach.tif", p_reach, dem, "1", request.MEANINGS["p_reach"]),
+        _write_raster(out / "p_deposit.tif", p_deposit, dem, "1", request.MEANINGS["p_deposit"]),
     ]
-    cells, hist_v, hist_t = hists
+    cells, by_key = hists
     shape = dem.values.shape
-    for q in (50, 90):
-        written.append(_write_raster(out / f"speed_p{q}.tif", percentile_raster(shape, cells, hist_v, SPEED_EDGES, q), dem, "m/s",
-                                     f"P{q} over the members that reach the cell of the block's speed when its front reached it (bins of about 15 %)"))
-    written.append(_write_raster(out / "arrival_p50.tif", percentile_raster(shape, cells, hist_t, ARRIVAL_EDGES, 50), dem, "s",
-                                 "median over the members that reach the cell of the time its front first reached it (bins of about 15 %)"))
+    for q in request.QUANTITIES:
+        for pc in q.percentiles:
+            written.append(_write_raster(out / f"{q.stem}_p{pc}.tif", percentile_raster(shape, cells, by_key[q.key], q.edges, pc), dem, q.unit,
+                                         f"P{pc} over the members that reach the cell of {request.MEANINGS[q.stem]} (bins of about 15 %)"))
     crs = None if dem.crs is None else dem.crs.to_wkt()
     zones = zone_polygons(p_reach, dem, request.settings.levels)
     gz = out / "zones.gpkg"
-    gp = out / "paths.gpkg"
-    for f in (gz, gp):
-        if f.exists():
-            f.unlink()
+    if gz.exists():
+        gz.unlink()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a DEM without a CRS gives GeoPackages without one (map.json says so)
         if zones:
@@ -197,36 +197,17 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
         else:
             write(gz, shapely.to_wkb(np.array([], dtype=object)), [np.array([], dtype=float)], ["p_reach_min"], geometry_type="MultiPolygon", crs=crs,
                   layer="zones", driver="GPKG")
-        by_member = {int(m): i for i, m in enumerate(rows["member"])}
-        lines = [shapely.LineString(np.stack([E, N], axis=1)) for _, E, N in sample]
-        codes = np.array([int(rows["end_code"][by_member[m]]) for m, _, _ in sample], dtype=np.int64)
-        ends = np.array([END_WORDS.get(int(rows["route_end"][by_member[m]]), "the case's path") for m, _, _ in sample], dtype=object)
-        write(gp, shapely.to_wkb(np.array(lines, dtype=object)), [np.array([m for m, _, _ in sample], np.int64), codes, ends],
-              ["member", "end_code", "route_end"], geometry_type="LineString", crs=crs, layer="paths", driver="GPKG")
-    written += [gz, gp]
-    codes = rows["end_code"][ran]
-    route_end = rows["route_end"][ran]
-    notes = _notes(request, codes, route_end, int(failed.sum()), why)
-    left_grid = (codes == outcome.OFF_PATH) & np.isin(route_end, [END_EDGE, END_NODATA])
+    written.append(gz)
+    files, entries, notes = request.outputs(out, rows, why, sample, failed, crs)
+    written += files
+    if request.dem.crs is None:
+        notes.insert(0, "the DEM has no CRS: the rasters and GeoPackages carry none (coordinates are the DEM's own, in metres)")
     result = {
-        "case": request.case, "model": request.model, "paths": request.paths, "n": request.n, "seed": request.seed,
-        "members_run": n_run, "failed": int(failed.sum()), "no_path": {str(k): v for k, v in sorted(why.items())[:50]}, "no_path_count": len(why),
-        "stopped": int(np.sum(rows["stopped"])),
-        "end_codes": {outcome.MESSAGES[int(k)].split(" (")[0] or str(int(k)): int(np.sum(codes == k)) for k in np.unique(codes)},
-        "left_grid_unstopped": int(left_grid.sum()),
-        "route_ends": {END_WORDS[int(k)]: int(np.sum(route_end == k)) for k in np.unique(route_end) if int(k) in END_WORDS},
-        "settings": {**{k: getattr(request.settings, k) for k in request.settings.__dataclass_fields__}, "spacing_m": request.spacing,
-                     "smooth": request.smooth, "smooth_z": request.smooth_z, "runup_length_m": request.runup[0], "runup_height_m": request.runup[1]},
-        "materials": request.spec_raw, "block": {k: request.scenario.values[k] for k in ("l", "H", "Omega")},
+        "case": request.case, "model": request.model, "solver": request.SOLVER, **entries.pop("head", {}), "n": request.n, "seed": request.seed,
+        "members_run": n_run, "failed": int(failed.sum()), **entries,
         "cells": {"reached_any": int(np.sum(reach > 0)), "shape": list(dem.values.shape), "cell_m": dem.cell},
         "crs": None if dem.crs is None else dem.crs.to_string(), "timings": timings, "notes": notes,
     }
-    if request.erodible is not None or request.scenario.entrainment:
-        ran = rows["end_code"] >= 0
-        got = rows["entrained_m3"][ran]
-        result["entrainment"] = {"erodible_depth": getattr(request.erodible, "source", None), "saturated": bool(getattr(request, "erodible_saturated", False)),
-                                 "members_that_entrained": int(np.sum(got > 0)),
-                                 "entrained_m3_p10_p50_p90": [float(q) for q in np.percentile(got, [10, 50, 90])] if got.size else None}
     from ..plots.maps import plot_map
 
     written.append(plot_map(request, p_reach, zones, out / "map.png"))
@@ -236,13 +217,75 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
     return result
 
 
+def routed_outputs(request, out: FsPath, rows, why, sample, failed, crs):
+    """The routed map's own outputs: ``paths.gpkg``, and its entries and notes of map.json.
+
+    Parameters
+    ----------
+    request : runout.maps.MapRun
+        The map.
+    out : Path
+        Its folder.
+    rows : dict
+        A column per member output (``end_code`` -1: no path).
+    why : dict
+        Each member without a path: why.
+    sample : list
+        ``(member, E, N)`` of the paths written to paths.gpkg.
+    failed : numpy.ndarray of bool
+        The members that ran and failed.
+    crs : str or None
+        The DEM's CRS as WKT.
+
+    Returns
+    -------
+    tuple
+        ``(files, entries, notes)``: the files written, map.json's entries (``head``: those
+        that come after the model) and its notes.
+    """
+    import shapely
+    from pyogrio.raw import write
+
+    gp = out / "paths.gpkg"
+    if gp.exists():
+        gp.unlink()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a DEM without a CRS gives GeoPackages without one (map.json says so)
+        by_member = {int(m): i for i, m in enumerate(rows["member"])}
+        lines = [shapely.LineString(np.stack([E, N], axis=1)) for _, E, N in sample]
+        codes = np.array([int(rows["end_code"][by_member[m]]) for m, _, _ in sample], dtype=np.int64)
+        ends = np.array([END_WORDS.get(int(rows["route_end"][by_member[m]]), "the case's path") for m, _, _ in sample], dtype=object)
+        write(gp, shapely.to_wkb(np.array(lines, dtype=object)), [np.array([m for m, _, _ in sample], np.int64), codes, ends],
+              ["member", "end_code", "route_end"], geometry_type="LineString", crs=crs, layer="paths", driver="GPKG")
+    ran = rows["end_code"] >= 0
+    codes = rows["end_code"][ran]
+    route_end = rows["route_end"][ran]
+    notes = _notes(request, codes, route_end, int(failed.sum()), why)
+    left_grid = (codes == outcome.OFF_PATH) & np.isin(route_end, [END_EDGE, END_NODATA])
+    entries = {
+        "head": {"paths": request.paths},
+        "no_path": {str(k): v for k, v in sorted(why.items())[:50]}, "no_path_count": len(why),
+        "stopped": int(np.sum(rows["stopped"])),
+        "end_codes": {outcome.MESSAGES[int(k)].split(" (")[0] or str(int(k)): int(np.sum(codes == k)) for k in np.unique(codes)},
+        "left_grid_unstopped": int(left_grid.sum()),
+        "route_ends": {END_WORDS[int(k)]: int(np.sum(route_end == k)) for k in np.unique(route_end) if int(k) in END_WORDS},
+        "settings": {**{k: getattr(request.settings, k) for k in request.settings.__dataclass_fields__}, "spacing_m": request.spacing,
+                     "smooth": request.smooth, "smooth_z": request.smooth_z, "runup_length_m": request.runup[0], "runup_height_m": request.runup[1]},
+        "materials": request.spec_raw, "block": {k: request.scenario.values[k] for k in ("l", "H", "Omega")},
+    }
+    if request.erodible is not None or request.scenario.entrainment:
+        got = rows["entrained_m3"][ran]
+        entries["entrainment"] = {"erodible_depth": getattr(request.erodible, "source", None), "saturated": bool(getattr(request, "erodible_saturated", False)),
+                                  "members_that_entrained": int(np.sum(got > 0)),
+                                  "entrained_m3_p10_p50_p90": [float(q) for q in np.percentile(got, [10, 50, 90])] if got.size else None}
+    return [gp], entries, notes
+
+
 def _notes(request, codes, route_end, n_failed: int, why: dict) -> list[str]:
     """map.json's notes: a DEM without a CRS, members that failed or got no path, and where
     ``p_reach`` is a lower bound (blocks still moving at the end of a walk that was cut: at the
     grid's edge or nodata, at ``max_points``, or at the run-up's end)."""
     notes = []
-    if request.dem.crs is None:
-        notes.append("the DEM has no CRS: the rasters and GeoPackages carry none (coordinates are the DEM's own, in metres)")
     moving = codes == outcome.OFF_PATH
     left_grid = moving & np.isin(route_end, [END_EDGE, END_NODATA])
     if left_grid.any():
@@ -271,7 +314,7 @@ def _provenance(request, out: FsPath) -> list[FsPath]:
 
     from .. import provenance
 
-    header = [f"runout map {request.case}: {request.n} members of {request.model} on {request.paths} paths, seed {request.seed}, "
+    header = [f"runout map {request.case}: {request.n} members of {request.model} {request.label}, seed {request.seed}, "
               f"map {request.name}; each member's materials come from the [materials] of provenance.json over this base scenario"]
     files = []
     post = request.spec_raw.get("posterior")
@@ -279,6 +322,6 @@ def _provenance(request, out: FsPath) -> list[FsPath]:
         from ..inference.outputs import SAMPLES
 
         files.append(FsPath(post) / SAMPLES)
-    extra = {"map": {"name": request.name, "settings": asdict(request.settings), "paths": request.paths, "model": request.model, "n": request.n,
+    extra = {"map": {"name": request.name, "solver": request.SOLVER, "settings": asdict(request.settings), "paths": request.paths, "model": request.model, "n": request.n,
                      "seed": request.seed}, "materials": request.spec_raw}
     return provenance.write_for_scenario(out, request.case, request.overrides, request.scenario, header, files, extra=extra)

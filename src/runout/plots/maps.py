@@ -100,7 +100,7 @@ def plot_map(request, p_reach: np.ndarray, zones, path: FsPath) -> FsPath:
     shown = np.ma.masked_where(~(np.nan_to_num(p_reach) >= P_SHOWN), p_reach)
     cmap = ListedColormap(plt.get_cmap("inferno_r")(np.linspace(0.15, 1.0, 256)))  # no near-white end
     im = ax.imshow(shown, cmap=cmap, vmin=0.0, vmax=1.0, extent=extent, origin="upper", alpha=0.75)
-    fig.colorbar(im, ax=ax, shrink=0.7, label=f"p_reach: fraction of members whose block covered the cell (clear below {P_SHOWN:g})")
+    fig.colorbar(im, ax=ax, shrink=0.7, label=f"p_reach: {request.MEANINGS['p_reach']} (clear below {P_SHOWN:g})")
     styles = ["--", "-", "-"]
     widths = [0.8, 1.2, 1.8]
     for k, (level, geom) in enumerate(zones):
@@ -114,7 +114,7 @@ def plot_map(request, p_reach: np.ndarray, zones, path: FsPath) -> FsPath:
         ax.contour(X, Y, rel.astype(float), levels=[0.5], colors="k", linewidths=1.2)
         ax.plot([], [], "k-", lw=1.2, label="release")
     decorate(ax, dem, extent)
-    ax.set_title(f"{request.case}: {request.model}, {request.n} members, paths {request.paths}, seed {request.seed}", fontsize=9)
+    ax.set_title(f"{request.case}: {request.model}, {request.n} members {request.label}, seed {request.seed}", fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="lower left")
     return save_figure(fig, path)

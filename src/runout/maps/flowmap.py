@@ -1,0 +1,241 @@
+"""A hazard map whose members are depth-averaged flows (``runout map CASE --solver flow``).
+
+Each member is one :func:`runout.flow.case.flow_case` on the case's DEM from its whole
+release raster, with the member's materials drawn as the routed map draws them
+(:meth:`runout.maps.MapRun.draw`: the case's values, ``--set``, a posterior or a spec).  A
+cell counts as reached by a member where its ``h_max >= [map] h_min`` (default 1 m,
+:data:`runout.flow.case.H_REACH`), and as covered by its deposit where its final thickness
+is; over the members that reach a cell, the map keeps histograms of the largest speed along
+the bed ``v_max`` [m/s], the impact pressure ``rho_b v_max^2`` [Pa] and the first time
+``h >= h_min`` [s] (:mod:`runout.maps.bins`).  The chunks, their files, resume, workers,
+Dask, the memory estimate and the outputs are the routed map's (:func:`runout.maps.run_map`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..flow.case import BYTES_PER_CELL, OUTPUTS
+from ..params import ParameterError
+from . import HIST_DTYPE, MapRun
+from .bins import ARRIVAL, PRESSURE, SPEED
+
+#: the member rows of a flow map: the flow's summary quantities (runout.flow.case.OUTPUTS) that are numbers
+ROWS = tuple(k for k in OUTPUTS if k != "model")
+
+
+class FlowMapRun(MapRun):
+    """A flow map request, checked before anything runs (every refusal names the fault).
+
+    Parameters
+    ----------
+    case : str
+        A DEM case with a release raster (a case file with ``kind = "dem"``, or a built-in
+        DEM case); its ``[map]`` table gives the :class:`runout.maps.MapSettings` (``h_min``,
+        ``t_end``, ``chunk``, ``levels``).
+    model : str, optional
+        A name of the rheology registry.
+    n : int, optional
+        Members [-], in [1, 1e7].
+    seed : int, optional
+        Seed of the members' draws.
+    paths : None
+        Not taken: every member starts from the case's release raster (a routed map's
+        ``--paths`` is refused with one line).
+    posterior, spec, overrides :
+        The materials, as :class:`runout.maps.MapRun` takes them.
+    threads : int, optional
+        Numba threads of each flow in this process (:func:`runout.flow.solver.run`; the
+        map's worker processes run one each).
+
+    Raises
+    ------
+    runout.params.ParameterError
+        ``--paths`` given, a case without a release raster, a rheology the flow cannot take
+        (:func:`runout.flow.basal.basal_law` on the case's materials), and every refusal of
+        :class:`runout.maps.MapRun`.
+    """
+
+    SOLVER = "flow"
+    QUANTITIES = (SPEED, PRESSURE, ARRIVAL)
+    MEANINGS = {"p_reach": "fraction of members whose flow had h_max >= h_min in the cell",
+                "p_deposit": "fraction of members whose flow at rest is at least h_min thick in the cell",
+                "speed": "the flow's largest speed along the bed in the cell", "pressure": "the flow's largest impact pressure rho_b v^2 in the cell",
+                "arrival": "the time the flow first reached h_min in the cell"}
+    SETTINGS = ("chunk", "levels", "h_min", "t_end")  # the [map] settings a flow map reads (map.json)
+    DEFAULTS = {"chunk": 1}  # a flow takes seconds: each member is a chunk of its own, resumed and shown as it ends
+    WORKER_BYTES_PER_CELL = BYTES_PER_CELL + 8 * 6  # the solver's arrays, and the member's rasters turned north-up
+
+    def __init__(self, case: str, model: str = "general", n: int = 200, seed: int = 0, paths=None, posterior=None, spec=None,
+                 overrides: dict | None = None, threads: int | None = None):
+        from ..flow import basal
+
+        if paths is not None:
+            raise ParameterError(f"--paths {paths} is for --solver routed: the members of a flow map all start from the case's release raster")
+        self.paths = None
+        self.threads = threads
+        self._setup(case, model, n, seed, posterior, spec, overrides)
+        if self.release is None:
+            raise ParameterError(f"runout map --solver flow needs the case's release raster ([path] release = a thickness raster); {self.case!r} has none")
+        if self.erodible is not None:
+            raise ParameterError(f"{self.case}: the flow does not entrain yet (its erodible_depth raster would be ignored); "
+                                 "map it with --solver routed, or without the raster")
+        basal.basal_law(model, self.scenario.params, self.dem.dx * self.dem.dy)  # a rheology the flow cannot take: refused here, not per member
+
+    @property
+    def label(self) -> str:
+        """What the members are, for the figure's title and the provenance: flows, and their settings."""
+        return f"as flows (h_min {self.settings.h_min:g} m, t_end {self.settings.t_end:g} s)"
+
+    def say_compiling(self, enabled: bool) -> None:
+        """Nothing: the flow's kernels compile on the first member (its progress shows it).
+
+        Parameters
+        ----------
+        enabled : bool
+            Unused.
+        """
+
+    def failed(self, rows: dict) -> np.ndarray:
+        """Which members failed: their flow raised or gave a non-finite ``h_max`` (end code FAILED).
+
+        Parameters
+        ----------
+        rows : dict
+            The member rows of :meth:`run_chunk`.
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            Per member.
+        """
+        from .. import outcome
+
+        return rows["end_code"] == outcome.FAILED
+
+    def member(self, cols: dict, i: int):
+        """The flow of member ``i`` of a chunk's columns (:func:`runout.flow.case.flow_case`).
+
+        Parameters
+        ----------
+        cols : dict
+            The chunk's columns (:meth:`draw`).
+        i : int
+            The member's row in them.
+
+        Returns
+        -------
+        runout.flow.case.FlowRun
+            The flow, with ``arrival`` at ``[map] h_min``.
+        """
+        from ..flow.case import flow_case
+        from ..params import member_params
+
+        params = member_params({k: np.atleast_1d(v[i] if np.ndim(v) else v) for k, v in cols.items()}, 0)
+        scenario = dataclasses.replace(self.scenario, params=params)
+        return flow_case(scenario, self.model, None, self.settings.t_end, threads=self.threads, h_arrival=self.settings.h_min)
+
+    def run_chunk(self, c: int) -> dict:
+        """Chunk ``c``: its members' flows counted on the grid, and a row per member.
+
+        Parameters
+        ----------
+        c : int
+            The chunk's number [-] (members ``c * chunk`` to the next chunk's first).
+
+        Returns
+        -------
+        dict
+            ``reach`` and ``deposit``: members per cell of the DEM (north-up) whose ``h_max``,
+            and whose final thickness, is at least ``h_min`` [-]; ``cells``: the flat indices
+            of the cells reached, with their histograms ``hist_v`` (``v_max`` [m/s]),
+            ``hist_p`` (``rho_b v_max^2`` [Pa]) and ``hist_t`` (arrival [s]); ``rows``: per
+            member ``member``, ``end_code`` (rest, t_max or failed) and :data:`ROWS`; ``why``:
+            why a member failed, by member; ``sample``: none (a flow has no path).
+        """
+        from .. import outcome
+        from .route import bins_of
+
+        m_ids, cols = self.draw(c)
+        shape = self.dem.values.shape
+        h_min = self.settings.h_min
+        reach, deposit = np.zeros(shape, np.int32), np.zeros(shape, np.int32)
+        rows = {"member": m_ids, "end_code": np.full(m_ids.size, -1, np.int64), **{k: np.full(m_ids.size, np.nan) for k in ROWS}}
+        why, hits = {}, []
+        for i, m in enumerate(m_ids):
+            try:
+                run = self.member(cols, i)
+            except (ParameterError, ArithmeticError, ValueError) as exc:  # counted (end code FAILED, its reason in map.json), not dropped
+                run, why[int(m)] = None, f"{type(exc).__name__}: {exc}".splitlines()[0]
+            if run is not None:
+                r = run.result
+                h_max, h_end, v_max, arrival = (np.asarray(a)[::-1] for a in (r.h_max, r.h, r.v_max, r.arrival))  # north-up, as the DEM
+                if not (np.isfinite(h_max).all() and np.isfinite(v_max).all()):
+                    run, why[int(m)] = None, "its thickness or speed became non-finite"
+            if run is None:
+                rows["end_code"][i] = outcome.FAILED
+                continue
+            rows["end_code"][i] = outcome.REST if run.summary["stopped"] else outcome.T_MAX
+            for k in ROWS:
+                rows[k][i] = float(run.summary[k])
+            hit = np.flatnonzero(h_max.reshape(-1) >= h_min)
+            reach.reshape(-1)[hit] += 1
+            deposit += h_end >= h_min
+            v = v_max.reshape(-1)[hit]
+            hits.append((hit, {SPEED.key: v, PRESSURE.key: run.rho * v * v, ARRIVAL.key: arrival.reshape(-1)[hit]}))
+        cells = np.flatnonzero(reach.reshape(-1) > 0)
+        res = {"reach": reach, "deposit": deposit, "cells": cells, "rows": rows, "why": why, "sample": []}
+        row_of = np.full(reach.size, -1, np.int64)
+        row_of[cells] = np.arange(cells.size)
+        for q in self.QUANTITIES:
+            hist = np.zeros((cells.size, q.bins), HIST_DTYPE)  # a bin counts at most the chunk's members
+            for hit, values in hits:
+                k = bins_of(values[q.key], q.edges)
+                np.add.at(hist, (row_of[hit[k >= 0]], k[k >= 0]), 1)  # a cell reached between two arrival checks has no arrival time
+            res[f"hist_{q.key}"] = hist
+        return res
+
+    def outputs(self, out, rows: dict, why: dict, sample: list, failed: np.ndarray, crs) -> tuple:
+        """The flow map's entries and notes of map.json (no files of its own: a flow has no path).
+
+        Parameters
+        ----------
+        out : Path
+            The map's folder.
+        rows, why, sample :
+            As :meth:`run_chunk` gives them, over every chunk.
+        failed : numpy.ndarray of bool
+            The members that failed (:meth:`failed`).
+        crs : str or None
+            The DEM's CRS as WKT (unused).
+
+        Returns
+        -------
+        tuple
+            ``([], entries, notes)``.
+        """
+        from .. import outcome
+
+        ok = (rows["end_code"] >= 0) & ~failed
+        codes = rows["end_code"][ok]
+        moving = int(np.sum(codes == outcome.T_MAX))
+        left = int(np.sum(rows["outflow_m3"][ok] > 0))
+        notes = []
+        if moving:
+            notes.append(f"{moving} members were still moving at t_end = {self.settings.t_end:g} s: p_reach beyond their fronts "
+                         "is a lower bound (raise [map] t_end)")
+        if left:
+            notes.append(f"{left} members lost mass over the grid's edge (outflow): p_reach near the edge is a lower bound")
+        if failed.any():
+            notes.append(f"{int(failed.sum())} members failed (their reasons are in map.json 'failed_why'): they reached no cell "
+                         "and are not counted in the fractions")
+        spread = {k: [float(v) for v in np.percentile(rows[k][ok], [10, 50, 90])] if ok.any() else None
+                  for k in ("reach_m", "com_travel_m", "com_azimuth_deg", "area_reached_m2", "v_max_m_s", "duration_s")}
+        entries = {"stopped": int(np.sum(codes == outcome.REST)), "still_moving": moving, "lost_over_edge": left,
+                   "failed_why": {str(k): v for k, v in sorted(why.items())[:50]},
+                   "members_p10_p50_p90": spread,
+                   "settings": {k: getattr(self.settings, k) for k in self.SETTINGS},
+                   "materials": self.spec_raw}
+        return [], entries, notes
