@@ -35,6 +35,7 @@ API_MODULES = (
     "runout.paths.planes",
     "runout.paths.profile",
     "runout.paths.dem",
+    "runout.site",
     "runout.solver",
     "runout.plan",
     "runout.outcome",

@@ -30,6 +30,9 @@ from .builtin_cases import CASES, DEFAULT_CASE, get_case
 from .params import ALL_PARAMETERS, PLANES_PARAMETERS, ParameterError, PARAMETERS
 from .scenario import Scenario
 
+# the case file of a case folder (``runout site``): a command given the folder reads it
+CASE_FILE = "case.toml"
+
 
 def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Scenario:
     """The scenario of a case file (module docstring).

@@ -11,7 +11,7 @@ from pathlib import Path as FsPath
 from typing import Any, Mapping
 
 from .builtin_cases import CASES, CASES_FILE, DATA, DEFAULT_CASE, Case, get_case  # noqa: F401  (the catalogue, reachable from here)
-from .casefile import load_toml
+from .casefile import CASE_FILE, load_toml
 from .params import ParameterError, Params
 from .paths import DemPath, Planes, ProfilePath  # noqa: F401  (the path kinds, also reachable from here)
 from .scenario import Scenario
@@ -23,7 +23,8 @@ def resolve(case_or_scenario: Any = DEFAULT_CASE, overrides: Mapping[str, Any] |
     Parameters
     ----------
     case_or_scenario : str or Scenario or Params or mapping or None
-        A built-in case name, a case file (a path ending in ``.toml``), a :class:`Scenario`,
+        A built-in case name, a case file (a path ending in ``.toml``) or a case folder
+        holding one (``case.toml``, written by ``runout site``), a :class:`Scenario`,
         a :class:`Params` (on the default two planes), a flat mapping of parameters (on the
         default path), or ``None`` for the default case.
     overrides : mapping, optional
@@ -45,6 +46,8 @@ def resolve(case_or_scenario: Any = DEFAULT_CASE, overrides: Mapping[str, Any] |
     elif isinstance(case_or_scenario, Params):
         base = Scenario(Planes(), case_or_scenario)
     elif isinstance(case_or_scenario, str):
+        if not case_or_scenario.endswith(".toml") and (FsPath(case_or_scenario) / CASE_FILE).is_file():
+            case_or_scenario = str(FsPath(case_or_scenario) / CASE_FILE)  # a case folder (runout site)
         if case_or_scenario.endswith(".toml"):
             return load_toml(case_or_scenario, overrides)
         elif case_or_scenario not in CASES and FsPath(case_or_scenario).exists():

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path as FsPath
 
+from .casefile import CASE_FILE
 from .cases import CASES, DEFAULT_CASE, resolve
 from .params import ALL_PARAMETERS, ParameterError, format_value, params_table
 from .rheology import REGISTRY as MODELS
@@ -547,6 +548,28 @@ def _compare(args):
     return 0
 
 
+def cmd_site(args):
+    from .site import SiteRequest, write_site
+
+    req = SiteRequest(args.dem, args.release, args.thickness_field, args.thickness, args.surface, args.erodible, args.depth_field, args.layer,
+                      args.erodible_layer)
+    info = write_site(req, args.dir, "runout site " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["site"] else "runout site")
+    if args.json:
+        print_json(info)
+    else:
+        b = info["block"]
+        print(f"release: {info['volume_m3']:.6g} m3 over {info['cells']} cells ({info['area_m2']:.6g} m2), thickness "
+              f"{info['thickness_m'][0]:.3g} to {info['thickness_m'][1]:.3g} m; block l = {b['l']:.4g} m, H = {b['H']:.3g} m, "
+              f"Omega = {b['Omega']:.4g} m2; path {info['path_m']:.5g} m")
+        if info["erodible_cells"]:
+            print(f"erodible: {info['erodible_cells']} cells" + (f"; {info['erodible_outside_m2']:.6g} m2 of the zones lie outside the DEM and are left out"
+                                                                  if info["erodible_outside_m2"] else ""))
+        print(f"case: {info['case']} (runout run {args.dir})")
+    for f in info["written"]:
+        print(f"runout: wrote {f}", file=sys.stderr)
+    return 0
+
+
 def cmd_flow(args):
     from .flow.case import command
 
@@ -766,6 +789,20 @@ def build_parser():
     mp.add_argument("--quiet", action="store_true", help="no progress bar")
     mp.add_argument("--json", action="store_true", help="print map.json")
     mp.set_defaults(func=cmd_map)
+    st = sub.add_parser("site", help="a case folder from a DEM and release polygons (docs/gis.md)")
+    st.add_argument("dir", metavar="DIR", help="the case folder to write (new, empty, or one runout site wrote)")
+    st.add_argument("--dem", required=True, metavar="DEM.tif", help="the DEM: a raster in a projected CRS (metres)")
+    st.add_argument("--release", required=True, metavar="release.gpkg", help="release polygons (GeoPackage, Shapefile, GeoJSON; any CRS)")
+    th = st.add_mutually_exclusive_group(required=True)
+    th.add_argument("--thickness-field", metavar="F", help="the release layer's field of thickness [m]")
+    th.add_argument("--thickness", type=float, metavar="T", help="one thickness for every release polygon [m]")
+    th.add_argument("--surface", metavar="SURF.tif", help="a failure surface on the DEM's grid: thickness = DEM minus surface [m]")
+    st.add_argument("--layer", metavar="NAME", help="the release layer in its file (default: the first)")
+    st.add_argument("--erodible", metavar="zones.gpkg", help="polygons of erodible ground (with --depth-field)")
+    st.add_argument("--depth-field", metavar="F", help="the erodible layer's field of depth [m]")
+    st.add_argument("--erodible-layer", metavar="NAME", help="the erodible layer in its file (default: the first)")
+    st.add_argument("--json", action="store_true", help="print what was written as JSON")
+    st.set_defaults(func=cmd_site)
     fl = sub.add_parser("flow", help="depth-averaged flow of a DEM case on its grid (docs/flow.md)")
     fl.add_argument("case", help="a DEM case: frank-1903-dem, or a case file with kind = \"dem\" and a release raster")
     fl.add_argument("--model", default="coulomb", metavar="M", help="rheology (default coulomb)")
@@ -801,6 +838,9 @@ def main(argv=None):
 
     ap = build_parser()
     args = ap.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    case = getattr(args, "case", None)
+    if isinstance(case, str) and not case.endswith(".toml") and (FsPath(case) / CASE_FILE).is_file():
+        args.case = str(FsPath(case) / CASE_FILE)  # a case folder (runout site): its case file
     try:
         return args.func(args)
     except (ParameterError, ValueError, RuntimeError) as exc:

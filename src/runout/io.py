@@ -180,6 +180,55 @@ def read_polyline(path: FsPath) -> tuple[np.ndarray, np.ndarray]:
     return a[:, 0], a[:, 1]
 
 
+RASTER_NODATA = -9999.0  # the nodata value of the float32 GeoTIFFs runout writes (where the DEM has none)
+
+
+def write_geotiff(path: FsPath, values: np.ndarray, grid, units: str, meaning: str, nodata: float = RASTER_NODATA, compress: str | None = "lzw") -> FsPath:
+    """A float32 GeoTIFF on a grid's cells and CRS, ``units`` in its tags: every GeoTIFF runout writes.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    values : numpy.ndarray
+        The cells, ``(rows, columns)``, row 0 the northernmost (NaN: no value) [``units``].
+    grid : runout.terrain.Grid
+        The grid (its origin, cell size and CRS; a grid without a CRS gives a file without one).
+    units : str
+        The values' unit ("m", "m/s", "1", ...).
+    meaning : str
+        What the values are (the file's tag ``meaning``).
+    nodata : float, optional
+        The value written where ``values`` is NaN (default :data:`RASTER_NODATA`; NaN keeps NaN).
+    compress : str or None, optional
+        GDAL's compression (default LZW; None: none).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    import warnings
+
+    import rasterio
+    from rasterio.transform import from_origin
+
+    a = np.where(np.isfinite(values), values, nodata).astype("float32")
+    profile = dict(driver="GTiff", height=a.shape[0], width=a.shape[1], count=1, dtype="float32", nodata=nodata,
+                   transform=from_origin(grid.x0, grid.y0, grid.dx, grid.dy))
+    if compress:
+        profile["compress"] = compress
+    if grid.crs is not None:
+        profile["crs"] = grid.crs
+    with warnings.catch_warnings():  # no CRS: the callers say so
+        warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
+        with rasterio.open(path, "w", **profile) as ds:
+            ds.write(a, 1)
+            ds.update_tags(units=units, meaning=meaning, software="runout")
+            ds.update_tags(1, units=units)
+    return FsPath(path)
+
+
 def write_profile_csv(profile, path: FsPath, depth=None) -> FsPath:
     """The profile used by a run, as the CSV a case file reads back.
 

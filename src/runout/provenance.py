@@ -100,7 +100,8 @@ def origins(case: Any, overrides: Mapping[str, Any] | None, scenario) -> dict[st
     return out
 
 
-def inputs_toml(scenario, origin: Mapping[str, str], header: Iterable[str] = ()) -> str:
+def inputs_toml(scenario, origin: Mapping[str, str], header: Iterable[str] = (), root: str | FsPath | None = None,
+                from_path: Iterable[str] = (), intro: Iterable[str] | None = None) -> str:
     """A case file that builds ``scenario`` again, the text of a run's ``inputs.toml``.
 
     Every material parameter with its value (as it reads back) and origin, the ``[path]``
@@ -115,22 +116,37 @@ def inputs_toml(scenario, origin: Mapping[str, str], header: Iterable[str] = ())
         Each parameter's origin (:func:`origins`), written as a comment beside its value.
     header : iterable of str, optional
         Lines written first, each as a comment.
+    root : path, optional
+        The case file's folder: the path's files inside it are written relative to it (a
+        folder that can be moved), the others absolute.
+    from_path : iterable of str, optional
+        Parameters that the path gives (a release raster's block): written as comments, so
+        that the path sets them when the file is read.
+    intro : iterable of str, optional
+        The comment lines after the header (default: a run's, with :data:`CASE_MARK`).
 
     Returns
     -------
     str
-        The TOML text, ending in a newline; it carries :data:`CASE_MARK`.
+        The TOML text, ending in a newline; by default it carries :data:`CASE_MARK`.
     """
+    import os
+
     from .params import PARAMETERS
 
     lines = [f"# {h}" for h in header]
-    lines += ["# The resolved inputs of this run: every parameter's value and, in the comment, its origin.",
-              CASE_MARK, ""]
+    lines += list(intro) if intro is not None else ["# The resolved inputs of this run: every parameter's value and, in the comment, its origin.",
+                                                    CASE_MARK]
+    lines.append("")
+    from_path = set(from_path)
     for name in PARAMETERS:
-        lines.append(f"{name} = {toml_value(scenario.params.values[name])}  # {origin.get(name, '')}")
+        lines.append(f"{'# ' if name in from_path else ''}{name} = {toml_value(scenario.params.values[name])}  # {origin.get(name, '')}")
     lines += ["", "[path]"]
     table = scenario.path.table()
+    files = set(getattr(scenario.path, "FILE_KEYS", ()))
     for k, v in table.items():
+        if root is not None and k in files and isinstance(v, str) and FsPath(v).resolve().is_relative_to(FsPath(root).resolve()):
+            v = os.path.relpath(FsPath(v).resolve(), FsPath(root).resolve())
         note = f"  # {origin[k]}" if k in origin else ""
         lines.append(f"{k} = {toml_value(v)}{note}")
     from .paths import zones_of

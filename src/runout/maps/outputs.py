@@ -8,29 +8,15 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from .. import outcome
-from ..io import json_text
+from ..io import RASTER_NODATA, json_text, write_geotiff
 from .route import END_EDGE, END_FLOOR, END_NODATA, END_STEPS, END_WORDS
 
-NODATA = -9999.0
+NODATA = RASTER_NODATA
 
 
 def _write_raster(path: FsPath, values: np.ndarray, dem, units: str, meaning: str) -> FsPath:
-    """A float32 GeoTIFF on the DEM's grid and CRS, LZW-compressed, ``nodata`` set, units in its tags."""
-    import rasterio
-    from rasterio.transform import from_origin
-
-    a = np.where(np.isfinite(values), values, NODATA).astype("float32")
-    profile = dict(driver="GTiff", height=a.shape[0], width=a.shape[1], count=1, dtype="float32", compress="lzw", nodata=NODATA,
-                   transform=from_origin(dem.x0, dem.y0, dem.dx, dem.dy))
-    if dem.crs is not None:
-        profile["crs"] = dem.crs
-    with warnings.catch_warnings():  # no CRS: said in map.json
-        warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
-        with rasterio.open(path, "w", **profile) as ds:
-            ds.write(a, 1)
-            ds.update_tags(units=units, meaning=meaning, software="runout")
-            ds.update_tags(1, units=units)
-    return path
+    """A float32 GeoTIFF on the DEM's grid and CRS, LZW-compressed, ``nodata`` set, units in its tags (:func:`runout.io.write_geotiff`)."""
+    return write_geotiff(path, values, dem, units, meaning, NODATA)
 
 
 def zone_polygons(p: np.ndarray, dem, levels) -> list[tuple[float, object]]:

@@ -5,6 +5,6 @@
 """
 
 from .ensemble import plot_ensemble
-from .run import COLORS, plot_energies, plot_map, plot_motion, plot_profile, plot_thickness
+from .run import COLORS, plot_energies, plot_map, plot_motion, plot_profile, plot_site, plot_thickness
 
-__all__ = ["plot_ensemble", "plot_energies", "plot_map", "plot_motion", "plot_profile", "plot_thickness", "COLORS"]
+__all__ = ["plot_ensemble", "plot_energies", "plot_map", "plot_motion", "plot_profile", "plot_site", "plot_thickness", "COLORS"]

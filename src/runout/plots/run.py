@@ -298,3 +298,44 @@ def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
     ax.set_xlabel("E [m]"), ax.set_ylabel("N [m]"), ax.set_title(f"{title}: path, release (orange), final blocks on the path (dot: front)", fontsize=9)
     ax.legend(fontsize=7, loc="best")
     return save_figure(fig, path)
+
+
+def plot_site(scenario, volume: float, path: FsPath, title: str) -> FsPath:
+    """The picture of a site (``runout site``): the hillshade, the release with its volume, and the path ``runout run`` takes.
+
+    Parameters
+    ----------
+    scenario : runout.scenario.Scenario
+        The site's scenario, on a DEM path with a release raster.
+    volume : float
+        The released volume [m^3].
+    path : path
+        The PNG file to write.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
+    from ..terrain import read_grid
+
+    cut = scenario.path.dem_cut()
+    dem = read_grid(cut.dem, "DEM")
+    fig, ax = plt.subplots(figsize=(8, 8))
+    extent = draw_terrain(ax, dem)
+    rel = np.nan_to_num(read_grid(cut.release, "release raster").values)
+    im = ax.imshow(np.ma.masked_less_equal(rel, 0.0), cmap="Oranges", alpha=0.8, extent=extent, origin="upper")
+    fig.colorbar(im, ax=ax, shrink=0.6, label="release thickness [m]")
+    E, N = np.array(cut.E), np.array(cut.N)
+    ax.plot(E, N, "k-", lw=1.5, label="the path of runout run")
+    prof = scenario.profile()
+    h0 = prof.point(np.array([prof.start]))[0][0]
+    ax.plot(np.interp(h0, prof.h, E), np.interp(h0, prof.h, N), "o", color="C3", mec="k", label="the block's centroid at the start")
+    p = scenario.params
+    ax.set_title(f"{title}\nrelease {volume:.4g} m3 (orange); block l = {p.l:.4g} m, H = {p.H:.3g} m, Omega = {p.Omega:.4g} m2", fontsize=9)
+    ax.set_xlabel(f"E [m]{'' if dem.crs is None else ', ' + dem.crs.to_string()}"), ax.set_ylabel("N [m]")
+    ax.ticklabel_format(useOffset=False, style="plain")
+    ax.legend(fontsize=7, loc="best")
+    return save_figure(fig, path)
