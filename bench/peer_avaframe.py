@@ -250,7 +250,6 @@ def run_runout(case: str, work: pathlib.Path, ava: dict, phi: float, t_end: floa
 
 def _read(path):
     """A raster (north-up) and its transform."""
-    import numpy as np
     import rasterio
 
     with rasterio.open(path) as ds:
