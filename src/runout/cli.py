@@ -439,7 +439,12 @@ def cmd_backanalyze(args):
     if lo.get("elpd_loo") is not None:
         print(f"PSIS-LOO: elpd_loo {lo['elpd_loo']:.2f} (se {lo['se']:.2f}), p_loo {lo['p_loo']:.2f}"
               + (f"; Pareto k above {lo['good_k']:.2f} (unreliable) for {', '.join(lo['k_above_good'])}" if lo["k_above_good"] else ""))
+    lo, hi = res["band_80"]
     print(f"80% predictive intervals cover {res['coverage_80']:.0%} of the events; outputs in {res['out']}")
+    print(f"how far to trust that: with {len(cat)} events, a calibrated 80% interval covers {lo:.0%} to {hi:.0%} of them (90% binomial band); "
+          "and these are the fitted events, not held out (runout crossvalidate)")
+    if res["sigma_warning"]:
+        print(res["sigma_warning"])
     return 0
 
 
@@ -454,6 +459,9 @@ def cmd_crossvalidate(args):
         return _compare(args)
     if args.catalogue is None or args.fit is None:
         raise ParameterError("crossvalidate needs a catalogue and --fit (or --compare DIR DIR ... to rank back-analyses by PSIS-LOO)")
+    if args.groups is None and (args.no_between_site or args.tau is not None):
+        raise ParameterError("--no-between-site and --tau apply to --groups (a held-out group is a new kind of site); "
+                             "leave-one-out and --folds hold out the catalogue's own events, without the term")
     cat = _catalogue(args)
     if args.groups is None:
         folds = len(cat) if args.folds is None else args.folds
@@ -486,7 +494,8 @@ def cmd_crossvalidate(args):
                              rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, **kw)
 
     if args.groups:
-        return _crossvalidate_groups(args, validate(), validate(groups=args.groups))
+        return _crossvalidate_groups(args, validate(), validate(groups=args.groups, between_site=_between_site(args)))
+
     res = validate(folds=folds)
     if args.out:
         write_crossvalidation(res, args.out)
@@ -584,7 +593,7 @@ def cmd_map(args):
     if overrides:
         refuse_ignored(overrides, _map_draws(args))
     request = map_request(args.solver, args.case, args.model, n=args.n, seed=args.seed, paths=args.paths, posterior=args.posterior, spec=args.spec,
-                          overrides=overrides)
+                          overrides=overrides, between_site=False if args.no_between_site else None, tau=args.tau)
     res = run_map(request, out, progress=not args.quiet, workers=args.workers, scheduler=args.scheduler)
     if args.json:
         print_json({k: v for k, v in res.items() if k != "written"})
@@ -635,20 +644,28 @@ def cmd_predict(args):
 
         if args.set:
             raise ParameterError("--set applies to a case; a catalogue's events take their materials from the back-analysis that made the posterior")
-        rows = predict_catalogue(post, read_catalogue(args.case, require_L=False), args.n, args.seed)
+        bs = _between_site(args)
+        rows = predict_catalogue(post, read_catalogue(args.case, require_L=False), args.n, args.seed, bs)
         if args.json:
             print_json(rows)
         else:
+            n_new = sum(r["between_site"] for r in rows)
+            if bs is not None:
+                print(f"{bs.text()}; for {n_new} of the {len(rows)} events (the others are the posterior's own: sigma only)")
+            else:
+                print("between-site tau not included (--no-between-site): sigma only")
             print(f"{'event':32s}{'L P10 [m]':>12s}{'L P50 [m]':>12s}{'L P90 [m]':>12s}")
             for r in rows:
                 print(f"{r['name'][:32]:32s}" + "".join(f"{'-' if r[k] is None else format(r[k], '.0f'):>12s}" for k in ("L_p10_m", "L_p50_m", "L_p90_m")))
         return 0
     overrides = _parse_set(args.set)
     refuse_ignored(overrides, drawn_by(post.fit, "the posterior"))
-    res = predict_case(args.case, args.posterior, args.n, args.seed, args.out or "runout-predict", progress=not args.quiet, overrides=overrides)
+    res = predict_case(args.case, args.posterior, args.n, args.seed, args.out or "runout-predict", progress=not args.quiet, overrides=overrides,
+                       between_site=_between_site(args))
     if args.json:
         print_json(res)
     else:
+        print(res["between_site"] or "between-site tau not included (--no-between-site): sigma only")
         print(f"{res['case']} ({res['model']}, {res['n']} posterior-predictive members): horizontal runout, crown to front, "
               f"P10 / P50 / P90 = {res['L_p10_m']:.0f} / {res['L_p50_m']:.0f} / {res['L_p90_m']:.0f} m; outputs in {res['ensemble']}")
     return 0
@@ -757,6 +774,7 @@ def build_parser():
                     "(assigned at random under --seed; default: leave-one-out)")
     cv.add_argument("--groups", metavar="COLUMN", help="leave-one-group-out: each fold holds out one class of this catalogue column "
                     "(e.g. Confinement, Substrate, Source_Geo), reported beside the leave-one-out (not with --folds)")
+    _between_site_options(cv, "score the leave-one-group-out's held-out groups")
     cv.add_argument("--compare", nargs="+", metavar="DIR", help="rank back-analysis folders of the same events by PSIS-LOO (ArviZ compare) and stop")
     cv.add_argument("--out", metavar="DIR", help="write the tables and the plots")
     cv.set_defaults(func=cmd_crossvalidate)
@@ -769,6 +787,7 @@ def build_parser():
     pr.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter of the case, the same for every member (repeatable; not one the posterior draws)")
     pr.add_argument("--quiet", action="store_true", help="no progress bar")
     pr.add_argument("--json", action="store_true", help="print JSON (a catalogue: one object per event)")
+    _between_site_options(pr, "predict")
     pr.set_defaults(func=cmd_predict)
     mp = sub.add_parser("map", help="hazard map of a DEM case: the probability that a runout reaches each cell (docs/maps.md)")
     mp.add_argument("case", help="a DEM case: frank-1903-dem, or a case file with kind = \"dem\" (its [map] table: the routing settings)")
@@ -788,6 +807,7 @@ def build_parser():
     mp.add_argument("--out", default="runout-map", metavar="DIR", help="output folder (default runout-map); a killed run resumes in it")
     mp.add_argument("--quiet", action="store_true", help="no progress bar")
     mp.add_argument("--json", action="store_true", help="print map.json")
+    _between_site_options(mp, "with --posterior: map")
     mp.set_defaults(func=cmd_map)
     st = sub.add_parser("site", help="a case folder from a DEM and release polygons (docs/gis.md)")
     st.add_argument("dir", metavar="DIR", help="the case folder to write (new, empty, or one runout site wrote)")
@@ -817,6 +837,21 @@ def build_parser():
 
 
 VALUE_OPTIONS_THAT_MAY_START_WITH_A_MINUS = ("--bounds",)
+
+
+def _between_site_options(parser, where: str) -> None:
+    """``--no-between-site`` and ``--tau T``: the between-site term of a prediction for a new site."""
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--no-between-site", action="store_true", help=f"{where} without the between-site term tau: sigma only, "
+                   "as if the site were one of the catalogue's own (docs/backanalysis.md)")
+    g.add_argument("--tau", type=float, metavar="T", help="the between-site term, given [log10 units] (default: drawn from its prior, lognormal(0.068, 0.52))")
+
+
+def _between_site(args):
+    """The :class:`~runout.inference.backanalysis.BetweenSite` of ``--no-between-site`` / ``--tau`` (None: off)."""
+    from .inference.backanalysis import BetweenSite
+
+    return None if args.no_between_site else BetweenSite(args.tau)
 
 
 def _join_negative_values(argv):

@@ -727,10 +727,13 @@ class Posterior(Samples):
         """The observation-error model (a posterior written before it was a setting: normal)."""
         return errors.get(self.settings.get("error", "normal"))
 
-    def residuals(self, rng: np.random.Generator, idx: np.ndarray, sites: int) -> np.ndarray:
+    def residuals(self, rng: np.random.Generator, idx: np.ndarray, sites: int, tau: np.ndarray | None = None) -> np.ndarray:
         """Observation errors for the predictive, one per site for each of the samples ``idx``.
 
-        Drawn from the error model with the samples' ``sigma`` (and ``nu``).
+        Drawn from the error model with the samples' ``sigma`` (and ``nu``); with the
+        between-site term ``tau`` (a new site, :class:`BetweenSite`), with the scale
+        ``sqrt(sigma^2 + tau^2)``: for a normal error, the sum of an independent site offset
+        ``N(0, tau)`` and the event's ``N(0, sigma)``; for the Student-t, its analogue.
 
         Parameters
         ----------
@@ -740,13 +743,78 @@ class Posterior(Samples):
             Indices of the samples.
         sites : int
             Number of sites.
+        tau : ndarray, optional
+            The between-site term of each draw ``(len(idx),)`` or of each draw and site
+            ``(len(idx), sites)`` [log10]; None: none (the catalogue's own events).
 
         Returns
         -------
         ndarray
             ``(len(idx), sites)`` errors [log10].
         """
-        return self.error.draw(rng, (idx.size, sites), self.sigma()[idx], self.error_value("nu")[idx])
+        sigma = self.sigma()[idx]
+        if tau is not None:
+            t = np.asarray(tau, float)
+            sigma = np.hypot(sigma[:, None], t[:, None] if t.ndim == 1 else t)
+        return self.error.draw(rng, (idx.size, sites), sigma, self.error_value("nu")[idx])
+
+
+@dataclass(frozen=True)
+class BetweenSite:
+    """The between-site term of a prediction for a site that is not in the catalogue.
+
+    A site unlike the catalogue's scatters about the model by more than its events do: a
+    site offset ``N(0, tau)`` is added to each event's error (:meth:`Posterior.residuals`).
+    ``tau`` is not learnt from the catalogue (docs/backanalysis.md): it is given, or drawn
+    for each posterior sample from its prior :data:`runout.inference.priors.TAU_SITE`,
+    derived from Corominas (1996) and the catalogue's groups
+    (:func:`runout.inference.errors.between_site_tau`).
+
+    Parameters
+    ----------
+    tau : float, optional
+        The term, given [log10 units], in [0, 2]; None: drawn from its prior.
+    """
+
+    tau: float | None = None
+
+    def __post_init__(self):
+        if self.tau is not None:
+            check_given("tau_site", self.tau, "tau", "log10 units")
+
+    def draws(self, n: int, seed: int) -> np.ndarray:
+        """The term for ``n`` posterior samples.
+
+        Parameters
+        ----------
+        n : int
+            Samples.
+        seed : int
+            Seed of the prior's draws.
+
+        Returns
+        -------
+        ndarray
+            ``(n,)`` values of ``tau`` [log10 units].
+        """
+        if self.tau is not None:
+            return np.full(n, float(self.tau))
+        from .priors import TAU_SITE
+
+        return parse_prior("tau_site", TAU_SITE).ppf(np.random.default_rng([seed, 17]).random(n))
+
+    def text(self) -> str:
+        """The line a prediction prints: what ``tau`` is, and that it is included.
+
+        Returns
+        -------
+        str
+            ``between-site tau = ... included`` with how to leave it out.
+        """
+        from .priors import TAU_SITE
+
+        what = f"{self.tau:g}" if self.tau is not None else f"{TAU_SITE} (its prior; not learnt from the catalogue)"
+        return f"between-site tau = {what} [log10 units] included: a new site scatters by sqrt(sigma^2 + tau^2) (--no-between-site: sigma only)"
 
 
 def initial_walkers(problem: Problem, nwalkers: int, rng: np.random.Generator, rounds: int = 50) -> np.ndarray:
@@ -982,14 +1050,15 @@ def arviz_summary(post: Posterior) -> dict:
     return {name: {col: float(table.loc[name, col]) for col in table.columns} for name in post.names}
 
 
-def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -> dict[str, np.ndarray]:
+def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0, between_site: BetweenSite | None = None,
+               new_sites: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """The posterior predictive of every event of a problem.
 
     ``n`` posterior samples (evenly spaced through the kept chain), each run on every event
     with what a new site gets from it (:meth:`Posterior.draws`), with the observation error
     of the likelihood added: ``L~ = L 10^eps``, ``eps`` from the error model
-    (:meth:`Posterior.residuals`).  A member that does not come to rest counts as ``inf``
-    (beyond every distance).
+    (:meth:`Posterior.residuals`), with the between-site term for new sites.  A member that
+    does not come to rest counts as ``inf`` (beyond every distance).
 
     Parameters
     ----------
@@ -1001,6 +1070,10 @@ def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -
         Number of posterior samples.
     seed : int, optional
         Seed of the population draws and the observation errors.
+    between_site : BetweenSite, optional
+        The between-site term of new sites (None: none, the catalogue's own events).
+    new_sites : ndarray of bool, optional
+        Which events are new sites (default: all), with ``between_site``.
 
     Returns
     -------
@@ -1024,8 +1097,40 @@ def predictive(post: Posterior, problem: Problem, n: int = 400, seed: int = 0) -
         L = r["crown_to_front_drop_m"] / L
     stopped = r["stopped"].astype(bool) & r["valid"]
     L = np.where(stopped, L, np.inf)
-    eps = post.residuals(np.random.default_rng([seed, 7]), idx, ne)
+    eps = predictive_errors(post, idx, ne, seed, between_site, new_sites)
     return {"L_model": L, "L_pred": observed_runout(L, eps), "draws": idx}
+
+
+def predictive_errors(post: Posterior, idx: np.ndarray, sites: int, seed: int, between_site: BetweenSite | None = None,
+                      new_sites: np.ndarray | None = None) -> np.ndarray:
+    """The predictive's errors of the samples ``idx`` at ``sites`` sites: sigma, and tau at new sites.
+
+    Parameters
+    ----------
+    post : Posterior
+        The samples.
+    idx : ndarray of int
+        Indices of the samples.
+    sites : int
+        Number of sites.
+    seed : int
+        Seed of the errors (and of ``tau``'s draws).
+    between_site : BetweenSite, optional
+        The between-site term (None: none).
+    new_sites : ndarray of bool, optional
+        Which sites are new (default: all), with ``between_site``.
+
+    Returns
+    -------
+    ndarray
+        ``(len(idx), sites)`` errors [log10].
+    """
+    tau = None
+    if between_site is not None:
+        tau = between_site.draws(idx.size, seed)
+        if new_sites is not None:
+            tau = np.where(np.asarray(new_sites, bool)[None, :], tau[:, None], 0.0)
+    return post.residuals(np.random.default_rng([seed, 7]), idx, sites, tau)
 
 
 def observed_runout(L_model: np.ndarray, eps: np.ndarray) -> np.ndarray:

@@ -20,11 +20,18 @@ from ..params import PARAMETERS, ParameterError, interval_text
 # parameter's own are its declaration's (runout.params.ParamSpec.prior, docs/backanalysis.md);
 # a parameter without a prior needs --prior.
 # volume_sigma [log10] is never fitted: given, or runout.inference.errors.VOLUME_SIGMA.
-ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False), "volume_sigma": (0.0, 2.0, True)}
+# tau_site [log10] is never fitted: the between-site term of a prediction for a new site,
+# given (--tau) or drawn from TAU_SITE.
+ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False), "volume_sigma": (0.0, 2.0, True), "tau_site": (0.0, 2.0, False)}
 # sigma [log10]: the residual scales of the 13 regressions of Corominas (1996), Table 1
 # (geometric mean 0.159, log-sd 0.42; runout.inference.errors.published_sigma recomputes them).
 # Until 2026-12-18 it was loguniform(0.01, 1); give that with --prior to reproduce older results.
 SIGMA_PUBLISHED = "lognormal(0.159, 0.42)"
+# tau_site [log10]: the between-site spread of log10 L, log-normal with the geometric mean of
+# (a) the between-class spread of Corominas (1996), Table 1 (0.114) and (b) the shipped
+# catalogue's between-group spread (0.040) as median, half their log distance as log-sd
+# (runout.inference.errors.between_site_tau recomputes them; docs/backanalysis.md).
+TAU_SITE = "lognormal(0.068, 0.52)"
 ERROR_PRIORS = {
     "sigma": SIGMA_PUBLISHED,
     "nu": "gamma(2, 0.1)",  # Juarez & Steel (2010), J. Business & Economic Statistics 28(1), 52-66

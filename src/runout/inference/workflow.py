@@ -16,7 +16,9 @@ from ..io import json_text
 from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
 from ..progress import Progress
-from .backanalysis import Posterior, Problem, arviz_summary, backanalyze, describe, intervals, make_problem, predictive
+from .backanalysis import BetweenSite, Posterior, Problem, arviz_summary, backanalyze, describe, intervals, make_problem, predictive
+from .loo import coverage_band  # noqa: F401  (re-exported: the band is computed in one place, runout.inference.loo)
+from .priors import parse_prior
 
 Z80 = stats.norm.ppf(0.9)  # half-width of a central 80% interval in standard deviations
 Z95 = stats.norm.ppf(0.975)
@@ -99,7 +101,7 @@ def run_backanalysis(problem: Problem, out: FsPath | None, walkers: int, steps: 
     idx, ll = loo.log_likelihood(post, problem)
     post.diagnostics["loo"] = loo.loo(ll, names)
     result = {"model": MODELS[problem.model].label, "fit": post.names, "hierarchical": problem.hierarchical, "summary": summary, "diagnostics": post.diagnostics,
-              "coverage_80": float(np.mean([r["inside_80"] for r in rows]))}
+              "coverage_80": float(np.mean([r["inside_80"] for r in rows])), "band_80": coverage_band(len(rows)), "sigma_warning": sigma_check(post)}
     if problem.group_by:  # each class's parameters: median and 80% interval over the samples
         result["classes"] = {c: {p: [float(v) for v in np.percentile(post.draws(p, 1, seed, [c])[:, 0], (10, 50, 90))] for p in post.fit}
                              for c in problem.classes}
@@ -387,28 +389,58 @@ def _folds(catalogue: Catalogue, folds: int | None, seed: int, groups: str | Non
     return fold, len(classes), classes
 
 
-def coverage_band(n: int, level: float = 0.8, prob: float = 0.9) -> tuple[float, float]:
-    """The band the observed coverage of a calibrated predictive falls in, with n events.
-
-    The number of n independent observations inside a calibrated ``level`` interval is
-    binomial(n, level); its central ``prob`` quantiles, divided by n.
+def band_text(n: int, level: float = 0.8) -> str:
+    """How far an observed coverage of n events can be trusted, in a sentence.
 
     Parameters
     ----------
     n : int
-        Held-out events.
+        Events.
     level : float, optional
-        Nominal level of the interval [-].
-    prob : float, optional
-        Probability of the band [-].
+        Nominal level [-].
 
     Returns
     -------
-    tuple of (float, float)
-        The band's ends, as fractions [-].
+    str
+        The 90% binomial band of a calibrated ``level`` interval (:func:`coverage_band`).
     """
-    lo, hi = stats.binom.ppf([(1 - prob) / 2, (1 + prob) / 2], n, level) / n
-    return float(lo), float(hi)
+    lo, hi = coverage_band(n, level)
+    return f"with {n} events, a calibrated {level:.0%} interval covers {lo:.0%} to {hi:.0%} of them (90% binomial band)"
+
+
+def sigma_check(post: Posterior, prob: float = 0.1) -> str | None:
+    """A warning when the posterior of sigma is much tighter than the published scatter.
+
+    The rule: the posterior probability that ``sigma`` reaches the published typical
+    scatter, the median of :data:`runout.inference.priors.SIGMA_PUBLISHED` (0.159, the
+    geometric mean of Corominas 1996, Table 1), is below ``prob``. Then the catalogue is
+    tighter than a typical compilation beyond what its size explains, and its intervals
+    hold for sites like its own events, not for others.
+
+    Parameters
+    ----------
+    post : runout.inference.backanalysis.Posterior
+        The samples.
+    prob : float, optional
+        The threshold probability [-].
+
+    Returns
+    -------
+    str or None
+        The warning, or None (``sigma`` given, or not tighter).
+    """
+    from .priors import SIGMA_PUBLISHED
+
+    if "sigma" not in post.names:
+        return None
+    typical = parse_prior("sigma", SIGMA_PUBLISHED).ppf(0.5)
+    s = post.column("sigma")
+    p = float(np.mean(s >= typical))
+    if p >= prob:
+        return None
+    return (f"warning: sigma's posterior (median {np.median(s):.3f}, P90 {np.percentile(s, 90):.3f}) is tighter than the published scatter "
+            f"({typical:.3f}): P[sigma >= {typical:.3f}] = {p:.2f} < {prob:g}. The intervals hold for sites like these events; "
+            "a prediction for a new site adds the between-site tau (runout predict, runout map)")
 
 
 def compare_validations(loo: dict, logo: dict) -> dict:
@@ -424,15 +456,21 @@ def compare_validations(loo: dict, logo: dict) -> dict:
     Returns
     -------
     dict
-        ``groups``, ``events``, ``band_80`` (:func:`coverage_band`) and, for ``loo`` and
-        ``logo``, the model's ``coverage_80`` [-], ``bias`` and ``rmse`` [log10].
+        ``groups``, ``events``, ``band_80`` (:func:`coverage_band`), ``between_site`` (the
+        leave-one-group-out's term, or None) and, for ``loo`` and ``logo`` (and, with the
+        between-site term, ``logo_sigma_only``), the model's ``coverage_80`` [-], ``bias`` and
+        ``rmse`` [log10].
     """
-    def scores(res):
-        m = res["methods"][res["model"]]
+    def scores(res, name):
+        m = res["methods"][name]
         return {"folds": res["folds"], "coverage_80": m["coverage_80"], "bias": m["bias"], "rmse": m["rmse"]}
 
-    return {"model": logo["model"], "groups": logo["groups"], "fold_groups": logo["fold_groups"], "events": logo["events"],
-            "band_80": coverage_band(logo["events"]), "loo": scores(loo), "logo": scores(logo)}
+    out = {"model": logo["model"], "groups": logo["groups"], "fold_groups": logo["fold_groups"], "events": logo["events"],
+           "band_80": coverage_band(logo["events"]), "between_site": logo["settings"].get("between_site"),
+           "loo": scores(loo, loo["model"]), "logo": scores(logo, logo["model"])}
+    if f"{logo['model']}, {SIGMA_ONLY}" in logo["methods"]:
+        out["logo_sigma_only"] = scores(logo, f"{logo['model']}, {SIGMA_ONLY}")
+    return out
 
 
 def comparison_table(cmp: dict) -> str:
@@ -450,11 +488,15 @@ def comparison_table(cmp: dict) -> str:
     """
     lo, hi = cmp["band_80"]
     lines = [f"{cmp['model']}: leave-one-out against leave-one-group-out by {cmp['groups']} ({', '.join(cmp['fold_groups'])})",
-             f"{'validation':28s} {'folds':>5s} {'cover80':>8s} {'bias':>7s} {'rmse':>7s}"]
-    for key, what in (("loo", "leave-one-out"), ("logo", f"leave-one-{cmp['groups']}-out")):
-        m = cmp[key]
-        lines.append(f"{what[:28]:28s} {m['folds']:5d} {m['coverage_80']:8.2f} {m['bias']:7.3f} {m['rmse']:7.3f}")
+             f"{'validation':40s} {'folds':>5s} {'cover80':>8s} {'bias':>7s} {'rmse':>7s}"]
+    tag = ", with tau" if "logo_sigma_only" in cmp else ""
+    for key, what in (("loo", "leave-one-out"), ("logo", f"leave-one-{cmp['groups']}-out{tag}"), ("logo_sigma_only", "  the same, sigma only")):
+        if key in cmp:
+            m = cmp[key]
+            lines.append(f"{what[:40]:40s} {m['folds']:5d} {m['coverage_80']:8.2f} {m['bias']:7.3f} {m['rmse']:7.3f}")
     lines.append(f"a calibrated 80% interval covers {lo:.0%} to {hi:.0%} of {cmp['events']} events (90% binomial band); bias, rmse of log10(L_pred / L_obs)")
+    if cmp.get("between_site"):
+        lines.append(f"leave-one-group-out: {cmp['between_site']}; the leave-one-out has none (its events are the catalogue's own)")
     return "\n".join(lines)
 
 
@@ -484,7 +526,7 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
                   folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None,
-                  volume_sigma: float | None = None, groups: str | None = None) -> dict:
+                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = None) -> dict:
     """``runout crossvalidate``: back-analyse each fold's complement, predict the fold; the same for the empirical relations.
 
     Besides the point metrics (:func:`skill`), the model's held-out predictive is scored by
@@ -539,14 +581,18 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     groups : str, optional
         Leave-one-group-out: each fold holds out the events of one class of this catalogue
         column (:func:`group_folds`); not with ``folds``.
+    between_site : runout.inference.backanalysis.BetweenSite, optional
+        With ``groups``: a held-out group is a new kind of site, its predictive carries the
+        between-site term, and the model is also scored without it (:data:`SIGMA_ONLY`).
+        Not used by leave-one-out or K folds (the catalogue's own sample).
 
     Returns
     -------
     dict
         ``model`` (its label), ``events``, ``folds``, ``groups`` (the column, or None) and
-        ``fold_groups`` (each fold's class), ``settings``, ``methods`` (each method's
-        metrics, calibration and log predictive density [ln(1/m)]), ``best_empirical`` and
-        ``per_event`` (the model's held-out predictions [m], PIT and fold).
+        ``fold_groups`` (each fold's class), ``settings`` (with ``between_site``: its text or
+        None), ``methods`` (each method's metrics, calibration and log predictive density
+        [ln(1/m)]), ``best_empirical`` and ``per_event`` (held-out predictions [m], PIT, fold).
 
     Raises
     ------
@@ -563,10 +609,13 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     check_rule_classes(catalogue, rule_priors)
     bar = Progress(folds, unit="folds", enabled=progress)
     obs = np.array([e.L for e in catalogue.events])
-    pred = {"model": np.full((3, ne), np.nan)}
-    pit = {"model": np.full(ne, np.nan), "ls": np.full(ne, np.nan)}
-    inside = {"model": {lv: np.zeros(ne, bool) for lv in LEVELS}, "ls": {lv: np.zeros(ne, bool) for lv in LEVELS}}
-    lpd, lpd_ls = np.full(ne, np.nan), np.full(ne, np.nan)
+    between_site = between_site if groups else None
+    scored = ["model"] + ([SIGMA_ONLY] if between_site is not None else [])  # the predictives scored: with tau first
+    pred = {k: np.full((3, ne), np.nan) for k in scored}
+    pit = {**{k: np.full(ne, np.nan) for k in scored}, "ls": np.full(ne, np.nan)}
+    inside = {k: {lv: np.zeros(ne, bool) for lv in LEVELS} for k in [*scored, "ls"]}
+    lpds = {k: np.full(ne, np.nan) for k in scored}
+    lpd_ls = np.full(ne, np.nan)
     emp: dict[str, np.ndarray] = {}
     fold_info: list[dict] = [{} for _ in range(ne)]
     for k in range(folds):
@@ -577,25 +626,30 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, **kw)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, **kw)
-        pred["model"][:, test_i], pit["model"][test_i], fold_inside, lpd[test_i] = _score_model_fold(post, held, obs[test_i], n_pred, seed)
-        for lv in LEVELS:
-            inside["model"][lv][test_i] = fold_inside[lv]
+        for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, [between_site, None][: len(scored)])):
+            pred[key][:, test_i], pit[key][test_i], fold_inside, lpds[key][test_i] = sc
+            for lv in LEVELS:
+                inside[key][lv][test_i] = fold_inside[lv]
         info = {n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")}  # the population, not a unit's deviates
         for i in test_i:
             fold_info[i] = {"fold": int(k), **({"group": fold_groups[k]} if groups else {}), **info, "acceptance": post.diagnostics["acceptance"]}
         _score_empirical_fold(train, test, test_i, obs, emp, pit, inside, lpd_ls)
         bar.update(1)
     label = describe(post.settings)  # the folds differ only in their events
-    methods, per_event = _methods_table(catalogue, label, pred["model"], emp, obs, pit, inside, lpd, lpd_ls, fold_info)
+    methods, per_event = _methods_table(catalogue, label, pred, emp, obs, pit, inside, lpds, lpd_ls, fold_info)
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
     return {"model": label, "events": ne, "folds": folds, "groups": groups, "fold_groups": fold_groups, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn,
             "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "rule_priors": dict(rule_priors or {}),
-            "rule_draws": rule_draws, "group_by": group_by, "volume_sigma": volume_sigma, "catalogue": catalogue.source},
+            "rule_draws": rule_draws, "group_by": group_by, "volume_sigma": volume_sigma, "catalogue": catalogue.source,
+            "between_site": None if between_site is None else between_site.text()},
             "methods": methods, "best_empirical": best_emp, "per_event": per_event}
 
 
-def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: int):
-    """The model's predictive of one fold's held-out events, and its scores.
+def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: int, between_sites=(None,)) -> list[tuple]:
+    """The model's predictive of one fold's held-out events, and its scores, for each between-site term.
+
+    The model is run once; each predictive adds its own errors
+    (:func:`~runout.inference.backanalysis.predictive_errors`) to the same runs.
 
     Parameters
     ----------
@@ -609,9 +663,13 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
         Posterior samples of the predictive.
     seed : int
         Seed of the predictive.
+    between_sites : sequence of BetweenSite or None, optional
+        The between-site terms to score (None: sigma only).
 
     Returns
     -------
+    list of tuple
+        For each term, ``(q, pit, inside, lpd)``:
     q : ndarray
         The 10th, 50th and 90th percentiles of each event's predictive, shape (3, n) [m].
     pit : ndarray
@@ -621,8 +679,18 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
     lpd : ndarray
         The log predictive density of each observation, as a density of L [ln(1/m)].
     """
-    pr = predictive(post, held, n_pred, seed=seed)
-    Lp = pr["L_pred"]
+    from .backanalysis import observed_runout, predictive_errors
+
+    pr = predictive(post, held, n_pred, seed=seed, between_site=between_sites[0])
+    out = [_scores(post, pr, pr["L_pred"], obs, between_sites[0], seed)]
+    for bs in between_sites[1:]:
+        eps = predictive_errors(post, pr["draws"], obs.size, seed, bs)
+        out.append(_scores(post, pr, observed_runout(pr["L_model"], eps), obs, bs, seed))
+    return out
+
+
+def _scores(post, pr: dict, Lp: np.ndarray, obs: np.ndarray, between_site, seed: int) -> tuple:
+    """:func:`_score_model_fold`'s ``(q, pit, inside, lpd)`` of one predictive ``Lp`` [m] of the runs ``pr``."""
     q = intervals(Lp)
     pit = np.mean(Lp < obs[None, :], axis=0)
     inside = {}
@@ -631,9 +699,12 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
         inside[lv] = (lo <= obs) & (obs <= hi)
     # log predictive density of each held-out observation: the error model's density about each draw's model runout
     idx = pr["draws"]
+    scale = post.sigma()[idx]
+    if between_site is not None:
+        scale = np.hypot(scale, between_site.draws(idx.size, seed))
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.log10(obs)[None, :] - np.log10(pr["L_model"])
-        dens = post.error.logpdf(r, post.sigma()[idx], post.error_value("nu")[idx])
+        dens = post.error.logpdf(r, scale, post.error_value("nu")[idx])
     dens = np.where(np.isfinite(pr["L_model"]), dens, -np.inf)
     with np.errstate(divide="ignore"):
         lpd = np.log(np.mean(np.exp(dens), axis=0)) - np.log(np.log(10.0) * obs)  # density of L [1/m]
@@ -677,8 +748,11 @@ def _score_empirical_fold(train: Catalogue, test: Catalogue, test_i: np.ndarray,
                 inside["ls"][lv][test_i] = np.abs(z) <= stats.t.ppf(0.5 + lv / 2, dof)
 
 
-def _methods_table(catalogue: Catalogue, label: str, q_model: np.ndarray, emp: dict, obs: np.ndarray, pit: dict, inside: dict,
-                   lpd: np.ndarray, lpd_ls: np.ndarray, fold_info: list[dict]):
+SIGMA_ONLY = "sigma only"  # the key, and the label's tail, of the model scored without the between-site term
+
+
+def _methods_table(catalogue: Catalogue, label: str, q_models: dict, emp: dict, obs: np.ndarray, pit: dict, inside: dict,
+                   lpds: dict, lpd_ls: np.ndarray, fold_info: list[dict]):
     """Each method's held-out metrics and the model's per-event table.
 
     Parameters
@@ -687,16 +761,19 @@ def _methods_table(catalogue: Catalogue, label: str, q_model: np.ndarray, emp: d
         The events.
     label : str
         The model's label.
-    q_model : ndarray
-        The model's held-out percentiles (3, events) [m].
+    q_models : dict of str to ndarray
+        The model's held-out percentiles (3, events) [m]: ``"model"``, the default
+        predictive, and (leave-one-group-out) :data:`SIGMA_ONLY`, without the between-site term.
     emp : dict of str to ndarray
         The empirical relations' percentiles (3, events) [m].
     obs : ndarray
         The observed runouts L [m].
     pit, inside : dict
         PIT [-] and interval coverage of ``"model"`` and ``"ls"``.
-    lpd, lpd_ls : ndarray
-        Log predictive densities of the model and of the least-squares line [ln(1/m)].
+    lpds : dict of str to ndarray
+        Log predictive densities of the model's predictives [ln(1/m)], keyed as ``q_models``.
+    lpd_ls : ndarray
+        That of the least-squares line [ln(1/m)].
     fold_info : list of dict
         Each event's fold and its fold's posterior medians.
 
@@ -710,17 +787,21 @@ def _methods_table(catalogue: Catalogue, label: str, q_model: np.ndarray, emp: d
     """
     methods = {}
     per_event = []
-    for name, q, kind in [(label, q_model, "model")] + [(k, v, "empirical") for k, v in emp.items()]:
+    names = {"model": label, SIGMA_ONLY: f"{label}, {SIGMA_ONLY}"}
+    for key, q, kind in [(k, v, "model") for k, v in q_models.items()] + [(k, v, "empirical") for k, v in emp.items()]:
+        name = names.get(key, key) if kind == "model" else key
         with np.errstate(divide="ignore"):
             r = np.log10(q[1] / obs)
         ins = None if np.isnan(q[0]).all() else (q[0] <= obs) & (obs <= q[2])
         methods[name] = {"kind": kind, **skill(r, ins)}
         if kind == "model":
-            methods[name]["calibration"] = calibration(pit["model"], inside["model"])
-            methods[name]["log_predictive_density"] = float(np.sum(lpd))
+            methods[name]["calibration"] = calibration(pit[key], inside[key])
+            methods[name]["log_predictive_density"] = float(np.sum(lpds[key]))
+        if key == "model":
+            lpd = lpds[key]
             for i, e in enumerate(catalogue.events):
                 per_event.append({"name": e.name, "observed_m": e.L, "p10_m": _finite(q[0, i]), "p50_m": _finite(q[1, i]),
-                                  "p90_m": _finite(q[2, i]), "log10_ratio": float(r[i]), "inside_80": bool(ins[i]), "pit": float(pit["model"][i]),
+                                  "p90_m": _finite(q[2, i]), "log10_ratio": float(r[i]), "inside_80": bool(ins[i]), "pit": float(pit[key][i]),
                                   "log_predictive_density": float(lpd[i]), **fold_info[i]})
         elif name == LS_NAME:
             methods[name]["calibration"] = calibration(pit["ls"], inside["ls"])
@@ -822,8 +903,11 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
                         volume_sigma=s.get("volume_sigma"))
 
 
-def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0) -> list[dict]:
+def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0, between_site: BetweenSite | None = BetweenSite()) -> list[dict]:
     """The posterior predictive runout of every event of a catalogue.
+
+    An event that the posterior was not fitted on (by name) is a new site, and its
+    predictive carries the between-site term; one of the posterior's own events does not.
 
     Parameters
     ----------
@@ -835,18 +919,21 @@ def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed:
         Posterior samples.
     seed : int, optional
         Seed of the predictive.
+    between_site : runout.inference.backanalysis.BetweenSite, optional
+        The between-site term of new sites (default: its prior); None: sigma only.
 
     Returns
     -------
     list of dict
         ``name``, ``L_p10_m``, ``L_p50_m``, ``L_p90_m``: the horizontal runout, crown to distal
-        end [m] (None where not finite).
+        end [m] (None where not finite); ``between_site``: whether the term was included.
     """
     prob = problem_from_posterior(post, catalogue)
     prob.observable = "L"
-    q = intervals(predictive(post, prob, n, seed=seed)["L_pred"])
-    return [{"name": s.event.name, "L_p10_m": _finite(q[0, i]), "L_p50_m": _finite(q[1, i]), "L_p90_m": _finite(q[2, i])}
-            for i, s in enumerate(prob.events)]
+    new = np.array([s.event.name not in post.settings.get("events", {}) for s in prob.events]) & (between_site is not None)
+    q = intervals(predictive(post, prob, n, seed=seed, between_site=between_site, new_sites=new)["L_pred"])
+    return [{"name": s.event.name, "L_p10_m": _finite(q[0, i]), "L_p50_m": _finite(q[1, i]), "L_p90_m": _finite(q[2, i]),
+             "between_site": bool(new[i])} for i, s in enumerate(prob.events)]
 
 
 def say(msg: str) -> None:
@@ -872,7 +959,7 @@ def _path_coordinate(profile, h: np.ndarray) -> np.ndarray:
 
 
 def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="runout-predict", progress: bool = True,
-                 overrides: dict | None = None) -> dict:
+                 overrides: dict | None = None, between_site: BetweenSite | None = BetweenSite()) -> dict:
     """``runout predict CASE``: the posterior predictive on a new case, through the ensemble machinery.
 
     The posterior samples are the joint input of the fitted parameters (``posterior`` in an
@@ -896,11 +983,14 @@ def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="ru
         Show a progress bar on stderr.
     overrides : dict, optional
         Parameters set for every member (``--set``), in user units.
+    between_site : runout.inference.backanalysis.BetweenSite, optional
+        The between-site term of a new site (default: its prior); None: sigma only.
 
     Returns
     -------
     dict
         ``L_p10_m``, ``L_p50_m``, ``L_p90_m``: the horizontal runout, crown to front [m];
+        ``between_site``: the line of :meth:`~runout.inference.backanalysis.BetweenSite.text`, or None;
         ``unstopped_fraction`` [-]; ``exceedance``: ``P[front beyond x]`` [-] along the path at
         ``front_beyond_toe_m`` [m] (path coordinate from the toe); the case, model, ensemble
         folder and posterior.
@@ -927,7 +1017,8 @@ def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="ru
     L = np.asarray(t[f"{lab}_crown_to_front_horizontal_m"], float)[order]
     hf = np.asarray(t[f"{lab}_front_x_m"], float)[order]
     stopped = np.asarray(t[f"{lab}_stopped"], bool)[order]
-    eps = post.residuals(np.random.default_rng([seed, 11]), draw, 1)[:, 0]
+    tau = None if between_site is None else between_site.draws(draw.size, seed)
+    eps = post.residuals(np.random.default_rng([seed, 11]), draw, 1, tau)[:, 0]
     Lp = np.where(stopped, observed_runout(L, eps), np.inf)
     sc = base_scenario(spec.case)
     sc = sc.replace(**{k: given[k] for k in overrides}) if overrides else sc
@@ -941,6 +1032,7 @@ def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="ru
     _warn_materials(post, sc)
     result = {"case": case, "model": MODELS[model].label, "n": n, "posterior": str(posterior_dir), "ensemble": str(root),
               "L_p10_m": _finite(q[0]), "L_p50_m": _finite(q[1]), "L_p90_m": _finite(q[2]), "unstopped_fraction": float(np.mean(~stopped)),
+              "between_site": None if between_site is None else between_site.text(),
               "exceedance": {"front_beyond_toe_m": x.tolist(), "probability": p.tolist()}}
     from ..plots.inference import plot_exceedance
 

@@ -177,6 +177,12 @@ class MapRun:
     overrides : dict, optional
         The ``--set`` values, fixed for every member (user units, as in
         :data:`runout.params.PARAMETERS`).
+    between_site : bool, optional
+        With a posterior: the map is a posterior predictive, each member's runout carrying
+        the observation error ``sigma`` and the between-site term ``tau`` of a new site
+        (:func:`runout.inference.backanalysis.predictive_errors`); False: ``sigma`` only.
+    tau : float, optional
+        The between-site term, given [log10 units] (default: drawn from its prior).
     """
 
     SOLVER = "routed"  # runout map --solver
@@ -187,12 +193,27 @@ class MapRun:
     WORKER_BYTES_PER_CELL = 0  # what a worker's solver holds per cell of the DEM beyond the map's own arrays [bytes] (memory_estimate)
 
     def __init__(self, case: str, model: str = "general", n: int = 1000, seed: int = 0, paths: str = "routed", posterior=None, spec=None,
-                 overrides: dict | None = None):
+                 overrides: dict | None = None, between_site: bool = True, tau: float | None = None):
         if paths not in ("routed", "steepest"):
             raise ParameterError(f"--paths must be routed or steepest; got {paths!r}")
         self.paths = paths
         self._setup(case, model, n, seed, posterior, spec, overrides)
         self.check_block(self.scenario.values["l"], self.scenario.values["Omega"])
+        self._predictive(between_site, tau)
+
+    def _predictive(self, between_site: bool, tau: float | None) -> None:
+        """With a posterior, the predictive's between-site term (``self.between_site``) and the
+        samples with their error model (``self.posterior``; the spec's are the parameters')."""
+        self.between_site = self.posterior = None
+        if self.spec.posterior is None:
+            if tau is not None or not between_site:
+                raise ParameterError("--tau and --no-between-site apply to a map from a posterior (--posterior, or a --spec with one)")
+            return
+        from ..inference.backanalysis import BetweenSite
+        from ..inference.outputs import load_posterior
+
+        self.between_site = BetweenSite(tau) if between_site else None
+        self.posterior = load_posterior(self.spec_raw["posterior"])
 
     def _setup(self, case, model, n, seed, posterior, spec, overrides) -> None:
         """What every solver's map checks and holds: the case, its DEM, release and
@@ -268,13 +289,15 @@ class MapRun:
         if self.spec.posterior is not None and self.spec.posterior.settings["model"] != model:
             raise ParameterError(f"the posterior was fitted with --model {self.spec.posterior.settings['model']}; "
                                  f"this map runs --model {model}: give --model {self.spec.posterior.settings['model']}")
+        self.between_site = None
         if self.spec.posterior is not None:
+            from ..inference.backanalysis import BetweenSite
             from ..inference.workflow import _warn_materials
 
             _warn_materials(self.spec.posterior, self.scenario)  # as predict does: the case's materials against the calibration's
         self.spec_raw = data
 
-    def draw(self, c: int) -> tuple[np.ndarray, dict]:
+    def draw(self, c: int) -> tuple[np.ndarray, dict, np.ndarray | None]:
         """The members of chunk ``c`` and their materials: the one draw of every solver's map.
 
         Parameters
@@ -290,14 +313,18 @@ class MapRun:
         cols : dict
             Each parameter's column over them, in user units (a scalar where every member
             has the same value; :func:`runout.ensemble.sampling.members_for`).
+        draws : numpy.ndarray or None
+            With a posterior, each member's sample [-]; else None.
         """
+        from ..distributions import POSTERIOR_DRAW
         from ..ensemble.sampling import members_for, unit_sample
 
         spec = self.spec
         start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
-        cols, _ = members_for(spec, unit_sample(spec, start, stop), offset=start)
+        cols, sampled = members_for(spec, unit_sample(spec, start, stop), offset=start)
         m_ids = np.arange(start, stop)
-        return m_ids, {k: (np.broadcast_to(np.asarray(v), m_ids.shape) if np.ndim(v) else v) for k, v in cols.items()}
+        draws = np.asarray(sampled[POSTERIOR_DRAW]).astype(np.int64) if POSTERIOR_DRAW in sampled else None
+        return m_ids, {k: (np.broadcast_to(np.asarray(v), m_ids.shape) if np.ndim(v) else v) for k, v in cols.items()}, draws
 
     def say_compiling(self, enabled: bool) -> None:
         """Tell on stderr that the stepper compiles, where it will (:func:`runout.progress.say_compiling`).
@@ -392,8 +419,11 @@ class MapRun:
         for f in self.scenario.path.files():  # the DEM, release, polyline and erodible-depth files
             if f:
                 digest.update(FsPath(f).read_bytes())
-        text = json.dumps({"format": MAP_FORMAT, "solver": self.SOLVER, "spec": self.spec.name, "paths": self.paths, "settings": asdict(self.settings),
-                           "path": sorted((k, str(v)) for k, v in self.cut.built_from), "params": self.scenario.values}, sort_keys=True, default=str)
+        what = {"format": MAP_FORMAT, "solver": self.SOLVER, "spec": self.spec.name, "paths": self.paths, "settings": asdict(self.settings),
+                "path": sorted((k, str(v)) for k, v in self.cut.built_from), "params": self.scenario.values}
+        if getattr(self, "posterior", None) is not None:  # the routed map's predictive errors (a map without a posterior has none)
+            what["predictive"] = {"errors": 1, "between_site": None if self.between_site is None else self.between_site.text()}
+        text = json.dumps(what, sort_keys=True, default=str)
         digest.update(text.encode())
         return digest.hexdigest()[:12]
 
@@ -454,6 +484,41 @@ class MapRun:
             zones = zones_from_depth(tr.h, tr.z, self.erodible.sample(tr.E, tr.N, "the path"), self.erodible_saturated, self.erodible.source)
         return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end), zones)
 
+    def _predictive_shift(self, c: int, draws: np.ndarray | None, idx: np.ndarray, L: np.ndarray) -> np.ndarray:
+        """How far the posterior predictive moves each run member's front along its path [m].
+
+        With a posterior, a member's horizontal runout from the crown ``L`` becomes
+        ``L 10^eps`` (:func:`runout.inference.backanalysis.observed_runout`), ``eps`` its
+        sample's observation error with the between-site term
+        (:func:`runout.inference.backanalysis.predictive_errors`, seeded by the chunk): the
+        front, and the deposit, move by ``L (10^eps - 1)`` horizontally along the path; this
+        is ``runout predict``'s rule on a map. Without a posterior, nothing moves.
+
+        Parameters
+        ----------
+        c : int
+            The chunk [-].
+        draws : ndarray or None
+            The posterior sample of each member of the chunk (:meth:`draw`).
+        idx : ndarray of int
+            The chunk's members that have a path.
+        L : ndarray
+            Their horizontal runouts, crown to front [m].
+
+        Returns
+        -------
+        ndarray
+            The move of each of ``idx`` [m] (0 without a posterior).
+        """
+        post = self.posterior
+        if post is None:
+            return np.zeros(idx.size)
+        from ..inference.backanalysis import observed_runout, predictive_errors
+
+        eps = predictive_errors(post, draws, 1, int(np.random.default_rng([self.seed, 11, c]).integers(2**31)), self.between_site)[idx, 0]
+        with np.errstate(invalid="ignore"):
+            return np.where(np.isfinite(L), observed_runout(L, eps) - L, 0.0)
+
     def run_chunk(self, c: int) -> dict:
         """Chunk ``c``: its members' counts on the grid and a row per member.
 
@@ -481,7 +546,7 @@ class MapRun:
 
         spec = self.spec
         start, stop = c * spec.chunk, min(spec.n, (c + 1) * spec.chunk)
-        m_ids, ncol = self.draw(c)
+        m_ids, ncol, draws = self.draw(c)
         l_all = np.asarray(np.broadcast_to(np.asarray(ncol["l"], float), m_ids.shape))
         self.check_block(l_all, np.broadcast_to(np.asarray(ncol["Omega"], float), m_ids.shape))  # drawn blocks too
         starts = self._starts(m_ids)
@@ -524,6 +589,7 @@ class MapRun:
             mark_r, mark_d = np.full(shape, -1, np.int64), np.full(shape, -1, np.int64)
             Omega = np.broadcast_to(np.asarray(sub["Omega"], float), idx.shape)
             failed = (np.asarray(out["end_code"]) == outcome.FAILED) | ~np.isfinite(np.asarray(out["travel_m"], float))
+            shift = self._predictive_shift(c, draws, idx, np.asarray(out["crown_to_front_horizontal_m"], float))
             for j, i in enumerate(idx):
                 if failed[j]:  # a run that could not be followed has no footprint: not stamped, counted apart
                     continue
@@ -538,12 +604,13 @@ class MapRun:
                 ahead = lines[j] <= x0
                 t_line[ahead], v_line[ahead] = 0.0, abs(float(v0[j]))
                 v_line[np.isnan(t_line)] = np.nan
-                _, hist_v, hist_t = stamp(reach, mark_r, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x0 + float(out["rearmost_m"][j]) - 0.5 * l),
-                                          h_of(x0 + float(out["furthest_m"][j]) + 0.5 * l), width, self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy,
-                                          bins_of(v_line, SPEED.edges), bins_of(t_line, ARRIVAL.edges), slot, hist_v, hist_t, used)
-                stamp_counts(deposit, mark_d, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x_end - 0.5 * l), h_of(x_end + 0.5 * l), width,
+                rear, d = h_of(x0 + float(out["rearmost_m"][j]) - 0.5 * l), shift[j]  # d: the predictive's move of the front [m]
+                _, hist_v, hist_t = stamp(reach, mark_r, int(m_ids[i]), mb.E, mb.N, prof.h, rear,
+                                          max(h_of(x0 + float(out["furthest_m"][j]) + 0.5 * l) + d, rear), width, self.dem.x0, self.dem.y0,
+                                          self.dem.dx, self.dem.dy, bins_of(v_line, SPEED.edges), bins_of(t_line, ARRIVAL.edges), slot, hist_v, hist_t, used)
+                stamp_counts(deposit, mark_d, int(m_ids[i]), mb.E, mb.N, prof.h, h_of(x_end - 0.5 * l) + d, h_of(x_end + 0.5 * l) + d, width,
                              self.dem.x0, self.dem.y0, self.dem.dx, self.dem.dy)
-                hf = h_of(x_end + 0.5 * l)
+                hf = h_of(x_end + 0.5 * l) + d
                 rows["front_E"][i], rows["front_N"][i] = float(np.interp(hf, prof.h, mb.E)), float(np.interp(hf, prof.h, mb.N))
                 rows["route_end"][i] = mb.route_end
             for key in ("end_code", "travel_m", "vmax_ms", "stopped", "entrained_m3"):

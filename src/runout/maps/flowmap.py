@@ -49,6 +49,9 @@ class FlowMapRun(MapRun):
     threads : int, optional
         Numba threads of each flow in this process (:func:`runout.flow.solver.run`; the
         map's worker processes run one each).
+    between_site, tau : None
+        Refused when given: a flow map carries no observation error, so neither the
+        between-site term of the routed map's predictive (:class:`runout.maps.MapRun`).
 
     Raises
     ------
@@ -69,11 +72,14 @@ class FlowMapRun(MapRun):
     WORKER_BYTES_PER_CELL = BYTES_PER_CELL + 8 * 6  # the solver's arrays, and the member's rasters turned north-up
 
     def __init__(self, case: str, model: str = "general", n: int = 200, seed: int = 0, paths=None, posterior=None, spec=None,
-                 overrides: dict | None = None, threads: int | None = None):
+                 overrides: dict | None = None, threads: int | None = None, between_site=None, tau=None):
         from ..flow import basal
 
         if paths is not None:
             raise ParameterError(f"--paths {paths} is for --solver routed: the members of a flow map all start from the case's release raster")
+        if between_site is not None or tau is not None:
+            raise ParameterError("--tau and --no-between-site are for --solver routed: a flow map's members are depth-averaged flows, "
+                                 "with no one front to move by an observation error (docs/maps.md)")
         self.paths = None
         self.threads = threads
         self._setup(case, model, n, seed, posterior, spec, overrides)
@@ -158,7 +164,7 @@ class FlowMapRun(MapRun):
         from .. import outcome
         from .route import bins_of
 
-        m_ids, cols = self.draw(c)
+        m_ids, cols, _ = self.draw(c)
         shape = self.dem.values.shape
         h_min = self.settings.h_min
         reach, deposit = np.zeros(shape, np.int32), np.zeros(shape, np.int32)

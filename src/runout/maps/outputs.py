@@ -268,10 +268,14 @@ def routed_outputs(request, out: FsPath, rows, why, sample, failed, crs):
 
 
 def _notes(request, codes, route_end, n_failed: int, why: dict) -> list[str]:
-    """map.json's notes: a DEM without a CRS, members that failed or got no path, and where
+    """map.json's notes: a posterior predictive's errors (and its between-site term), a DEM without a CRS, members that failed or got no path, and where
     ``p_reach`` is a lower bound (blocks still moving at the end of a walk that was cut: at the
     grid's edge or nodata, at ``max_points``, or at the run-up's end)."""
     notes = []
+    if request.spec.posterior is not None:  # the routed map's posterior predictive
+        bs = request.between_site
+        notes.append("a posterior predictive: each member's front and deposit move by its observation error, L (10^eps - 1) along its path; "
+                     + (bs.text() if bs is not None else "between-site tau not included (--no-between-site): sigma only"))
     moving = codes == outcome.OFF_PATH
     left_grid = moving & np.isin(route_end, [END_EDGE, END_NODATA])
     if left_grid.any():

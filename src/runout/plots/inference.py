@@ -176,7 +176,7 @@ def plot_calibration(cal: dict, path: FsPath) -> FsPath:
     pathlib.Path
         The file written.
     """
-    from scipy import stats
+    from ..inference.loo import coverage_band
 
     names = list(cal)
     fig, axes = plt.subplots(1, len(names) + 1, figsize=(4.2 * (len(names) + 1), 4))
@@ -185,13 +185,13 @@ def plot_calibration(cal: dict, path: FsPath) -> FsPath:
     for ax, name in zip(axes, names):
         ax.hist(cal[name]["pit"], bins=bins, range=(0, 1), color="tab:blue", edgecolor="white")
         ax.axhline(n / bins, color="k", lw=1, ls="--", label="calibrated")
-        lo, hi = stats.binom.ppf([0.05, 0.95], n, 1 / bins)
+        lo, hi = (n * f for f in coverage_band(n, 1 / bins))  # the count in a bin of a calibrated PIT: binomial(n, 1/bins)
         ax.axhspan(lo, hi, color="gray", alpha=0.2, label="90% band")
         ax.set_xlabel("PIT = F(L observed)"), ax.set_ylabel("events"), ax.set_title(_short(name, 45), fontsize=9)
         ax.legend(fontsize=8)
     ax = axes[-1]
     nom = np.linspace(0.5, 0.95, 10)
-    lo, hi = stats.binom.ppf(0.05, n, nom) / n, stats.binom.ppf(0.95, n, nom) / n
+    lo, hi = coverage_band(n, nom)
     ax.fill_between(nom, lo, hi, color="gray", alpha=0.2, label="90% band, calibrated")
     ax.plot([0.5, 0.95], [0.5, 0.95], color="k", lw=1, ls="--")
     for name in names:
