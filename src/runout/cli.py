@@ -774,7 +774,6 @@ def build_parser():
                     "(assigned at random under --seed; default: leave-one-out)")
     cv.add_argument("--groups", metavar="COLUMN", help="leave-one-group-out: each fold holds out one class of this catalogue column "
                     "(e.g. Confinement, Substrate, Source_Geo), reported beside the leave-one-out (not with --folds)")
-    _between_site_options(cv, "score the leave-one-group-out's held-out groups")
     cv.add_argument("--compare", nargs="+", metavar="DIR", help="rank back-analysis folders of the same events by PSIS-LOO (ArviZ compare) and stop")
     cv.add_argument("--out", metavar="DIR", help="write the tables and the plots")
     cv.set_defaults(func=cmd_crossvalidate)
@@ -787,7 +786,6 @@ def build_parser():
     pr.add_argument("--set", action="append", metavar="NAME=VALUE", help="a parameter of the case, the same for every member (repeatable; not one the posterior draws)")
     pr.add_argument("--quiet", action="store_true", help="no progress bar")
     pr.add_argument("--json", action="store_true", help="print JSON (a catalogue: one object per event)")
-    _between_site_options(pr, "predict")
     pr.set_defaults(func=cmd_predict)
     mp = sub.add_parser("map", help="hazard map of a DEM case: the probability that a runout reaches each cell (docs/maps.md)")
     mp.add_argument("case", help="a DEM case: frank-1903-dem, or a case file with kind = \"dem\" (its [map] table: the routing settings)")
@@ -807,7 +805,7 @@ def build_parser():
     mp.add_argument("--out", default="runout-map", metavar="DIR", help="output folder (default runout-map); a killed run resumes in it")
     mp.add_argument("--quiet", action="store_true", help="no progress bar")
     mp.add_argument("--json", action="store_true", help="print map.json")
-    _between_site_options(mp, "with --posterior: map")
+    _between_site_options((cv, "score the leave-one-group-out's held-out groups"), (pr, "predict"), (mp, "with --posterior: map"))
     mp.set_defaults(func=cmd_map)
     st = sub.add_parser("site", help="a case folder from a DEM and release polygons (docs/gis.md)")
     st.add_argument("dir", metavar="DIR", help="the case folder to write (new, empty, or one runout site wrote)")
@@ -839,12 +837,16 @@ def build_parser():
 VALUE_OPTIONS_THAT_MAY_START_WITH_A_MINUS = ("--bounds",)
 
 
-def _between_site_options(parser, where: str) -> None:
-    """``--no-between-site`` and ``--tau T``: the between-site term of a prediction for a new site."""
-    g = parser.add_mutually_exclusive_group()
+def _between_site_options(*parsers) -> None:
+    """``--no-between-site`` and ``--tau T`` on each ``(parser, what it does)``: the between-site term of a prediction for a new site."""
+    for parser, where in parsers:
+        _between_site_pair(parser.add_mutually_exclusive_group(), where)
+
+
+def _between_site_pair(g, where: str) -> None:
     g.add_argument("--no-between-site", action="store_true", help=f"{where} without the between-site term tau: sigma only, "
                    "as if the site were one of the catalogue's own (docs/backanalysis.md)")
-    g.add_argument("--tau", type=float, metavar="T", help="the between-site term, given [log10 units] (default: drawn from its prior, lognormal(0.068, 0.52))")
+    g.add_argument("--tau", type=float, metavar="T", help="the between-site term, given [log10 units] (default: drawn from its prior, docs/backanalysis.md)")
 
 
 def _between_site(args):
