@@ -241,7 +241,7 @@ def test_the_map_outputs_are_georeferenced_and_map_json_is_strict(tmp_path):
     res = run_map(MapRun(case, "coulomb", n=50, seed=0), tmp_path / "o", progress=False, workers=1)
     assert sorted(FsPath(w).name for w in res["written"]) == sorted(
         ["p_reach.tif", "p_deposit.tif", "speed_p50.tif", "speed_p90.tif", "arrival_p50.tif", "zones.gpkg", "paths.gpkg", "map.png", "map.json",
-         "inputs.toml", "provenance.json"])
+         "inputs.toml", "provenance.json", "map.qgz", "report.html"])
     for f in ("p_reach.tif", "p_deposit.tif", "speed_p50.tif", "arrival_p50.tif"):
         with rasterio.open(tmp_path / "o" / f) as ds:
             assert ds.compression.name.lower() == "lzw" and ds.nodata == -9999.0 and ds.tags()["units"] in ("1", "m/s", "s")

@@ -184,7 +184,10 @@ RASTER_NODATA = -9999.0  # the nodata value of the float32 GeoTIFFs runout write
 
 
 def write_geotiff(path: FsPath, values: np.ndarray, grid, units: str, meaning: str, nodata: float = RASTER_NODATA, compress: str | None = "lzw") -> FsPath:
-    """A float32 GeoTIFF on a grid's cells and CRS, ``units`` in its tags: every GeoTIFF runout writes.
+    """A float32 GeoTIFF on a grid's cells and CRS, ``units`` in its tags, its QGIS style beside it: every GeoTIFF runout writes.
+
+    The style (``.qml``, :func:`runout.styles.write_raster_style`) is a colour ramp chosen by the
+    unit: over 0 to 1 for a fraction, else over 0 to the greatest value, transparent at 0.
 
     Parameters
     ----------
@@ -226,6 +229,10 @@ def write_geotiff(path: FsPath, values: np.ndarray, grid, units: str, meaning: s
             ds.write(a, 1)
             ds.update_tags(units=units, meaning=meaning, software="runout")
             ds.update_tags(1, units=units)
+            ds.set_band_description(1, f"{FsPath(path).stem} [{units}]")  # the band's name in a GIS's legend
+    from .styles import write_raster_style
+
+    write_raster_style(path, np.asarray(values, dtype=float), units)  # its QGIS style beside it, from its unit
     return FsPath(path)
 
 

@@ -5,7 +5,8 @@ and rasterised onto its cells with ``rasterio.features.rasterize``: a cell belon
 when its centre lies inside it. The release thickness comes from a field of the layer, from one
 value for all, or from a failure surface (the DEM minus the surface, inside the polygons). The
 folder holds ``case.toml`` (every parameter written out, from the parameter declaration), the
-rasterised release (and erodible depth) as GeoTIFF, and ``site.png``. It is built in a
+rasterised release (and erodible depth) as GeoTIFF with their QGIS styles, ``site.png`` and
+``site.qgz`` (a QGIS project of them over the DEM's hillshade). It is built in a
 temporary folder beside the target and moved into place whole, so a refusal leaves nothing
 half-written.
 """
@@ -414,6 +415,10 @@ def _write_folder(req: SiteRequest, tmp: FsPath, dem, polys, t, depth, outside: 
     written.append(tmp / CASE_FILE)
     load_toml(tmp / CASE_FILE)  # it reads back (a check of the writer)
     written.append(plot_site(scenario, volume, tmp / PICTURE, f"site: {FsPath(req.release).name} on {FsPath(req.dem).name}"))
+    from . import styles
+
+    layers = [styles.raster_layer(f) for f in written if f.suffix == ".tif"] + [styles.raster_layer(req.dem, hillshade=True)]
+    written.append(styles.write_project(tmp / "site.qgz", f"runout site {FsPath(req.release).name}", layers, None if dem.crs is None else dem.crs.to_wkt()))
     p = scenario.params
     return {"volume_m3": volume, "cells": int(np.sum(t > 0)), "area_m2": float(np.sum(t > 0) * dem.dx * dem.dy),
             "thickness_m": [float(t[t > 0].min()), float(t.max())], "block": {"l": p.l, "H": p.H, "Omega": p.Omega},

@@ -213,8 +213,9 @@ def write_folder(run: FlowRun, out, command: list[str], overrides=None) -> list[
     """Write a flow's folder: rasters, summary, series, picture and provenance.
 
     ``h_max.tif``, ``v_max.tif``, ``h_final.tif``, ``p_max.tif`` (``rho_b v_max^2`` [Pa]),
-    ``arrival.tif`` [s] on the DEM's grid and CRS (rasterio, north-up, NaN nodata),
-    ``summary.json``, ``series.csv``, ``flow.png``, ``inputs.toml`` and ``provenance.json``.
+    ``arrival.tif`` [s] on the DEM's grid and CRS (rasterio, north-up, NaN nodata), each with
+    its QGIS style (``.qml``), ``summary.json``, ``series.csv``, ``flow.png``, ``inputs.toml``,
+    ``provenance.json`` and ``flow.qgz`` (a QGIS project of the rasters over the DEM's hillshade).
 
     Parameters
     ----------
@@ -235,10 +236,7 @@ def write_folder(run: FlowRun, out, command: list[str], overrides=None) -> list[
     import json
     from pathlib import Path
 
-    import rasterio
-    from rasterio.transform import Affine
-
-    from .. import provenance
+    from .. import io, provenance
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -246,14 +244,8 @@ def write_folder(run: FlowRun, out, command: list[str], overrides=None) -> list[
     grids = {"h_max": (r.h_max, "m"), "v_max": (r.v_max, "m/s"), "h_final": (r.h, "m"), "p_max": (run.rho * r.v_max ** 2, "Pa"),
              "arrival": (r.arrival, "s")}
     written = []
-    transform = Affine(dem.dx, 0.0, dem.x0, 0.0, -dem.dy, dem.y0)
-    for name, (a, unit) in grids.items():
-        f = out / f"{name}.tif"
-        with rasterio.open(f, "w", driver="GTiff", height=a.shape[0], width=a.shape[1], count=1, dtype="float32", crs=dem.crs,
-                           transform=transform, nodata=np.nan) as ds:
-            ds.write(a[::-1].astype("float32"), 1)
-            ds.update_tags(1, units=unit)
-        written.append(str(f))
+    for name, (a, unit) in grids.items():  # rows south first: the GeoTIFF's north first; NaN kept as nodata (runout.io.write_geotiff)
+        written.append(str(io.write_geotiff(out / f"{name}.tif", a[::-1], dem, unit, f"{name} of the depth-averaged flow", nodata=np.nan, compress=None)))
     (out / "summary.json").write_text(json.dumps(run.summary, indent=2) + "\n")
     S = r.series
     keys = list(S)
@@ -262,6 +254,11 @@ def write_folder(run: FlowRun, out, command: list[str], overrides=None) -> list[
     written.append(_picture(run, out / "flow.png"))
     written += provenance.write_for_scenario(out, run.case, overrides or {}, run.scenario, [" ".join(command)],
                                              files=[run.scenario.path.dem, run.scenario.path.release])
+    from .. import styles
+
+    layers = [styles.raster_layer(out / f"{name}.tif", visible=name == "h_max") for name in sorted(grids, key=lambda n: n != "h_max")]
+    crs = None if dem.crs is None else dem.crs.to_wkt()
+    written.append(str(styles.write_project(out / "flow.qgz", f"runout flow {run.case}", layers + [styles.raster_layer(run.scenario.path.dem, hillshade=True)], crs)))
     return written
 
 

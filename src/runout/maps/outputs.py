@@ -199,8 +199,55 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
     written.append(plot_map(request, p_reach, zones, out / "map.png"))
     (out / "map.json").write_text(json_text(result, indent=2))
     written += _provenance(request, out)
+    written += styled_outputs(request, out, written)
     result["written"] = [str(w) for w in written] + [str(out / "map.json")]
     return result
+
+
+def styled_outputs(request, out: FsPath, written: list) -> list[FsPath]:
+    """The map's outputs that open styled (docs/gis.md): the zones' and paths' styles inside
+    their GeoPackages, ``map.qgz`` (the zones, the paths, ``p_reach``, the other rasters
+    hidden, the DEM's hillshade at the bottom) and ``report.html``.
+
+    Parameters
+    ----------
+    request : runout.maps.MapRun
+        The map.
+    out : Path
+        Its folder.
+    written : list of Path
+        The files written so far (the rasters, GeoPackages, ``map.png``).
+
+    Returns
+    -------
+    list of Path
+        ``map.qgz`` and ``report.html``.
+    """
+    import json
+
+    from .. import styles
+    from ..paths import dem_cut_of
+
+    crs = None if request.dem.crs is None else request.dem.crs.to_wkt()
+    names = {FsPath(w).name: FsPath(w) for w in written}
+    layers = [styles.vector_layer(out / "zones.gpkg", "zones", "Polygon", styles.zones_renderer(request.settings.levels), crs)]
+    if "paths.gpkg" in names:
+        layers.append(styles.vector_layer(out / "paths.gpkg", "paths", "Line", styles.lines_renderer(), crs))
+    tifs = sorted((w for w in names.values() if w.suffix == ".tif"), key=lambda w: w.stem != "p_reach")
+    layers += [styles.raster_layer(t, visible=t.stem == "p_reach") for t in tifs]
+    cut = dem_cut_of(request.scenario.path)
+    if cut is not None:
+        layers.append(styles.raster_layer(cut.dem, hillshade=True))
+    files = [styles.write_project(out / "map.qgz", f"runout map {request.case}", layers, crs)]
+    info = json.loads((out / "map.json").read_text())
+    summary = {k: v for k, v in info.items() if not isinstance(v, (dict, list))}
+    sections = {"Summary": summary, **{k.replace("_", " ").capitalize(): v for k, v in info.items() if isinstance(v, dict)},
+                "Notes": {str(k + 1): n for k, n in enumerate(info.get("notes", []))}}
+    prov = out / "provenance.json"
+    if prov.exists():
+        sections["Provenance"] = json.loads(prov.read_text())
+    files.append(styles.write_report(out / "report.html", f"runout map {request.case}", out / "map.png", sections))
+    return files
 
 
 def routed_outputs(request, out: FsPath, rows, why, sample, failed, crs):
