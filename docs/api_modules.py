@@ -36,6 +36,7 @@ API_MODULES = (
     "runout.paths.profile",
     "runout.paths.dem",
     "runout.site",
+    "runout.styles",
     "runout.solver",
     "runout.plan",
     "runout.outcome",

@@ -205,9 +205,11 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
 
 
 def styled_outputs(request, out: FsPath, written: list) -> list[FsPath]:
-    """The map's outputs that open styled (docs/gis.md): the zones' and paths' styles inside
-    their GeoPackages, ``map.qgz`` (the zones, the paths, ``p_reach``, the other rasters
-    hidden, the DEM's hillshade at the bottom) and ``report.html``.
+    """The map's outputs that open styled (docs/gis.md): styles in the GeoPackages, ``map.qgz``, ``report.html``.
+
+    The zones' and paths' styles go into their GeoPackages' ``layer_styles``; ``map.qgz`` holds
+    the zones, the paths, ``p_reach``, the other rasters (hidden) and the DEM's hillshade at the
+    bottom.
 
     Parameters
     ----------
