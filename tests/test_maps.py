@@ -245,8 +245,8 @@ def test_the_map_outputs_are_georeferenced_and_map_json_is_strict(tmp_path):
     for f in ("p_reach.tif", "p_deposit.tif", "speed_p50.tif", "arrival_p50.tif"):
         with rasterio.open(tmp_path / "o" / f) as ds:
             assert ds.compression.name.lower() == "lzw" and ds.nodata == -9999.0 and ds.tags()["units"] in ("1", "m/s", "s")
-    assert pyogrio.read_info(tmp_path / "o" / "zones.gpkg")["features"] >= 1
-    assert pyogrio.read_info(tmp_path / "o" / "paths.gpkg")["features"] == 50
+    assert pyogrio.read_info(tmp_path / "o" / "zones.gpkg", layer="zones")["features"] >= 1
+    assert pyogrio.read_info(tmp_path / "o" / "paths.gpkg", layer="paths")["features"] == 50
     data = json.loads((tmp_path / "o" / "map.json").read_text(), parse_constant=lambda c: pytest.fail(f"non-strict JSON: {c}"))
     assert data["members_run"] == 50 and data["seed"] == 0 and "the DEM has no CRS" in " ".join(data["notes"])
     assert (tmp_path / "o" / "map.png").stat().st_size > 10_000
