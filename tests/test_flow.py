@@ -149,6 +149,28 @@ def test_pile_on_a_steep_slope_moves_and_stops():
     assert abs(r.V.sum() * dx * dx + r.outflow - V0.sum() * dx * dx) <= 1e-12 * V0.sum() * dx * dx  # some spreads off the sides
 
 
+def test_a_thin_layer_on_a_steep_bumpy_slope_stays_below_free_fall():
+    """A 1 m layer released on a 41 deg slope with 1 m bumps (20 m cells: the changes of the
+    bed's step from cell to cell exceed the layer's thickness, as on the Frank DEM), Coulomb
+    friction 15 deg, for 40 s (it runs off the grid's lower edge): no cell is ever faster
+    than free fall without friction from the release's top to the lowest bed the mass
+    reached, plus the most the pressure of a layer h0 can give (``4 g h0``: Ritter's front,
+    ``u^2 = 4 g h0``).  The earlier reconstruction pooled such a layer at each cell's higher
+    face, so a cell could not drain while gravity and the centripetal load accelerated it:
+    275 m/s here at 40 s (bound 177 m/s), 700 m/s and more on the Frank DEM."""
+    dx, nx, ny, h0, lam = 20.0, 96, 24, 1.0, 120.0
+    X, Y = np.meshgrid((np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx)
+    k = 2 * np.pi / lam
+    b = -X * np.tan(np.radians(41.0)) + np.sin(k * X) * np.sin(0.9 * k * Y + 0.3) + 0.5 * np.cos(0.7 * k * X + 1.1 * k * Y)
+    V0 = np.where((X > 60) & (X < 200) & (Y > 120) & (Y < 360), h0, 0.0)
+    geo, r = run(b, V0, dx, 40.0, law(np.tan(np.radians(15.0))), speed_cap=False)
+    top = float(np.max(np.where(V0 > 0, geo.B + geo.c2 * V0, -np.inf)))
+    low = float(geo.B[r.h_max > 0].min())
+    bound = np.sqrt(2 * G * (top - low) + 4 * G * h0)
+    assert r.v_max.max() < bound, (r.v_max.max(), bound)
+    assert r.v_max.max() > 0.6 * bound  # it did fall
+
+
 def slide(n, dx, t_end=8.0):
     x = (np.arange(n) + 0.5) * dx
     X, Y = np.meshgrid(x, x)

@@ -39,7 +39,7 @@ OUTPUTS = {
     "steps": ("", "time steps"),
     "cells": ("", "cells of the grid"),
     "nodata_filled": ("", "nodata cells of the DEM given the nearest cell's elevation"),
-    "speed_capped": ("", "cell stages whose speed was held to twice free fall from the release's top"),
+    "speed_capped": ("", "cell stages whose speed the opt-in guard held (speed_cap; off by default: 0)"),
 }
 
 #: bytes per cell the solver holds (about 40 float arrays: state, stages, faces, geometry, maxima)
@@ -127,7 +127,7 @@ def _grids(scenario):
 
 
 def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END, threads=None, progress=None, order: int = 2,
-              h_arrival: float = H_REACH):
+              h_arrival: float = H_REACH, speed_cap: bool = False):
     """Run one depth-averaged flow on a DEM case.
 
     Parameters
@@ -149,6 +149,8 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     h_arrival : float
         Thickness at which ``arrival`` is taken [m] (default :data:`H_REACH`; a flow map's
         ``[map] h_min``).
+    speed_cap : bool
+        The opt-in speed guard of :func:`runout.flow.solver.run` (off by default).
 
     Returns
     -------
@@ -174,7 +176,8 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     resist, rc = basal.basal_law(model, scenario.params, dx * dy, curvature=curvature)
     geo = solver.bed_geometry(b, dx, dy, curvature=curvature)
     g = float(scenario.params.g)
-    r = solver.run(geo, V0, dx, dy, float(t_end), resist, rc, g=g, h_arrival=h_arrival, threads=threads, progress=progress, order=order)
+    r = solver.run(geo, V0, dx, dy, float(t_end), resist, rc, g=g, h_arrival=h_arrival, threads=threads, progress=progress, order=order,
+                   speed_cap=speed_cap)
     summary = _summary(model, r, geo, dem, V0, filled)
     return FlowRun(case, scenario, dem, model, r, summary, float(scenario.params.rho_b))
 

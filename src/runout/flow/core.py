@@ -19,7 +19,10 @@ along ``x``, spacings ``dx``, ``dy`` [m]):
   between two cells keeps its full weight on a steep slope (the failure of the hydrostatic
   reconstruction that Delestre et al. 2012 show); the surface ``w + B`` is reconstructed by
   MUSCL (minmod) with Kurganov & Petrova's (2007) correction that keeps ``w >= 0`` at the
-  faces; the velocities by MUSCL (minmod); fluxes by HLL; the bed-slope source is theirs,
+  faces, and a cell's lower face keeps at least half its ``w`` (:func:`_sides`: a thin layer
+  on an uneven steep slope is not pooled at its higher face, where it could not drain); the
+  velocities by MUSCL (minmod); fluxes by HLL, limited where a cell would lose more than it
+  holds (:func:`drain_limit`, Bollermann et al. 2013); the bed-slope source is theirs,
   which balances the fluxes of a lake at rest exactly; Heun's method in time (SSP-RK2, a
   convex combination of two forward Euler steps, so positivity carries over).
 
@@ -38,6 +41,8 @@ References
 .. [6] A. Mangeney-Castelnau, J.-P. Vilotte, M.-O. Bristeau, B. Perthame, F. Bouchut, C. Simeoni,
    S. Yerneni (2003), Numerical modeling of avalanches based on Saint Venant equations using a
    kinetic scheme, J. Geophys. Res. 108(B11), 2527, doi:10.1029/2002JB002024.
+.. [7] A. Bollermann, G. Chen, A. Kurganov, S. Noelle (2013), A well-balanced reconstruction of
+   wet/dry fronts for the shallow water equations, J. Sci. Comput. 56, 267-290.
 """
 
 from __future__ import annotations
@@ -53,6 +58,10 @@ _NJ = dict(cache=True, error_model="numpy", fastmath=False)
 #: ends the slow bleed of films left on a slope steeper than the friction, which would keep a
 #: deposit below them from ever coming to rest
 V_DRY = 1.0e-4
+
+#: the least share of a cell's ``w`` at its lower face [-] (:func:`_sides`): the minmod
+#: reconstruction of ``w`` itself leaves at least this much at either face
+LOW_FACE = 0.5
 
 
 @numba.njit(inline="always", **_NJ)
@@ -181,18 +190,39 @@ def _recon(m, c, p, order):
 
 
 @numba.njit(inline="always", **_NJ)
-def _sides(eta_m, eta_c, eta_p, bW, bE, order):
-    """The surface ``eta = w + B`` of a cell at its two faces, ``(w_W, w_E)`` [m]: a minmod
-    slope, corrected so that neither face's ``w`` is negative while the cell's mean stays
-    (Kurganov & Petrova 2007, section 2); ``bW``, ``bE`` are the face beds, whose mean is the
-    cell's bed."""
-    d = _recon(eta_m, eta_c, eta_p, order)
-    eE, eW = eta_c + d, eta_c - d
-    if eE < bE:
-        eE, eW = bE, 2.0 * eta_c - bE
-    elif eW < bW:
-        eW, eE = bW, 2.0 * eta_c - bW
-    return max(eW - bW, 0.0), max(eE - bE, 0.0)
+def _sides(wc, Bm, Bc, Bp, em, ep, bW, bE, order):
+    """A cell's ``w = c h`` [m] at its two faces, ``(w_W, w_E)``, from its ``w`` and bed ``Bc``
+    and its neighbours' surfaces ``em``, ``ep`` (``eta = w + B``, ``w = 0`` where dry) and beds
+    ``Bm``, ``Bp``; ``bW``, ``bE`` are the face beds, whose mean is ``Bc``.
+
+    The surface ``eta`` is reconstructed with a minmod slope (a lake at rest stays flat), and
+    where that leaves a face dry, tilted to put all the layer at the other face (``2 w``,
+    Kurganov & Petrova 2007).  Then the cell's **lower** face keeps at least half of the
+    cell's ``w`` (:data:`LOW_FACE`): where the layer is thinner than the changes of the bed's
+    step from cell to cell (a steep or uneven slope), the surface's slope would pool it at the
+    higher face, and the cell could not drain downhill while gravity and the centripetal load
+    still accelerated it (an energy source: the runaway of docs/flow.md).  A lake at rest, a
+    layer ponded at its lower face (a shoreline, a deposit's toe) and a layer on a plane are
+    untouched (their lower face holds more).  The faces' mean stays the cell's ``w``; both are
+    >= 0."""
+    if wc <= 0.0:
+        return 0.0, 0.0
+    if order < 2:
+        return wc, wc
+    ec = wc + Bc
+    d = 0.5 * _minmod(ec - em, ep - ec)
+    wE = ec + d - bE
+    wW = ec - d - bW
+    if wE < 0.0:
+        wE, wW = 0.0, 2.0 * wc
+    elif wW < 0.0:
+        wE, wW = 2.0 * wc, 0.0
+    low = LOW_FACE * wc
+    if bE < bW and wE < low:
+        wE, wW = low, 2.0 * wc - low
+    elif bW < bE and wW < low:
+        wE, wW = 2.0 * wc - low, low
+    return wW, wE
 
 
 @numba.njit(parallel=True, **_NJ)
@@ -241,14 +271,14 @@ def x_faces(V, Ux, Uy, B, bfx, c2, kcell, g, order, F):
             c2f = 0.5 * (c2[j, iL] + c2[j, iR])
             i = iL
             im, ip = max(i - 1, 0), min(i + 1, nx - 1)
-            em, ec, ep = c2[j, im] * _wet(V[j, im]) + B[j, im], c2[j, i] * _wet(V[j, i]) + B[j, i], c2[j, ip] * _wet(V[j, ip]) + B[j, ip]
-            _, wL = _sides(em, ec, ep, bfx[j, i], bfx[j, i + 1], order)
+            _, wL = _sides(c2[j, i] * _wet(V[j, i]), B[j, im], B[j, i], B[j, ip], c2[j, im] * _wet(V[j, im]) + B[j, im],
+                           c2[j, ip] * _wet(V[j, ip]) + B[j, ip], bfx[j, i], bfx[j, i + 1], order)
             unL = Ux[j, i] + _recon(Ux[j, im], Ux[j, i], Ux[j, ip], order)
             utL = Uy[j, i] + _recon(Uy[j, im], Uy[j, i], Uy[j, ip], order)
             i = iR
             im, ip = max(i - 1, 0), min(i + 1, nx - 1)
-            em, ec, ep = c2[j, im] * _wet(V[j, im]) + B[j, im], c2[j, i] * _wet(V[j, i]) + B[j, i], c2[j, ip] * _wet(V[j, ip]) + B[j, ip]
-            wR, _ = _sides(em, ec, ep, bfx[j, i], bfx[j, i + 1], order)
+            wR, _ = _sides(c2[j, i] * _wet(V[j, i]), B[j, im], B[j, i], B[j, ip], c2[j, im] * _wet(V[j, im]) + B[j, im],
+                           c2[j, ip] * _wet(V[j, ip]) + B[j, ip], bfx[j, i], bfx[j, i + 1], order)
             unR = Ux[j, i] - _recon(Ux[j, im], Ux[j, i], Ux[j, ip], order)
             utR = Uy[j, i] - _recon(Uy[j, im], Uy[j, i], Uy[j, ip], order)
             if f == 0:  # open west edge: outer state = the edge cell's, no inflow
@@ -303,14 +333,14 @@ def y_faces(V, Ux, Uy, B, bfy, c2, kcell, g, order, G):
             c2f = 0.5 * (c2[jL, i] + c2[jR, i])
             j = jL
             jm, jp = max(j - 1, 0), min(j + 1, ny - 1)
-            em, ec, ep = c2[jm, i] * _wet(V[jm, i]) + B[jm, i], c2[j, i] * _wet(V[j, i]) + B[j, i], c2[jp, i] * _wet(V[jp, i]) + B[jp, i]
-            _, wL = _sides(em, ec, ep, bfy[j, i], bfy[j + 1, i], order)
+            _, wL = _sides(c2[j, i] * _wet(V[j, i]), B[jm, i], B[j, i], B[jp, i], c2[jm, i] * _wet(V[jm, i]) + B[jm, i],
+                           c2[jp, i] * _wet(V[jp, i]) + B[jp, i], bfy[j, i], bfy[j + 1, i], order)
             unL = Uy[j, i] + _recon(Uy[jm, i], Uy[j, i], Uy[jp, i], order)
             utL = Ux[j, i] + _recon(Ux[jm, i], Ux[j, i], Ux[jp, i], order)
             j = jR
             jm, jp = max(j - 1, 0), min(j + 1, ny - 1)
-            em, ec, ep = c2[jm, i] * _wet(V[jm, i]) + B[jm, i], c2[j, i] * _wet(V[j, i]) + B[j, i], c2[jp, i] * _wet(V[jp, i]) + B[jp, i]
-            wR, _ = _sides(em, ec, ep, bfy[j, i], bfy[j + 1, i], order)
+            wR, _ = _sides(c2[j, i] * _wet(V[j, i]), B[jm, i], B[j, i], B[jp, i], c2[jm, i] * _wet(V[jm, i]) + B[jm, i],
+                           c2[jp, i] * _wet(V[jp, i]) + B[jp, i], bfy[j, i], bfy[j + 1, i], order)
             unR = Uy[j, i] - _recon(Uy[jm, i], Uy[j, i], Uy[jp, i], order)
             utR = Ux[j, i] - _recon(Ux[jm, i], Ux[j, i], Ux[jp, i], order)
             if f == 0:
@@ -324,6 +354,68 @@ def y_faces(V, Ux, Uy, B, bfy, c2, kcell, g, order, G):
             G[f, i, 3] = bfy[f, i]
             G[f, i, 4] = wL
             G[f, i, 5] = wR
+
+
+@numba.njit(parallel=True, **_NJ)
+def drain_limit(V, F, G, dx, dy, dt, share):
+    """Scale the face fluxes out of any cell that would otherwise lose more than it holds in a step.
+
+    The draining time step of Bollermann et al. (2013): a cell whose outgoing mass fluxes
+    would take more than its volume ``V`` in ``dt`` gives only what it has; every flux out
+    of it (mass and momentum, at each face where mass leaves it) is scaled by ``V / out``.
+    Each face's flux is one number for both of its cells, so mass stays conserved to
+    round-off, and ``V`` stays >= 0 without clipping.
+
+    Parameters
+    ----------
+    V : numpy.ndarray
+        Volume per unit horizontal area per cell [m], shape ``(ny, nx)``.
+    F, G : numpy.ndarray
+        The face fluxes of :func:`x_faces` and :func:`y_faces`, components 0-2 scaled in
+        place.
+    dx, dy : float
+        Grid spacings [m].
+    dt : float
+        Time step [s].
+    share : numpy.ndarray
+        Work array ``(ny, nx)``: the share of each cell's outflow it can give [-].
+
+    References
+    ----------
+    .. [1] A. Bollermann, G. Chen, A. Kurganov, S. Noelle (2013), A well-balanced
+       reconstruction of wet/dry fronts for the shallow water equations, J. Sci. Comput.
+       56, 267-290.
+    """
+    ny, nx = V.shape
+    any_cut = 0
+    for j in prange(ny):
+        for i in range(nx):
+            out = dt * ((max(F[j, i + 1, 0], 0.0) - min(F[j, i, 0], 0.0)) / dx + (max(G[j + 1, i, 0], 0.0) - min(G[j, i, 0], 0.0)) / dy)
+            if out > V[j, i]:
+                share[j, i] = V[j, i] / out
+                any_cut += 1
+            else:
+                share[j, i] = 1.0
+    if any_cut == 0:
+        return 0
+    for j in prange(ny):
+        for f in range(nx + 1):
+            m = F[j, f, 0]
+            r = share[j, f - 1] if (m > 0.0 and f > 0) else (share[j, f] if (m < 0.0 and f < nx) else 1.0)
+            if r < 1.0:
+                F[j, f, 0] *= r
+                F[j, f, 1] *= r
+                F[j, f, 2] *= r
+    for fu in prange(ny + 1):
+        f = np.int64(fu)
+        for i in range(nx):
+            m = G[f, i, 0]
+            r = share[f - 1, i] if (m > 0.0 and f > 0) else (share[f, i] if (m < 0.0 and f < ny) else 1.0)
+            if r < 1.0:
+                G[f, i, 0] *= r
+                G[f, i, 1] *= r
+                G[f, i, 2] *= r
+    return any_cut
 
 
 @numba.njit(parallel=True, **_NJ)
@@ -519,9 +611,11 @@ def friction_stage(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, dissipa
             if qn == 0.0:
                 continue
             gx, gy = bx[j, i], by[j, i]
-            if v <= V_DRY:  # a film with no velocity of its own: its momentum goes (counted if it has mass)
+            if v <= V_DRY:  # a film with no velocity of its own: its momentum goes, counted if it has mass (as
+                # the kinetic energy of at least a film's volume: a cell drained to round-off in the step
+                # keeps some momentum, whose q^2 / V would be no physical energy)
                 if v > 0.0:
-                    acc += 0.5 * (px * px + py * py + (px * gx + py * gy) ** 2) / v
+                    acc += 0.5 * (px * px + py * py + (px * gx + py * gy) ** 2) / max(v, V_DRY)
                 qx[j, i] = 0.0
                 qy[j, i] = 0.0
                 continue

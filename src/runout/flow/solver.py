@@ -264,6 +264,7 @@ class _Work:
         self.V2, self.qx2, self.qy2 = np.zeros(shape), np.zeros(shape), np.zeros(shape)
         self.D = np.zeros(ny)
         self.s_cap, self.capped = None, 0
+        self.share, self.drained = np.ones(shape), 0
 
 
 #: cells added on every side of the wet cells' bounding box: the two of the reconstruction's
@@ -313,6 +314,7 @@ def _stage(V, qx, qy, geo, w, out, win, dx, dy, g, dt, order, k_act, k_pass, res
     core.x_faces(Vw, Ux, Uy, sg.B, sg.bfx, c2, k, g, order, F)
     core.y_faces(Vw, Ux, Uy, sg.B, sg.bfy, c2, k, g, order, G)
     Vo, qxo, qyo = (a[J, I] for a in out)
+    w.drained += core.drain_limit(Vw, F, G, dx, dy, dt, w.share[J, I])
     core.euler_update(Vw, qxw, qyw, Ux, Uy, F, G, bx, by, hxx, hxy, hyy, c2, dx, dy, g, dt, Vo, qxo, qyo)
     core.friction_stage(Vo, qxo, qyo, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, D)
     if w.s_cap is not None:  # the guard: no cell faster than twice free fall from the release's top
@@ -330,7 +332,7 @@ def _stage(V, qx, qy, geo, w, out, win, dx, dy, g, dt, order, k_act, k_pass, res
 def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callable, rc, *, g: float = 9.81, order: int = 2,
         cfl: float = 0.25, k_act: float = 1.0, k_pass: float = 1.0, q0=None, h_arrival: float = 0.1, dt_series: float = 1.0,
         dt_max: float = 1.0, progress: Callable | None = None, stop_at_rest: bool = True, threads: int | None = None,
-        speed_cap: bool = True) -> FlowResult:
+        speed_cap: bool = False) -> FlowResult:
     """Integrate the depth-averaged equations from the release ``V0`` to ``t_end`` or to rest.
 
     Parameters
@@ -368,10 +370,13 @@ def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callab
     stop_at_rest : bool
         End as soon as every momentum is zero after a step (then nothing can change).
     speed_cap : bool
-        Hold every cell's speed along the bed to twice that of free fall from the release's
-        top, ``2 sqrt(2 g (z_top - B))``: a guard against a thin cell's runaway (the flows of
-        the tests stay below it; Ritter's front runs at 0.71 of it); how often it acted is
-        ``FlowResult.capped`` (cell stages), reported in the summary.
+        An opt-in guard (off by default): hold every cell's speed along the bed to twice that
+        of free fall from the release's top, ``2 sqrt(2 g (z_top - B))``; how often it acted
+        is ``FlowResult.capped`` (cell stages).  It was needed while thin cells on steep,
+        uneven slopes ran away (their layer pooled at the higher face: :func:`core._sides`);
+        with that fixed it is not needed (docs/flow.md), and where it still acts it holds
+        the thin films left behind a mass, which carry the mass's speed by the flux's
+        diffusion near the top, where the local bound is small.
     threads : int, optional
         Numba threads for the cell loops (default: Numba's; 1 is faster on small grids and on
         a loaded machine, where every parallel region waits for its threads).
