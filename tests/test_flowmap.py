@@ -160,3 +160,28 @@ def test_a_flow_map_needs_the_release_raster(tmp_path):
 
     with pytest.raises(ParameterError, match="needs the case's release raster"):
         map_request("flow", _case(tmp_path, release=False), "coulomb", n=2)
+
+
+def test_members_that_fail_are_counted_and_left_out_of_the_fractions(tmp_path, monkeypatch, capsys):
+    """A member whose flow fails (here: raises FloatingPointError) reaches no cell, is counted
+    with its reason and a note, and p_reach is over the members that ran; a map where every
+    member failed writes its outputs but exits 1 and says why."""
+    case = _case(tmp_path)
+    real, calls = FlowMapRun.member, []
+
+    def member(self, cols, i):
+        calls.append(i)
+        if len(calls) == 2 or self.settings.h_min == 0.5:  # member 1 of the first map (a chunk each, in order); every member of the second
+            raise FloatingPointError("overflow in the test")
+        return real(self, cols, i)
+
+    monkeypatch.setattr(FlowMapRun, "member", member)
+    res = run_map(FlowMapRun(case, "coulomb", n=3, seed=0, threads=1), tmp_path / "m", progress=False, workers=1)
+    assert res["members_run"] == 2 and res["failed"] == 1 and res["failed_why"] == {"1": "FloatingPointError: overflow in the test"}
+    assert any(n.startswith("1 members failed") for n in res["notes"])
+    p = _read(tmp_path / "m" / "p_reach.tif")
+    assert set(np.unique(p)) <= {0.0, 1.0} and p.max() == 1.0  # 2 equal members over 2: no third in the denominator
+    assert main(["map", _case(tmp_path, "h_min = 0.5", name="all"), "--solver", "flow", "--model", "coulomb", "--n", "2", "--workers", "1",
+                 "--quiet", "--out", str(tmp_path / "all")]) == 1
+    assert "no member of the map ran (0 got no path, 2 failed); the first reason: FloatingPointError: overflow in the test" in capsys.readouterr().err
+    assert np.all(np.isnan(_read(tmp_path / "all" / "p_reach.tif")))

@@ -91,6 +91,21 @@ class FlowMapRun(MapRun):
         basal.basal_law(model, self.scenario.params, self.dem.dx * self.dem.dy)  # a rheology the flow cannot take: refused here, not per member
 
     @property
+    def name(self) -> str:
+        """Hash of everything that decides the result: the routed map's (:attr:`MapRun.name`:
+        the case's files, the materials, the settings) and the flow's source files, so that a
+        changed solver computes its chunks afresh instead of resuming old ones."""
+        import hashlib
+        from pathlib import Path
+
+        from .. import flow
+
+        digest = hashlib.sha256(MapRun.name.fget(self).encode())
+        for f in sorted(Path(flow.__file__).parent.glob("*.py")):
+            digest.update(f.read_bytes())
+        return digest.hexdigest()[:12]
+
+    @property
     def label(self) -> str:
         """What the members are, for the figure's title and the provenance: flows, and their settings."""
         return f"as flows (h_min {self.settings.h_min:g} m, t_end {self.settings.t_end:g} s)"
