@@ -60,7 +60,7 @@ def footprint(request, out) -> dict:
     N = dem.y0 - (np.arange(ny) + 0.5) * dem.dy
     z = np.where(np.nan_to_num(request.release.values) > 0, dem.values, -np.inf)
     jc, ic = np.unravel_index(np.argmax(z), z.shape)
-    dE, dN = E[None, :] - E[ic], N[:, None] - N[jc]
+    dE, dN = np.broadcast_arrays(E[None, :] - E[ic], N[:, None] - N[jc])
     dist = np.hypot(dE, dN)
     az = lambda e, n: round(math.degrees(math.atan2(e, n)) % 360.0, 1)  # noqa: E731
     res = {"area_p50_km2": round(float(np.nansum(p >= 0.5)) * dem.dx * dem.dy / 1e6, 3)}

@@ -845,7 +845,7 @@ def fit_memory(request: "MapRun", workers: int, local: bool = True, available: i
     if fits == 0:
         ny, nx = request.dem.values.shape
         raise ParameterError(f"{request.dem.source}: a map of {ny} x {nx} cells needs up to {need(1) / 2**30:.3g} GiB (the histograms of "
-                             f"{' and '.join(q.stem for q in request.QUANTITIES)}, {sum(q.bins for q in request.QUANTITIES)} bins, of every cell); this machine has {avail / 2**30:.3g} GiB available: "
+                             f"{', '.join(q.stem for q in request.QUANTITIES)}: {sum(q.bins for q in request.QUANTITIES)} bins, of every cell); this machine has {avail / 2**30:.3g} GiB available: "
                              "crop the DEM to the area the runouts can reach, or coarsen its cells (gdalwarp -tr)")
     if fits < workers:
         print(f"runout: {fits} worker(s) instead of {workers}: each needs up to {est['worker'] / 2**30:.3g} GiB for a map of "
