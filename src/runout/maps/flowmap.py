@@ -92,9 +92,12 @@ class FlowMapRun(MapRun):
 
     @property
     def name(self) -> str:
-        """Hash of everything that decides the result: the routed map's (:attr:`MapRun.name`:
-        the case's files, the materials, the settings) and the flow's source files, so that a
-        changed solver computes its chunks afresh instead of resuming old ones."""
+        """Hash of everything that decides the result, the flow solver's source files too.
+
+        The routed map's (:attr:`MapRun.name`: the case's files, the materials, the
+        settings) and the files of :mod:`runout.flow`, so that a changed solver computes
+        its chunks afresh instead of resuming old ones.
+        """
         import hashlib
         from pathlib import Path
 
