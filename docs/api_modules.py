@@ -40,6 +40,7 @@ API_MODULES = (
     "runout.solver",
     "runout.plan",
     "runout.outcome",
+    "runout.balance",
     "runout.entrainment",
     "runout.batch",
     "runout.empirical",

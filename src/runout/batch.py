@@ -191,13 +191,15 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     profiles, index = _paths(cols, path, path_index)
     P = rheology.pack(p_all, Mbar, np.array([pr.curvature for pr in profiles])[index], dilation=rh.can("shear_zone"))
     zone_sets = _zone_sets(entrainment, len(profiles))
+    if zone_sets is None and np.any(P[:, rheology.C_D_s] > 0.0):  # deposition without erodible zones: the law's tables all the same
+        zone_sets = [()] * len(profiles)
     tables = _zone_tables(zone_sets, profiles, index, p_all, P) if zone_sets is not None else None
     rec = stepper.integrate(rh, P, profiles, index, rtol, step_budget, passages, tables)
     rf, ri = rec[0], rec[1]
     source = derived.get("Mbar_source")
     x0 = np.array([pr.start for pr in profiles], dtype=float)[index]
     rf[:, stepper.F_GEO + 5] += np.array([pr.z_datum for pr in profiles], dtype=float)[index]  # front elevation in the profile's datum
-    out = rheology_summary(rh, x0, rf, ri, Mbar if source is not None else None, source, np.broadcast_to(p_all.V, x0.shape))
+    out = rheology_summary(rh, x0, rf, ri, Mbar if source is not None else None, source, np.broadcast_to(p_all.V, x0.shape), tables)
     out["handed_off"] = ri[:, stepper.I_HANDOFF] == 1
     if out["handed_off"].any():
         from .solver import integrate
@@ -277,19 +279,21 @@ def _zone_tables(zone_sets, profiles, index, p_all, P):
     width = np.broadcast_to(np.asarray(p_all.Omega, dtype=float) / np.asarray(p_all.l, dtype=float), (n,))
     dilated = P[:, rheology.C_dilated] > 0.0
     E_s = P[:, rheology.C_E_s]  # NaN: not set
-    keys = np.stack([index.astype(float), V, width, dilated.astype(float), np.nan_to_num(E_s, nan=-1.0)], axis=1)
+    law = P[:, [rheology.C_D_s, rheology.C_theta_dep, rheology.C_H, rheology.C_d_w]]  # the deposition law (member_table)
+    law[law[:, 0] <= 0.0, 1:] = 0.0  # without deposition its other columns change nothing
+    keys = np.column_stack([index.astype(float), V, width, dilated.astype(float), np.nan_to_num(E_s, nan=-1.0), law])
     uniq, first, which = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     tables = []
-    for (k, v, w, d, e), i in zip(uniq, first):
+    for (k, v, w, d, e, *dep), i in zip(uniq, first):
         try:
-            t = member_table(zone_sets[int(k)], profiles[int(k)], v, w, bool(d), None if e < 0.0 else e)
+            t = member_table(zone_sets[int(k)], profiles[int(k)], v, w, bool(d), None if e < 0.0 else e, tuple(dep))
         except ValueError as err:
             raise MemberParameterError(int(i), str(err)) from None
         tables.append(t if t is not None else np.zeros((N_ZROWS, 0)))
     return tables, which.reshape(-1)
 
 
-def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None) -> dict:
+def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None, tables=None) -> dict:
     """Summary columns from the stepper's outputs (:func:`runout.stepper.integrate`).
 
     Parameters
@@ -308,6 +312,10 @@ def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None) -> dict:
         Its origin.
     V0 : ndarray, optional
         Initial volumes [m^3] (the final ones from ``ln(V / V0)``, :data:`runout.stepper.F_LNV`).
+    tables : tuple, optional
+        ``(zone tables, which)`` of the members (:func:`runout.stepper.integrate`): the volume
+        deposited along the path follows from each member's table and the furthest position
+        it reached (:func:`runout.entrainment.exchanged_along`); None: nothing deposited.
 
     Returns
     -------
@@ -318,9 +326,17 @@ def rheology_summary(rh, x0, rf, ri, Mbar, Mbar_source, V0=None) -> dict:
 
     n = rf.shape[0]
     extra = {key: rf[:, stepper.F_TRACK] for key in rh.maxima}  # at most one (runout.rheology.register)
+    eroded, deposited = np.zeros(n), np.zeros(n)
+    if tables is not None and V0 is not None:
+        from .entrainment import exchanged_along
+
+        for u, Z in enumerate(tables[0]):
+            sel = np.flatnonzero(tables[1] == u)
+            ero, dep = exchanged_along(Z, rf[sel, stepper.F_XMAX])
+            eroded[sel], deposited[sel] = np.asarray(V0, dtype=float)[sel] * ero, np.asarray(V0, dtype=float)[sel] * dep
     return outcome.summary_columns(
         rh, x0, rf[:, stepper.F_X], rf[:, stepper.F_T], rf[:, stepper.F_VMAX], extra, ri[:, stepper.I_CODE], ri[:, stepper.I_REV],
         rf[:, stepper.F_RESID], rf[:, stepper.F_GEO:].T, ri[:, stepper.I_PHASE],
         np.full(n, None, dtype=object) if Mbar is None else Mbar.astype(object), Mbar_source, detached=rf[:, stepper.F_DETACHED] > 0.5,
-        x_range=(rf[:, stepper.F_XMIN], rf[:, stepper.F_XMAX]), volumes=None if V0 is None else (V0, V0 * np.exp(rf[:, stepper.F_LNV])),
+        x_range=(rf[:, stepper.F_XMIN], rf[:, stepper.F_XMAX]), volumes=None if V0 is None else (V0, V0 * np.exp(rf[:, stepper.F_LNV]), deposited, eroded),
     )

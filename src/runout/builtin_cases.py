@@ -57,7 +57,7 @@ class Case:
 @functools.lru_cache(maxsize=None)
 def _scenario(name: str) -> Scenario:
     """A built-in case's scenario (a DEM path traced once per process)."""
-    from .paths import from_table, parametric_kind
+    from .paths import from_table, parametric_kind, zones_of
 
     case = CASES[name]
     given = {k: v for k, (v, _) in case.values.items() if v is not None}
@@ -65,7 +65,7 @@ def _scenario(name: str) -> Scenario:
         return Scenario.from_values(given)
     base = Scenario(parametric_kind()(), Params())
     path, block = from_table(case.path_table, f"case {name!r} [path]", DATA, base.path)
-    return Scenario(path, Params.from_mapping({**given, **block}))
+    return Scenario(path, Params.from_mapping({**given, **block}), zones_of(path))  # the zones of its erodible depth, if any
 
 
 def _load_cases(path: FsPath) -> tuple[dict[str, Case], str]:

@@ -22,6 +22,13 @@ fresh ground, and the energy budget gains two terms of its own: the loss of join
 ``dE_in/dt = (Ep / m) dm/dt`` (exact where ``Ep`` is proportional to the mass at a given
 position: every rheology but a dilated G-M, which entrainment refuses).
 
+Deposition is the same law with a negative rate (:func:`deposition_spans`): on fresh ground
+less steep than the critical slope ``S_c = tan(theta_dep)``, ``dV/ds = -D_s (1 - (S/S_c)^2) V``
+(Carretier et al. 2016; Keck et al. 2024), one span per segment of the path, none on erodible
+ground.  Deposited material leaves with the block's velocity: no force, ``dv/dt`` unchanged,
+and the budget gains ``dE_dep/dt = (I u^2 / 2 + Ep) |e| u``, the kinetic and potential
+energy it carries away (:func:`exchange`).
+
 References
 ----------
 .. [1] O. Hungr (1995), A model for the runout analysis of rapid flow slides, debris flows,
@@ -41,12 +48,13 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from ._jit import jitable
+from .geometry import ROW_PSI
 from .params import PARAMETERS, ParameterError
 from .rheology import grow
 
 # the rows of a member's zone table (:func:`zone_table`), one column per zone
-Z_A, Z_C, Z_E, Z_SAT, Z_VA, Z_SATB = range(6)
-N_ZROWS = 6
+Z_A, Z_C, Z_E, Z_SAT, Z_VA, Z_SATB, Z_EROB, Z_DEPB = range(8)
+N_ZROWS = 8
 
 
 
@@ -236,16 +244,21 @@ def zones_from_depth(x, z, depth, saturated: bool = False, where: str = "erodibl
     return tuple(zones)
 
 
-def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: float, E_s: float | None = None) -> np.ndarray:
+def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: float, E_s: float | None = None,
+               deposition: tuple | None = None) -> np.ndarray:
     """The table of a member's zones on a profile, one column per zone.
 
     Per zone (rows ``Z_*``): the path coordinates ``A, C`` [m] over which the centroid
     entrains (the zone, less what lies behind the initial centroid ``x0``, ended where its
     ``max_depth`` is used up), the rate ``E`` [1/m], whether it is saturated (1.0, 0.0),
-    ``V(A) / V0`` [-] and the saturated growth ``V_sat / V0`` [-] of the zones before it (so
-    that :func:`growth` looks one zone up).  A zone with ``final_volume`` gets
-    ``E = ln(V_f / V(A)) / (C - A)``, ``V(A)`` the volume entering it; one that gives neither
-    its rate nor its final volume, the member's parameter ``E_s``.
+    ``V(A) / V0`` [-], the saturated growth ``V_sat / V0`` [-] and the eroded and deposited
+    volumes over ``V0`` [-] of the zones before it (so that :func:`growth` looks one zone
+    up).  A zone with ``final_volume`` gets ``E = ln(V_f / V(A)) / (C - A)``, ``V(A)`` the
+    volume entering it; one that gives neither its rate nor its final volume, the member's
+    parameter ``E_s``.  With ``deposition``, the spans of :func:`deposition_spans` between the
+    erodible zones are columns of a negative rate ``E = -D`` whose saturated row is the
+    water column's share of the height entering, ``(H - d_w) / H``: deposited material
+    leaves as a slice of the whole column, so the water table keeps its relative depth.
 
     Parameters
     ----------
@@ -261,6 +274,9 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
         The block's width ``Omega / l`` [m].
     E_s : float, optional
         The member's parameter ``E_s`` [1/m] (None or NaN: not set).
+    deposition : tuple, optional
+        ``(D_s [1/m], theta_dep [rad], H [m], d_w [m])``: the deposition law's parameters and
+        the member's initial height and water table (None, or ``D_s = 0``: no deposition).
 
     Returns
     -------
@@ -277,13 +293,12 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
     ----------
     .. [1] McDougall, S. and Hungr, O. (2005), Dynamic modelling of entrainment in rapid landslides, Can. Geotech. J. 42, 1437-1448, doi:10.1139/t05-064.
     """
-    cols = []
-    ln_v = 0.0
     zones = tuple(zones)
     for k in range(1, len(zones)):
         if zones[k].start < zones[k - 1].end:
             raise ParameterError(f"entrainment zones {k} and {k + 1} overlap or are out of order (zone {k + 1} starts at "
                                  f"{zones[k].start:g} m, before zone {k} ends at {zones[k - 1].end:g} m)")
+    spans = []
     for k, z in enumerate(zones, 1):
         try:
             a, b = profile.s_at_h(z.start, f"entrainment zone {k} start"), profile.s_at_h(z.end, f"entrainment zone {k} end")
@@ -293,42 +308,144 @@ def zone_table(zones: Iterable[Zone], profile, x0: float, V0: float, width: floa
         if not b > a:
             raise ParameterError(f"entrainment zone {k} ({z.start:g} to {z.end:g} m) lies behind the block's initial centroid: "
                                  "the block takes only fresh ground ahead of it (docs/entrainment.md)")
-        V_a = V0 * math.exp(ln_v)
-        if z.final_volume is not None:
-            if not z.final_volume > V_a:
-                raise ParameterError(f"entrainment zone {k}: final_volume = {z.final_volume:g} m^3 must exceed the volume "
-                                     f"entering it, {V_a:.6g} m^3")
-            E = math.log(z.final_volume / V_a) / (b - a)
-            if not E_S_RANGE[0] <= E <= E_S_RANGE[1]:
-                raise ParameterError(f"entrainment zone {k} ({z.start:g} to {z.end:g} m): final_volume = {z.final_volume:g} m^3 implies "
-                                     f"E_s = ln(V_f / V_in) / S = {E:.3g} 1/m over its {b - a:.4g} m of path, outside the range of E_s "
-                                     f"[{E_S_RANGE[0]:g}, {E_S_RANGE[1]:g}] 1/m (docs/entrainment.md)")
-        elif z.E_s is not None:
-            E = float(z.E_s)
-        elif E_s is not None and np.isfinite(E_s):
-            E = float(E_s)
-        else:
-            raise ParameterError(f"entrainment zone {k} gives neither E_s nor final_volume, and the parameter E_s is not set "
-                                 f"(allowed: [{E_S_RANGE[0]:g}, {E_S_RANGE[1]:g}] 1/m)")
-        c = b
-        if z.max_depth is not None and E > 0.0:
-            cap = z.max_depth * (b - a) * width
-            c = min(b, a + math.log1p(cap / V_a) / E)
+        spans.append((a, b, k, z))
+    D_s, f_w = 0.0, 0.0
+    if deposition is not None and deposition[0] > 0.0:
+        D_s, theta_dep, H0, d_w0 = (float(v) for v in deposition)
+        f_w = (H0 - d_w0) / H0
+        spans += [(a, b, 0, -r) for a, b, r in deposition_spans(profile, x0, D_s, math.tan(theta_dep), [sp[:2] for sp in spans])]
+        spans.sort(key=lambda sp: sp[0])
+    cols = []
+    ln_v = 0.0
+    for a, b, k, z in spans:
+        if k == 0:  # a deposition span: its rate is z (< 0)
+            cols.append((a, b, z, 0.0, math.exp(ln_v)))
+            ln_v += z * (b - a)
+            continue
+        E, c = _zone_rate(k, z, a, b, V0 * math.exp(ln_v), width, E_s)
         cols.append((a, c, E, 1.0 if z.saturated else 0.0, math.exp(ln_v)))
         check_growth(k, z, E, a, b, ln_v, ln_v + E * (c - a), V0, width)
         ln_v += E * (c - a)
+    return _running_sums(cols, f_w)
+
+
+def _zone_rate(k, z, a, b, V_a, width, E_s):
+    """The rate ``E`` [1/m] of erodible zone ``k`` over ``[a, b]`` [m] entered at volume ``V_a``
+    [m^3], and where its ``max_depth`` is used up, ``c`` [m] (:func:`zone_table`)."""
+    if z.final_volume is not None:
+        if not z.final_volume > V_a:
+            raise ParameterError(f"entrainment zone {k}: final_volume = {z.final_volume:g} m^3 must exceed the volume "
+                                 f"entering it, {V_a:.6g} m^3")
+        E = math.log(z.final_volume / V_a) / (b - a)
+        if not E_S_RANGE[0] <= E <= E_S_RANGE[1]:
+            raise ParameterError(f"entrainment zone {k} ({z.start:g} to {z.end:g} m): final_volume = {z.final_volume:g} m^3 implies "
+                                 f"E_s = ln(V_f / V_in) / S = {E:.3g} 1/m over its {b - a:.4g} m of path, outside the range of E_s "
+                                 f"[{E_S_RANGE[0]:g}, {E_S_RANGE[1]:g}] 1/m (docs/entrainment.md)")
+    elif z.E_s is not None:
+        E = float(z.E_s)
+    elif E_s is not None and np.isfinite(E_s):
+        E = float(E_s)
+    else:
+        raise ParameterError(f"entrainment zone {k} gives neither E_s nor final_volume, and the parameter E_s is not set "
+                             f"(allowed: [{E_S_RANGE[0]:g}, {E_S_RANGE[1]:g}] 1/m)")
+    c = b
+    if z.max_depth is not None and E > 0.0:
+        cap = z.max_depth * (b - a) * width
+        c = min(b, a + math.log1p(cap / V_a) / E)
+    return E, c
+
+
+def _running_sums(cols, f_w):
+    """The zone table from its columns ``(A, C, E, saturated, V(A) / V0)``: the running sums of
+    the saturated growth, the eroded and the deposited volume over ``V0`` before each zone;
+    ``f_w`` the initial water column's share of the height, ``(H - d_w) / H`` [-]."""
     table = np.zeros((N_ZROWS, len(cols)))
-    sat = 0.0
+    sat = ero = dep = 0.0
     for k, col in enumerate(cols):
         table[:Z_SATB, k] = col
         table[Z_SATB, k] = sat  # the saturated growth of the zones before (what growth() adds up, in its order)
+        table[Z_EROB, k], table[Z_DEPB, k] = ero, dep
         try:
             grown = math.exp(table[Z_E, k] * (table[Z_C, k] - table[Z_A, k]))
         except OverflowError:  # as in compiled code (and NumPy): the growth overflows to inf
             grown = math.inf
+        if table[Z_E, k] < 0.0:  # deposition: the water column leaves in proportion, h_w -> h_w V / V(A)
+            table[Z_SAT, k] = (f_w + sat) / table[Z_VA, k]
+            dep += table[Z_VA, k] * (1.0 - grown)
+        else:
+            with np.errstate(invalid="ignore", over="ignore"):
+                ero += table[Z_VA, k] * (grown - 1.0)
         with np.errstate(invalid="ignore", over="ignore"):  # a dry zone's 0 x inf is NaN, as where growth() added it up
             sat += table[Z_SAT, k] * table[Z_VA, k] * (grown - 1.0)
     return table
+
+
+def deposition_spans(profile, x0: float, D_s: float, S_c: float, taken=()) -> list[tuple[float, float, float]]:
+    """Where along a path the block deposits, and at which rate: one span per segment.
+
+    The volume decreases with the centroid's travel ``s`` on ground less steep than the
+    critical slope ``S_c``,
+
+        dV/ds = -D_s (1 - (S / S_c)^2) V      for 0 < S < S_c,      -D_s V for S <= 0,
+
+    with ``S = tan(psi)`` the slope of the path's segment under the centroid (positive
+    descending).  ``1 / D_s`` is the transport length on level ground: the deposition law of
+    Carretier et al. (2016), whose slope factor ``1 - (S/S_c)^2`` is the "L metric" of
+    Campforts et al. (2020) that Keck et al. (2024) use to deposit a mass-wasting runout with
+    a critical slope.  On adverse ground (a run-up) the full rate applies.  Erodible ground
+    (``taken``) erodes and does not deposit: the spans leave it out.
+
+    Parameters
+    ----------
+    profile : runout.geometry.Profile
+        The path (an unbounded last segment goes on without end).
+    x0 : float
+        Path coordinate of the initial centroid [m]: ground behind it is not fresh.
+    D_s : float
+        Deposition rate on level ground [1/m], > 0.
+    S_c : float
+        Critical slope ``tan(theta_dep)`` [-], > 0.
+    taken : iterable of (float, float)
+        Path intervals [m] of the erodible zones, where nothing deposits.
+
+    Returns
+    -------
+    list of (float, float, float)
+        ``(a [m], b [m], rate [1/m])``, in order along the path, not overlapping.
+
+    References
+    ----------
+    .. [1] S. Carretier, P. Martinod, M. Reich and Y. Godderis (2016), Modelling sediment clasts
+       transport during landscape evolution, Earth Surf. Dynam. 4, 237-251, doi:10.5194/esurf-4-237-2016.
+    .. [2] B. Campforts, C. M. Shobe, P. Steer et al. (2020), HyLands 1.0: a hybrid landscape
+       evolution model to simulate the impact of landslides and landslide-derived sediment on
+       landscape evolution, Geosci. Model Dev. 13, 3863-3886, doi:10.5194/gmd-13-3863-2020.
+    .. [3] J. R. Keck, E. Istanbulluoglu, B. Campforts, G. Tucker and A. Horner-Devine (2024), A
+       landslide runout model for sediment transport, landscape evolution, and hazard assessment
+       applications, Earth Surf. Dynam. 12, 1165-1191, doi:10.5194/esurf-12-1165-2024.
+    """
+    S = np.tan(profile.table[ROW_PSI][:-1])
+    rate = D_s * np.where(S <= 0.0, 1.0, np.maximum(1.0 - (S / S_c) ** 2, 0.0))
+    lo, hi = profile.s[:-1].astype(float), profile.s[1:].astype(float)
+    if not profile.bounded:
+        hi[-1] = math.inf
+    cuts = sorted(taken)
+    spans = []
+    for a, b, r in zip(lo, hi, rate):
+        a = max(float(a), x0)
+        if not (r > 0.0 and b > a):
+            continue
+        for ta, tb in cuts:  # what is left of [a, b] outside the erodible intervals
+            if tb <= a or ta >= b:
+                continue
+            if ta > a:
+                spans.append((a, float(ta), float(r)))
+            a = max(a, float(tb))
+            if a >= b:
+                break
+        if b > a:
+            spans.append((a, float(b), float(r)))
+    return spans
 
 
 def check_growth(k: int, zone: Zone, E: float, a: float, b: float, ln_before: float, ln_after: float, V0: float, width: float) -> None:
@@ -452,6 +569,36 @@ def growth_along(Z, x) -> tuple[np.ndarray, np.ndarray]:
     return out[:, 0].reshape(np.shape(x)), out[:, 1].reshape(np.shape(x))
 
 
+def exchanged_along(Z, x) -> tuple[np.ndarray, np.ndarray]:
+    """The volumes eroded and deposited up to each of several ends of the eroded ground.
+
+    Parameters
+    ----------
+    Z : numpy.ndarray
+        The zone table (:func:`zone_table`).
+    x : array_like
+        Furthest centroid positions reached [m].
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(V_eroded / V0, V_deposited / V0)`` [-], each of the shape of ``x``: the zones wholly
+        behind ``x`` give their running sums (rows ``Z_EROB``, ``Z_DEPB``), the one that holds
+        it its part so far, ``V(A) (exp(E (min(x, C) - A)) - 1)`` (with the sign of its rate).
+    """
+    x = np.asarray(x, dtype=float)
+    if Z.shape[1] == 0:
+        return np.zeros(x.shape), np.zeros(x.shape)
+    k = np.searchsorted(Z[Z_A], x, side="left") - 1  # the last zone that starts before x, as _zone_before
+    kc = np.maximum(k, 0)
+    with np.errstate(invalid="ignore", over="ignore"):
+        part = Z[Z_VA, kc] * np.expm1(Z[Z_E, kc] * (np.minimum(x, Z[Z_C, kc]) - Z[Z_A, kc]))
+    inside = k >= 0
+    eroded = np.where(inside, Z[Z_EROB, kc] + np.where(Z[Z_E, kc] > 0.0, part, 0.0), 0.0)
+    deposited = np.where(inside, Z[Z_DEPB, kc] - np.where(Z[Z_E, kc] < 0.0, part, 0.0), 0.0)
+    return eroded, deposited
+
+
 @jitable
 def rate(Z, x):
     """The entrainment rate of the zone that holds a centroid position.
@@ -549,8 +696,8 @@ def set_mass(Z, c, c0, x, x_f, s):
     Returns
     -------
     float
-        The rate ``E_s`` [1/m] at which the block entrains now: where it moves forward
-        (``s > 0``) onto fresh ground (``x >= x_f``) inside a zone, else 0.
+        The rate ``E_s`` [1/m] at which the block entrains now (negative: deposits): where it
+        moves forward (``s > 0``) onto fresh ground (``x >= x_f``) inside a zone, else 0.
     """
     if Z is None:
         return 0.0
@@ -599,22 +746,22 @@ def joining(a, e_s, u, s, inertia, ep):
     return a - s * e_s * u * u, 0.5 * inertia * e_s * u * u * u, ep * e_s * u
 
 
-def _no_join(Z, a, e_s, u, s, inertia, ep):
-    return a, 0.0, 0.0
+@jitable
+def exchange(a, e, u, s, inertia, ep):
+    """The mass law's rates where the block takes fresh ground: joining or deposition.
 
-
-@jitable(absent=_no_join)
-def mass_rates(Z, a, e_s, u, s, inertia, ep):
-    """The mass law's part of the rates: :func:`joining`, or ``(a, 0, 0)`` for a constant mass.
+    A positive rate is entrainment (:func:`joining`).  A negative one is deposition at
+    ``dm/dt = e m u``: the deposited material leaves with the block's own velocity, so it
+    takes its momentum with it and exerts no force on the block, ``d(I v)/dt = F + v dI/dt``
+    gives ``I dv/dt = F`` (the acceleration is unchanged), and it carries away its kinetic
+    energy and its potential energy, ``dE_dep/dt = (I u^2 / 2 + Ep) |e| u``.
 
     Parameters
     ----------
-    Z : numpy.ndarray or None
-        The zone table (:func:`zone_table`).
     a : float
-        The acceleration without the joining term [m/s^2].
-    e_s : float
-        The entrainment rate now [1/m] (:func:`set_mass`).
+        The acceleration without the mass law [m/s^2].
+    e : float
+        The rate now [1/m] (:func:`set_mass`): > 0 entrainment, < 0 deposition.
     u, s : float
         The speed along the motion [m/s] and its direction (+1, -1).
     inertia, ep : float
@@ -623,11 +770,50 @@ def mass_rates(Z, a, e_s, u, s, inertia, ep):
     Returns
     -------
     tuple of float
-        ``(dv/dt [m/s^2], dE_join/dt [W/m], dE_in/dt [W/m])``.
+        ``(dv/dt [m/s^2], dE_join/dt, dE_in/dt, dE_dep/dt [W/m])``.
+
+    References
+    ----------
+    .. [1] S. McDougall and O. Hungr (2005), Dynamic modelling of entrainment in rapid
+       landslides, Can. Geotech. J. 42, 1437-1448, doi:10.1139/t05-064 (joining).
+    .. [2] The momentum of a body that loses mass at its own velocity (a variable-mass system
+       whose lost mass has zero relative velocity): docs/entrainment.md, deposition.
+    """
+    if e < 0.0:
+        return a, 0.0, 0.0, (0.5 * inertia * u * u + ep) * (-e) * u
+    a, p_join, p_in = joining(a, e, u, s, inertia, ep)
+    return a, p_join, p_in, 0.0
+
+
+def _no_join(Z, a, e_s, u, s, inertia, ep):
+    return a, 0.0, 0.0, 0.0
+
+
+@jitable(absent=_no_join)
+def mass_rates(Z, a, e_s, u, s, inertia, ep):
+    """The mass law's part of the rates: :func:`exchange`, or ``(a, 0, 0, 0)`` for a constant mass.
+
+    Parameters
+    ----------
+    Z : numpy.ndarray or None
+        The zone table (:func:`zone_table`).
+    a : float
+        The acceleration without the joining term [m/s^2].
+    e_s : float
+        The rate now [1/m] (:func:`set_mass`; < 0: deposition).
+    u, s : float
+        The speed along the motion [m/s] and its direction (+1, -1).
+    inertia, ep : float
+        The moving inertia [kg/m] and the potential energy [J/m] at the current mass.
+
+    Returns
+    -------
+    tuple of float
+        ``(dv/dt [m/s^2], dE_join/dt, dE_in/dt, dE_dep/dt [W/m])``.
     """
     if Z is None:
-        return a, 0.0, 0.0
-    return joining(a, e_s, u, s, inertia, ep)
+        return a, 0.0, 0.0, 0.0
+    return exchange(a, e_s, u, s, inertia, ep)
 
 
 def _no_states(Z):
@@ -695,7 +881,8 @@ class MassLaw:
 
     def __init__(self, Z, c, c0):
         self.Z, self.c, self.c0 = Z, c, c0
-        self.n_states = 0 if Z is None else 2  # E_join, E_in [J/m]
+        self.deposits = Z is not None and bool(np.any(Z[Z_E] < 0.0))
+        self.n_states = 0 if Z is None else 3 if self.deposits else 2  # E_join, E_in (and E_dep) [J/m]
 
     def edges(self):
         """Where the rate jumps.
@@ -727,7 +914,7 @@ class MassLaw:
         return set_mass(self.Z, self.c, self.c0, x, x_f, s)
 
     def rates(self, a, e_s, u, s, inertia, ep):
-        """The mass law's part of the rates (:func:`joining`).
+        """The mass law's part of the rates (:func:`joining`, with deposition :func:`exchange`).
 
         Parameters
         ----------
@@ -744,10 +931,14 @@ class MassLaw:
         -------
         tuple
             ``(dv/dt [m/s^2], powers)``: ``powers`` the rates of the law's states,
-            ``(dE_join/dt, dE_in/dt)`` [W/m], or ``()`` for a constant mass.
+            ``(dE_join/dt, dE_in/dt)`` [W/m] (and ``dE_dep/dt`` where the law deposits), or
+            ``()`` for a constant mass.
         """
         if self.Z is None:
             return a, ()
+        if self.deposits:
+            a, p_join, p_in, p_dep = exchange(a, e_s, u, s, inertia, ep)
+            return a, (p_join, p_in, p_dep)
         a, p_join, p_in = joining(a, e_s, u, s, inertia, ep)
         return a, (p_join, p_in)
 
@@ -766,11 +957,28 @@ class MassLaw:
         Returns
         -------
         float or None
-            ``x_f`` [m] where it lies ahead, inside a zone; else ``None``.
+            ``x_f`` [m] where it lies ahead, inside a zone (of entrainment or deposition); else ``None``.
         """
-        if self.Z is None or not (s > 0 and x_f - x > 1e-12 * max(1.0, abs(x_f)) and rate(self.Z, x_f) > 0.0):
+        if self.Z is None or not (s > 0 and x_f - x > 1e-12 * max(1.0, abs(x_f)) and rate(self.Z, x_f) != 0.0):
             return None
         return x_f
+
+    def eroded(self, V0, x_f):
+        """The volume eroded up to the end of the eroded ground (:func:`exchanged_along`).
+
+        Parameters
+        ----------
+        V0 : float
+            The initial volume [m^3].
+        x_f : float
+            The end of the eroded ground [m].
+
+        Returns
+        -------
+        float
+            The eroded volume [m^3] (0 for a constant mass).
+        """
+        return 0.0 if self.Z is None else float(V0) * float(exchanged_along(self.Z, x_f)[0])
 
     def terms_along(self, terms, x, u, xf):
         """The rheology's terms along states, each at its own mass.
@@ -814,22 +1022,27 @@ class MassLaw:
         s, v, a : numpy.ndarray
             Directions, velocities [m/s] and accelerations without the joining term [m/s^2].
         Y : numpy.ndarray
-            The integrated states (rows ``x, v, E_coll, E_fr`` and, with zones, ``E_join, E_in``).
+            The integrated states (rows ``x, v, E_coll, E_fr`` and, with zones, ``E_join, E_in``
+            and, where the law deposits, ``E_dep``).
 
         Returns
         -------
         tuple of numpy.ndarray
-            ``(V [m^3], a [m/s^2], E_join [J/m], E_in [J/m])``, the joining term added to ``a``
-            where the block takes fresh ground.
+            ``(V [m^3], a [m/s^2], E_join [J/m], E_in [J/m], V_dep [m^3], E_dep [J/m])``, the
+            joining term added to ``a`` where the block takes fresh ground of an erodible zone;
+            ``V_dep`` the volume deposited along the path so far.
         """
+        zero = np.zeros(x.shape)
         if self.Z is None:
-            return np.full(x.shape, float(V0)), a, np.zeros(x.shape), np.zeros(x.shape)
+            return np.full(x.shape, float(V0)), a, zero, zero, zero, zero
         V = float(V0) * growth_along(self.Z, xf)[0]
-        a = a - s * rate_along(self.Z, x) * (s > 0) * (x >= xf) * v * v
-        return V, a, Y[4], Y[5]
+        a = a - s * np.maximum(rate_along(self.Z, x), 0.0) * (s > 0) * (x >= xf) * v * v
+        if not self.deposits:
+            return V, a, Y[4], Y[5], zero, zero
+        return V, a, Y[4], Y[5], float(V0) * exchanged_along(self.Z, xf)[1], Y[6]
 
 
-def member_table(zones, profile, V0: float, width: float, dilated: bool, E_s: float | None = None):
+def member_table(zones, profile, V0: float, width: float, dilated: bool, E_s: float | None = None, deposition: tuple | None = None):
     """The zone table of one member on a profile, from its initial centroid; None without zones.
 
     Parameters
@@ -846,21 +1059,26 @@ def member_table(zones, profile, V0: float, width: float, dilated: bool, E_s: fl
         Whether its shear zone is dilated (refused).
     E_s : float, optional
         Its parameter ``E_s`` [1/m], the rate of the zones that give none (None or NaN: not set).
+    deposition : tuple, optional
+        ``(D_s [1/m], theta_dep [rad], H [m], d_w [m])`` (:func:`zone_table`); None or
+        ``D_s = 0``: no deposition.
 
     Returns
     -------
     ndarray or None
-        The table (:func:`zone_table`), or None.
+        The table (:func:`zone_table`), or None (no zones and no deposition).
 
     Raises
     ------
     runout.params.ParameterError
-        A dilated shear zone with zones, or a zone table that cannot be built.
+        A dilated shear zone with zones or deposition, or a zone table that cannot be built.
     """
-    if not zones:
+    deposits = deposition is not None and deposition[0] > 0.0
+    if not zones and not deposits:
         return None
     if dilated:
-        raise ParameterError("entrainment with a dilated shear zone (rho_s_zone < rho_b) is not supported: its column energy "
-                             "does not grow in proportion to the mass, so the budget term of the entrained mass would be wrong; "
-                             "give rho_s_zone = none")
-    return zone_table(zones, profile, profile.start, float(V0), float(width), E_s)
+        raise ParameterError(f"{'entrainment' if zones else 'deposition (D_s > 0)'} with a dilated shear zone (rho_s_zone < rho_b) is not "
+                             "supported: its column energy does not change in proportion to the mass, so the budget term of the "
+                             "mass taken or left would be wrong; give rho_s_zone = none")
+    Z = zone_table(zones, profile, profile.start, float(V0), float(width), E_s, deposition if deposits else None)
+    return Z if Z.shape[1] else None  # deposition on ground that is all steeper than its critical slope: a constant mass

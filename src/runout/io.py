@@ -18,7 +18,7 @@ from .params import ParameterError
 # the columns of a run's time series and their units
 TIMESERIES_COLUMNS = (("t", "s"), ("x", "m"), ("v", "m/s"), ("a", "m/s^2"), ("s_b", "m"), ("s_s", "m"), ("H", "m"), ("r", "-"), ("phase", "-"),
                       ("at_bound", "-"), ("Ep", "J"), ("Ek", "J"), ("Egt", "J"), ("Ecoll", "J"), ("Efr", "J"),
-                      ("Ejoin", "J"), ("Ein", "J"), ("V", "m^3"), ("m", "kg"))
+                      ("Ejoin", "J"), ("Ein", "J"), ("Edep", "J"), ("V", "m^3"), ("Vdep", "m^3"), ("m", "kg"))
 
 
 def read_toml(path, what: str = "case file") -> dict:

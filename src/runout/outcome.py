@@ -272,7 +272,7 @@ class Output:
 # The energy budget: each term of the time series [J] and its sign in the sum that stays E(0)
 # (stored and kinetic energies, what friction, collisions and the joining of entrained mass
 # dissipated, less the potential energy the entrained mass brought; docs/entrainment.md).
-BUDGET: tuple[tuple[str, float], ...] = (("Ep", 1.0), ("Ek", 1.0), ("Egt", 1.0), ("Ecoll", 1.0), ("Efr", 1.0), ("Ejoin", 1.0), ("Ein", -1.0))
+BUDGET: tuple[tuple[str, float], ...] = (("Ep", 1.0), ("Ek", 1.0), ("Egt", 1.0), ("Ecoll", 1.0), ("Efr", 1.0), ("Ejoin", 1.0), ("Ein", -1.0), ("Edep", 1.0))
 
 
 def budget_sum(series) -> np.ndarray:
@@ -316,6 +316,7 @@ OUTPUTS: tuple[Output, ...] = (
     Output("detached", "", "left the ground", member=False),
     Output("volume_final_m3", "m^3", "final volume", "{:.4g}", observable=True),
     Output("entrained_m3", "m^3", "entrained volume", "{:.4g}"),
+    Output("deposited_m3", "m^3", "volume deposited along the path", "{:.4g}", observable=True),
     Output("Mbar_kg_per_m", "kg/m", "Voellmy coefficient Mbar", member=False),
     Output("Mbar_source", "", "origin of Mbar", member=False),
     Output("message", "", "why the run ended", member=False),
@@ -367,7 +368,9 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
         The least and the greatest centroid position over the motion [m] (default: the start
         and the end).
     volumes : tuple of ndarray, optional
-        The initial and final volumes [m^3] (entrainment; default: none known, NaN).
+        The initial and final volumes, the volumes deposited along the path and eroded [m^3]
+        (the mass law; default: none known, NaN).  The entrained volume is the growth
+        ``V_final - V0`` where nothing deposited, else the eroded one.
 
     Returns
     -------
@@ -408,7 +411,8 @@ def summary_columns(rh, x0, x_end, t_end, vmax, extra_max, code, reversals, resi
         "crown_to_front_drop_m": geo[7],
         "detached": detached,
         "volume_final_m3": col(np.nan if volumes is None else volumes[1]),
-        "entrained_m3": col(np.nan if volumes is None else np.asarray(volumes[1]) - np.asarray(volumes[0])),
+        "entrained_m3": col(np.nan if volumes is None else np.where(np.asarray(volumes[2]) > 0.0, volumes[3], np.asarray(volumes[1]) - np.asarray(volumes[0]))),
+        "deposited_m3": col(np.nan if volumes is None else volumes[2]),
         "Mbar_kg_per_m": col(Mbar, object),
         "Mbar_source": col(Mbar_source, object),
         "message": messages,

@@ -230,6 +230,16 @@ for _spec in [
          # the back-analysis prior: E_s = ln(V_f / V_0) / S for growths V_f / V_0 of 1.1 to 10 over zones of
          # S = 10 km to 100 m spans ln(1.1) / 1e4 = 1e-5 to ln(10) / 100 = 0.023 1/m; uniform in log over that (a judgement)
          prior="loguniform(1e-5, 0.02)"),
+    # deposition (runout.entrainment, docs/entrainment.md): the transport-length law of Carretier et al. (2016), the
+    # L metric of Campforts et al. (2020) and Keck et al. (2024)
+    ParamSpec("D_s", "1/m", 0.0, 0.0, 1.0, "deposition rate on level ground: dV/ds = -D_s (1 - (S/S_c)^2) V where the path's slope "
+         "S = tan(slope) is below S_c = tan(theta_dep), -D_s V on level and adverse ground (Carretier et al. 2016; Keck et al. 2024); "
+         "0: no deposition", fit_bounds=(0.0, 0.05),
+         # the back-analysis prior: 1 / D_s is the transport length on level ground; 20 m to 10 km (a judgement)
+         prior="loguniform(1e-4, 0.05)"),
+    ParamSpec("theta_dep", "deg", 10.0, 0.0, 60.0, "critical slope angle of deposition: the mass deposits where the path is less steep "
+         "(Keck et al. 2024's critical slope; debris flows deposit below about 10 deg, Hungr et al. 1984)", lo_open=True, angle=True,
+         fit_bounds=(1.0, 30.0), prior="uniform(1, 30)"),
     # physical constant and run control
     ParamSpec("g", "m/s^2", physics.G_STANDARD, 0.1, 30.0, "gravitational acceleration (at least 0.1: Ceres has 0.28)"),
     ParamSpec("v0", "m/s", 0.0, 0.0, 500.0, "initial speed of the centroid, down-path"),

@@ -91,7 +91,7 @@ CATALOGUE.set_run_constants(tuple(RUN_CONSTANTS))
 # (checked against the catalogue's layout, derived from the declarations, just below).
 (C_m0, C_K, C_tan_phi_b, C_C_coll, C_q1l2, C_split, C_s_s_frozen, C_dilated, C_Mbar, C_v_floor, C_curvature, C_s_s_min,
  C_l, C_Omega, C_H, C_rho_b, C_phi_b, C_d_w, C_gamma_w, C_e, C_beta, C_d_p, C_rho_s, C_nu_s, C_nu_max, C_a_i, C_phi, C_eta,
- C_v_crit, C_omega, C_rho_s_zone, C_y_ref, C_shear_grains, C_xi, C_E_s, C_g, C_v0, C_v_eps, C_t_max) = range(39)
+ C_v_crit, C_omega, C_rho_s_zone, C_y_ref, C_shear_grains, C_xi, C_E_s, C_D_s, C_theta_dep, C_g, C_v0, C_v_eps, C_t_max) = range(41)
 
 
 def _check_builtin_layout() -> None:

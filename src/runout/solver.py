@@ -218,7 +218,8 @@ class _Run:
         c = self.c = rheo.pack(p, extra.get("Mbar", 0.0), profile.curvature, dilation=rh.can("shear_zone"))[0]
         self.rh, self.rtol = rh, rtol
         self.dilated = bool(c[rheo.C_dilated])
-        Z = entrainment.member_table(scenario.entrainment, profile, p.V, p.Omega / p.l, self.dilated, p.E_s)  # None: the mass is constant
+        Z = entrainment.member_table(scenario.entrainment, profile, p.V, p.Omega / p.l, self.dilated, p.E_s,
+                                     (p.D_s, p.theta_dep, p.H, p.d_w))  # None: the mass is constant
         self.law = entrainment.MassLaw(Z, c, c.copy())
         # The integrator does not restart at kinks: the forces are continuous there (only their
         # slope jumps) and LSODA's error control steps through them.  Measured on a noisy
@@ -446,7 +447,7 @@ def _result(run, rh, scenario, extra) -> Result:
     cols = outcome.summary_columns(rh, x0, float(y[0]), run.t, vmax, maxima, run.code, run.n_reversals, residual, geo, phase, Mbar,
                                    extra.get("Mbar_source"), details=[run.detail], detached=bool(np.any(series["detached"])),
                                    x_range=(min(float(np.min(series["x"])), x0), max(float(np.max(series["x"])), x0)),
-                                   volumes=(float(p.V), float(series["V"][-1])))
+                                   volumes=(float(p.V), float(series["V"][-1]), float(series["Vdep"][-1]), run.law.eroded(float(p.V), x_f)))
     summary = outcome.row(cols)
     summary["shear_zone_bound_reached"] = bool(np.any(series["at_bound"]))
     summary["energies_at_end_J"] = {k: float(series[k][-1]) for k, _sign in outcome.BUDGET}
@@ -484,7 +485,7 @@ def _sample(along, p, profile, pieces, y_end, x_f_end, law):
     s = np.sign(v)
     T = along(x, np.abs(v), xf)
     a = np.where(s != 0, (T.F_drive - s * (T.F_fr + T.F_coll)) / T.inertia, 0.0)
-    V, a, E_join, E_in = law.series(p.V, x, xf, s, v, a, Y)
+    V, a, E_join, E_in, V_dep, E_dep = law.series(p.V, x, xf, s, v, a, Y)
     m = float(p.rho_b) * V
     Ek = 0.5 * m * v * v
     return {
@@ -506,7 +507,9 @@ def _sample(along, p, profile, pieces, y_end, x_f_end, law):
         "Efr": Y[3],
         "Ejoin": E_join,
         "Ein": E_in,
+        "Edep": E_dep,
         "V": V,
+        "Vdep": V_dep,
         "m": m,
     }
 

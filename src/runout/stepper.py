@@ -121,12 +121,12 @@ def _deriv_grow(kid, track, x, v, s, c, c0, T, Z, x_f):
     """:func:`_deriv_inline` with the mass law (:mod:`runout.entrainment`; zone table ``Z``,
     ``None``: the mass is constant, and none of this is compiled): the mass-following
     constants of ``c`` set for the eroded ground ending at ``x_f`` [m], the joining term in
-    ``dv/dt``, and ``dE_join/dt - dE_in/dt`` [W] as a fourth rate.  Returns ``(dv/dt, F_coll u,
+    ``dv/dt``, and ``dE_join/dt - dE_in/dt + dE_dep/dt`` [W] as a fourth rate.  Returns ``(dv/dt, F_coll u,
     F_fr u, net entrainment power, Ep + E_gt, tracked term, detached)``."""
     e_s = entrainment.set_mass(Z, c, c0, x, x_f, s)
     a, pc, pf, e, tr, det, inertia, ep = _deriv_inline(kid, track, x, v, s, c, T)
-    a, p_join, p_in = entrainment.mass_rates(Z, a, e_s, abs(v), s, inertia, ep)
-    return a, pc, pf, p_join - p_in, e, tr, det
+    a, p_join, p_in, p_dep = entrainment.mass_rates(Z, a, e_s, abs(v), s, inertia, ep)
+    return a, pc, pf, p_join - p_in + p_dep, e, tr, det
 
 
 @numba.njit(**_NJ)

@@ -76,6 +76,85 @@ def erodible_grid(file, dem):
     return dc_replace(g, values=np.nan_to_num(v, nan=0.0))
 
 
+def erodible_from_dod(file, dem, release):
+    """The erodible depth of a DEM case from a DEM of difference: its erosion outside the release.
+
+    A DEM of difference (after minus before [m]) is negative where the ground was eroded or
+    where the release left; outside the release cells its erosion ``max(-dod, 0)`` is the
+    depth of the material the mass took, which is the erodible depth of a back-analysis of
+    that event.  Nodata cells have none.
+
+    Parameters
+    ----------
+    file : path
+        The DEM of difference.
+    dem : runout.terrain.Grid
+        The DEM.
+    release : runout.terrain.Grid or None
+        The release thickness [m] (its cells with a positive thickness are the source).
+
+    Returns
+    -------
+    runout.terrain.Grid
+        The erodible depth [m].
+
+    Raises
+    ------
+    runout.params.ParameterError
+        An unreadable raster, another grid than the DEM's, or an erosion deeper than the
+        largest erodible depth.
+    """
+    g = terrain.read_grid(file, "DEM of difference")
+    on_grid_of(g, dem)
+    from ..entrainment import DEPTH_MAX
+
+    depth = np.maximum(-np.nan_to_num(g.values, nan=0.0), 0.0)
+    if release is not None:
+        depth[np.nan_to_num(release.values, nan=0.0) > 0.0] = 0.0
+    if not np.all(np.isfinite(depth) & (depth <= DEPTH_MAX)):
+        raise ParameterError(f"{g.source}: an erosion deeper than {DEPTH_MAX:g} m or not finite; the erodible depth must lie in [0, {DEPTH_MAX:g}] m")
+    return dc_replace(g, values=depth)
+
+
+def release_of(table: dict, where: str, file, dem):
+    """The release raster of a DEM case, on the DEM's grid, with its ``release_sign`` applied.
+
+    ``release_sign = -1`` reads a failure depth given negative down (a DEM of difference of the
+    failure, such as Landlab's ``landslide_depth``) as the thickness ``-value``.
+
+    Parameters
+    ----------
+    table : dict
+        The ``[path]`` table.
+    where : str
+        Where the table stands, for messages.
+    file : pathlib.Path or None
+        The release raster, resolved.
+    dem : runout.terrain.Grid
+        The DEM.
+
+    Returns
+    -------
+    runout.terrain.Grid or None
+        The release thickness [m], or None without ``release``.
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A ``release_sign`` other than 1 or -1, or one without a release raster.
+    """
+    sign = table.get("release_sign", 1)
+    if isinstance(sign, bool) or sign not in (1, -1):
+        raise ParameterError(f"{where}: release_sign must be 1 or -1 (a release raster negative down); got {sign!r}")
+    if file is None:
+        if "release_sign" in table:
+            raise ParameterError(f"{where}: release_sign is given without a release raster")
+        return None
+    release = terrain.read_grid(file, "release raster")
+    on_grid_of(release, dem)
+    return release if sign == 1 else dc_replace(release, values=-release.values)
+
+
 @dataclass(frozen=True)
 class DemPath(ProfilePath):
     """A profile cut from a DEM along a plan path.
@@ -123,9 +202,9 @@ class DemPath(ProfilePath):
     kind = "dem"
     DATA_KEY = None  # a DEM path always names its kind
     KEYS = ("dem", "release", "start", "polyline", "spacing", "smooth", "smooth_z", "curvature", "bend_width", "runup_length", "runup_height", "toe",
-            "erodible_depth", "erodible_saturated")
-    outputs = ("profile.csv", "profile.png", "map.png", "path.gpkg", "path.geojson")
-    FILE_KEYS = ("dem", "release", "polyline", "erodible_depth")  # the keys that name files (absolute in built_from)
+            "erodible_depth", "erodible_saturated", "release_sign", "erodible_dod")
+    outputs = ("profile.csv", "profile.png", "map.png", "path.gpkg", "path.geojson", "deposit_<model>.tif")
+    FILE_KEYS = ("dem", "release", "polyline", "erodible_depth", "erodible_dod")  # the keys that name files (absolute in built_from)
 
     @classmethod
     def from_table(cls, table: dict, where: str, root: FsPath, base) -> tuple["DemPath", dict]:
@@ -139,8 +218,10 @@ class DemPath(ProfilePath):
         true), ``bend_width`` [m], ``runup_length`` and ``runup_height`` [m] (how far the traced
         path goes on up the opposite side, default 5000 and 300), ``toe`` [m],
         ``erodible_depth`` (a raster of the depth of erodible material [m] on the DEM's grid;
-        sampled along the transect, it gives the path's erodible zones) and
-        ``erodible_saturated`` (default false).
+        sampled along the transect, it gives the path's erodible zones), or ``erodible_dod``
+        (a DEM of difference whose erosion outside the release is that depth,
+        :func:`erodible_from_dod`), ``erodible_saturated`` (default false) and
+        ``release_sign`` (-1: the release raster is a depth negative down, :func:`release_of`).
 
         Parameters
         ----------
@@ -187,10 +268,12 @@ class DemPath(ProfilePath):
         if file_of("dem") is None:
             raise ParameterError(f"{where}: dem (a raster file) is required")
         dem = terrain.read_grid(file_of("dem"), "DEM")
-        release = terrain.read_grid(file_of("release"), "release raster") if file_of("release") else None
-        if release is not None:
-            on_grid_of(release, dem)
+        release = release_of(table, where, file_of("release"), dem)
+        if file_of("erodible_depth") and file_of("erodible_dod"):
+            raise ParameterError(f"{where}: give the erodible depth one way: erodible_depth (a depth raster) or erodible_dod (a DEM of difference)")
         erodible = erodible_grid(file_of("erodible_depth"), dem) if file_of("erodible_depth") else None
+        if file_of("erodible_dod"):
+            erodible = erodible_from_dod(file_of("erodible_dod"), dem, release)
         curvature = curvature_of(table, where)
         bend_width = bend_width_of(table, where)
         spacing = None if table.get("spacing") is None else number("spacing", 0.0, 0.0)  # None: terrain.transect's default
@@ -246,7 +329,8 @@ class DemPath(ProfilePath):
     @property
     def depth_source(self) -> str:
         """What the erodible depth came from (messages): the raster."""
-        return dict(self.built_from).get("erodible_depth", self.kind)
+        table = dict(self.built_from)
+        return table.get("erodible_depth", table.get("erodible_dod", self.kind))
 
     def table(self) -> dict:
         """The ``[path]`` table that builds this path again (``inputs.toml``).
@@ -283,13 +367,22 @@ class DemPath(ProfilePath):
             The DEM, release and erodible-depth files, the resampling [m] and smoothing
             [points] as resolved, the run-up [m], the bend settings, the plan coordinates of
             the vertices [m] and the table the path was built from.
+
+        Raises
+        ------
+        runout.params.ParameterError
+            A path built with ``release_sign = -1`` or ``erodible_dod``, which the map does not
+            read yet.
         """
         table = dict(self.built_from)
+        if table.get("release_sign", 1) != 1 or "erodible_dod" in table:
+            raise ParameterError("runout map reads the release and erodible-depth rasters as they are: it does not take release_sign = -1 "
+                                 "or erodible_dod yet; give a thickness raster and an erodible_depth raster")
         return DemCut(self.dem, self.release, table.get("erodible_depth", ""), self.erodible_saturated, self.spacing, self.smooth, self.smooth_z,
                       self.runup, self.curvature, self.bend_width, self.E, self.N, self.crs, self.built_from)
 
     def write_outputs(self, results, out: FsPath, title: str) -> list[FsPath]:
-        """Write its own files of ``runout run --out`` (the profile's, ``map.png``, and the path as vectors: ``path.gpkg``, and ``path.geojson`` in WGS84 when the DEM has a CRS).
+        """Write its own files of ``runout run --out`` (the profile's, ``map.png``, the path as vectors: ``path.gpkg``, and ``path.geojson`` in WGS84 when the DEM has a CRS, and per model ``deposit_<model>.tif``, :func:`runout.balance.write_deposit`).
 
         Parameters
         ----------
@@ -307,8 +400,11 @@ class DemPath(ProfilePath):
         """
         from .. import io, plots
 
+        from ..balance import write_deposit
+
         written = super().write_outputs(results, out, title)
         written.append(plots.plot_map(results, results[0].scenario, FsPath(out) / "map.png", title))
+        written += [write_deposit(r, self, FsPath(out) / f"deposit_{r.model}.tif") for r in results]
         written += io.write_path_vectors(results[0].scenario, results, FsPath(out))
         return written
 

@@ -41,7 +41,7 @@ def save_figure(fig, path: FsPath, dpi: int = 110, tight: bool = True) -> FsPath
 
 COLORS = {"general": "tab:blue", "coulomb": "tab:red", "voellmy": "tab:green"}
 ENERGY_COLORS = {"Ep": "tab:blue", "Ek": "tab:orange", "Egt": "tab:green", "Ecoll": "tab:red", "Efr": "tab:purple",
-                 "Ejoin": "tab:brown", "Ein": "tab:olive"}  # one colour per energy in every plot
+                 "Ejoin": "tab:brown", "Ein": "tab:olive", "Edep": "tab:cyan"}  # one colour per energy in every plot
 # one label per term of the budget (runout.outcome.BUDGET), drawn with its sign there
 ENERGY_LABELS = {
     "Ep": "$E_p$ potential",
@@ -51,8 +51,9 @@ ENERGY_LABELS = {
     "Efr": "$E_{fr}$ friction",
     "Ejoin": "$E_{join}$ joining of entrained mass",
     "Ein": "$-E_{in}$ potential energy brought in",
+    "Edep": "$E_{dep}$ carried away by the deposit",
 }
-ENTRAINMENT_TERMS = ("Ejoin", "Ein")  # zero without entrainment: not listed as absent (docs/entrainment.md)
+ENTRAINMENT_TERMS = ("Ejoin", "Ein", "Edep")  # zero without the mass law: not listed as absent (docs/entrainment.md)
 
 
 def _style(ax, xlabel, ylabel, title=None):
