@@ -84,3 +84,15 @@ def test_a_map_folder_opens_styled(tmp_path):
     assert re.findall(r'(?:src|href)="([^"]*)"', page) and all(u.startswith("data:image/png;base64,") for u in re.findall(r'(?:src|href)="([^"]*)"', page))
     info = json.loads((out / "map.json").read_text())
     assert f"<th>members_run</th><td>{info['members_run']}</td>" in page and "<h2>Provenance</h2>" in page
+
+
+def test_the_plugin_zip_holds_the_plugin_folder(tmp_path):
+    """qgis/build_zip.py: the folder runout_processing/ with its metadata and every module, no caches."""
+    import runpy
+
+    root = Path(__file__).resolve().parents[1]
+    out = runpy.run_path(str(root / "qgis" / "build_zip.py"))["build"](tmp_path / "p.zip")
+    with zipfile.ZipFile(out) as z:
+        names = set(z.namelist())
+    want = {f"runout_processing/{p.name}" for p in (root / "qgis" / "runout_processing").iterdir() if p.is_file() and p.suffix in (".py", ".txt")}
+    assert "runout_processing/metadata.txt" in names and want <= names and not any("__pycache__" in n for n in names)

@@ -232,6 +232,11 @@ def cmd_params(args):
         print(params_markdown(), end="")
         return 0
     scenario = resolve(args.case)
+    if args.json:  # the declaration, for tools that build their forms from it (the QGIS plugin, docs/gis.md)
+        print_json([{"name": n, "unit": sp.unit, "value": scenario.values.get(n), "default": sp.default, "lo": sp.lo, "hi": sp.hi, "lo_open": sp.lo_open,
+                     "hi_open": sp.hi_open, "optional": sp.optional, "words": list(sp.words), "range": sp.range_text(), "meaning": sp.meaning}
+                    for n, sp in ALL_PARAMETERS.items() if n in scenario.values])
+        return 0
     rows = params_table(scenario.values)
     w = {k: max(len(k), *(len(r[k]) for r in rows)) for k in ("name", "unit", "value", "range")}
     print(f"parameters of case {args.case} (angles in degrees)")
@@ -733,6 +738,7 @@ def build_parser():
     pp = sub.add_parser("params", help="print the parameter table")
     pp.add_argument("case", nargs="?", default=DEFAULT_CASE, help=f"built-in case or a .toml file (default {DEFAULT_CASE})")
     pp.add_argument("--markdown", action="store_true", help="print the table of every parameter with its default as Markdown (docs/parameters.md)")
+    pp.add_argument("--json", action="store_true", help="print the parameters of the case with their units, ranges and defaults as JSON")
     pp.set_defaults(func=cmd_params)
     cs = sub.add_parser("cases", help="list the built-in cases")
     cs.add_argument("-v", "--verbose", action="store_true", help="show every value and its origin")

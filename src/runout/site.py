@@ -394,10 +394,10 @@ def _write_folder(req: SiteRequest, tmp: FsPath, dem, polys, t, depth, outside: 
     from .plots import plot_site
     from .scenario import Scenario
 
-    written = [io.write_geotiff(tmp / RELEASE_FILE, t, dem, "m", f"release thickness rasterised from {polys.source}")]
+    written = [io.write_geotiff(tmp / RELEASE_FILE, t, dem, "m", f"release thickness rasterised from {FsPath(req.release).resolve()}")]
     table = {"kind": "dem", "dem": str(FsPath(req.dem).resolve()), "release": RELEASE_FILE, "curvature": True}
     if depth is not None:
-        written.append(io.write_geotiff(tmp / ERODIBLE_FILE, depth, dem, "m", f"erodible depth rasterised from {req.erodible}"))
+        written.append(io.write_geotiff(tmp / ERODIBLE_FILE, depth, dem, "m", f"erodible depth rasterised from {FsPath(req.erodible).resolve()}"))
         table["erodible_depth"] = ERODIBLE_FILE
     path, block = from_table(table, f"the site's [path]", tmp, parametric_kind()())
     scenario = Scenario(path, Params.from_mapping(block))
@@ -405,7 +405,7 @@ def _write_folder(req: SiteRequest, tmp: FsPath, dem, polys, t, depth, outside: 
     source = "thickness field " + repr(req.thickness_field) if req.thickness_field else (
         f"thickness {req.thickness:g} m" if req.thickness is not None else f"the DEM minus the failure surface {req.surface}")
     origin = {k: f"from the release raster {RELEASE_FILE} (runout reads it there)" if k in block else "default (runout params)" for k in scenario.values}
-    header = [f"{command}", f"release: {polys.source}, {source}: {volume:.6g} m3 over {int(np.sum(t > 0))} cells of {dem.dx:g} x {dem.dy:g} m"]
+    header = [f"{command}", f"release: {FsPath(req.release).resolve()}, {source}: {volume:.6g} m3 over {int(np.sum(t > 0))} cells of {dem.dx:g} x {dem.dy:g} m"]
     intro = [SITE_MARK, "# Every parameter is written out with its origin; edit any of them. The block (l, H, Omega) comes",
              "# from the release raster, so those lines are comments. `runout run case.toml` (or the folder) runs it."]
     text = provenance.inputs_toml(scenario, origin, header, root=tmp, from_path=block, intro=intro)
