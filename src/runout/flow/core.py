@@ -482,6 +482,73 @@ def euler_update(V0, qx0, qy0, Ux, Uy, F, G, bx, by, hxx, hxy, hyy, c2, dx, dy, 
             qy1[j, i] = qy0[j, i] + dt * dqy
 
 
+@numba.njit(parallel=True, **_NJ)
+def finish_step(V, qx, qy, Va, qxa, qya, qx1, qy1, heun, c, bx, by, t, h_arrival, h_max, v_max, arrival):
+    """The end of a step, in place: the new state, its maxima and arrival times; whether anything moves.
+
+    Heun's method (``heun``): ``V = (V + Va) / 2``, ``q = (q + qa) / 2`` with ``a`` the second
+    Euler stage, but a cell that friction stopped in both stages (``q1 = qa = 0``) is at rest
+    (Heun's mean would only halve its momentum every step, a creep that never ends).
+    Otherwise the state is the stage's.  Then ``h_max``, ``v_max`` (the speed along the bed,
+    ``sqrt(|U|^2 + (U.grad b)^2)``, 0 where ``V <= V_DRY``) and ``arrival`` (``t`` where it
+    was NaN and ``h = c V >= h_arrival``).
+
+    Parameters
+    ----------
+    V, qx, qy : numpy.ndarray
+        The state at the step's start [m], [m^2/s]; overwritten with the new one.
+    Va, qxa, qya : numpy.ndarray
+        The last Euler stage's state [m], [m^2/s].
+    qx1, qy1 : numpy.ndarray
+        The first stage's momentum [m^2/s] (read only with ``heun``).
+    heun : bool
+        Heun's mean (second order) or the stage itself (first order).
+    c : numpy.ndarray
+        ``cos(zeta)`` of the bed per cell [-].
+    bx, by : numpy.ndarray
+        The bed's gradient per cell [-].
+    t : float
+        The time at the step's end [s].
+    h_arrival : float
+        Thickness normal to the bed at which a cell counts as reached [m].
+    h_max, v_max, arrival : numpy.ndarray
+        Largest thickness [m] and speed along the bed [m/s] per cell, first time reached [s];
+        updated in place.
+
+    Returns
+    -------
+    int
+        The number of cells with a nonzero momentum after the step.
+    """
+    ny, nx = V.shape
+    moving = 0
+    for j in prange(ny):
+        for i in range(nx):
+            if heun:
+                v = 0.5 * (V[j, i] + Va[j, i])
+                if qx1[j, i] == 0.0 and qy1[j, i] == 0.0 and qxa[j, i] == 0.0 and qya[j, i] == 0.0:
+                    px, py = 0.0, 0.0
+                else:
+                    px, py = 0.5 * (qx[j, i] + qxa[j, i]), 0.5 * (qy[j, i] + qya[j, i])
+            else:
+                v, px, py = Va[j, i], qxa[j, i], qya[j, i]
+            V[j, i], qx[j, i], qy[j, i] = v, px, py
+            h = c[j, i] * v
+            if h > h_max[j, i]:
+                h_max[j, i] = h
+            if h >= h_arrival and np.isnan(arrival[j, i]):
+                arrival[j, i] = t
+            if px != 0.0 or py != 0.0:
+                moving += 1
+                if v > V_DRY:
+                    ux, uy = px / v, py / v
+                    sl = ux * bx[j, i] + uy * by[j, i]
+                    s = np.sqrt(ux * ux + uy * uy + sl * sl)
+                    if s > v_max[j, i]:
+                        v_max[j, i] = s
+    return moving
+
+
 @numba.njit(**_NJ)
 def max_rate(V, Ux, Uy, c2, kcell, g, dx, dy):
     """The bound of the time step's CFL condition [1/s] and the largest horizontal speed [m/s].
@@ -528,16 +595,39 @@ def _implicit_speed(s0, dt, h, cb, kb, resist, rc, scratch):
     """The tangential speed ``s`` [m/s] after a step ``dt`` [s] of the basal resistance alone,
     implicit: ``s = s0 - dt f(s)``, or 0 where ``s0 <= dt f(0)`` (the mass stops and stays:
     no creep; Mangeney-Castelnau et al. 2003).  ``f(s) = resist(s, h, cb, kb, rc, scratch)`` [m/s^2] is
-    the resistance per unit mass, non-decreasing in ``s`` for a unique root (found by the
-    Illinois variant of regula falsi, exact in one step for a speed-independent ``f``)."""
-    phi0 = dt * resist(0.0, h, cb, kb, rc, scratch) - s0
+    the resistance per unit mass, non-decreasing in ``s`` for a unique root: exact at once for
+    a speed-independent ``f``; else the root of the quadratic through ``f(0)``, ``f(s0/2)``,
+    ``f(s0)`` (exact for Coulomb with the centripetal load, and for Voellmy's drag) is kept if
+    it solves the equation to 1e-12, and otherwise narrows the bracket of the Illinois variant
+    of regula falsi."""
+    f0 = resist(0.0, h, cb, kb, rc, scratch)
+    phi0 = dt * f0 - s0
     if phi0 >= 0.0:
         return 0.0
     lo, flo = 0.0, phi0
     hi = s0
-    fhi = dt * resist(s0, h, cb, kb, rc, scratch)
+    f1 = resist(s0, h, cb, kb, rc, scratch)
+    fhi = dt * f1
     if fhi <= 0.0:
         return s0
+    if f1 == f0:  # the resistance does not depend on the speed here (Coulomb): the root at once
+        return -phi0
+    # a quadratic through f(0), f(s0/2), f(s0) (exact for Coulomb with the centripetal load and
+    # for Voellmy's drag): its root, kept if it solves the equation; else it narrows the bracket
+    fm = resist(0.5 * s0, h, cb, kb, rc, scratch)
+    qa = dt * (2.0 * f1 + 2.0 * f0 - 4.0 * fm) / (s0 * s0)
+    qb = 1.0 + dt * ((f1 - f0) / s0 - (2.0 * f1 + 2.0 * f0 - 4.0 * fm) / s0)
+    disc = qb * qb - 4.0 * qa * phi0
+    if disc >= 0.0 and qb + np.sqrt(disc) > 0.0:
+        s = -2.0 * phi0 / (qb + np.sqrt(disc))
+        if 0.0 < s < s0:
+            fs = s + dt * resist(s, h, cb, kb, rc, scratch) - s0
+            if abs(fs) <= 1e-12 * s0:
+                return s
+            if fs > 0.0:
+                hi, fhi = s, fs
+            else:
+                lo, flo = s, fs
     side = 0
     s = s0
     for _ in range(60):

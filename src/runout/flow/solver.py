@@ -437,6 +437,7 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
 
     record()
     next_rec = dt_series
+    moving = int(bool(qx.any() or qy.any()))
     while t < t_end:
         win = window(V)
         J, I = win
@@ -446,30 +447,23 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
             core.earth_pressure(Uxw, Uyw, Vw, dx, dy, k_act, k_pass, kw)
         rate, _ = core.max_rate(Vw, Uxw, Uyw, c2w, kw, g, dx, dy)
         dt = min(cfl / rate if rate > 0 else dt_max, dt_max, t_end - t)
-        at_rest = not (qx[J, I].any() or qy[J, I].any())
         D1, o1 = _stage(V, qx, qy, geo, w, (w.V1, w.qx1, w.qy1), win, dx, dy, g, dt, order, k_act, k_pass, resist, rc)
+        last = (w.V1, w.qx1, w.qy1)
         if order >= 2:
             D2, o2 = _stage(w.V1, w.qx1, w.qy1, geo, w, (w.V2, w.qx2, w.qy2), win, dx, dy, g, dt, order, k_act, k_pass, resist, rc)
-            V[J, I] = 0.5 * (V[J, I] + w.V2[J, I])
-            # a cell that friction stopped in both stages is at rest (Heun's average would
-            # only halve its momentum every step, a creep that never ends)
-            held = (w.qx1[J, I] == 0.0) & (w.qy1[J, I] == 0.0) & (w.qx2[J, I] == 0.0) & (w.qy2[J, I] == 0.0)
-            qx[J, I] = np.where(held, 0.0, 0.5 * (qx[J, I] + w.qx2[J, I]))
-            qy[J, I] = np.where(held, 0.0, 0.5 * (qy[J, I] + w.qy2[J, I]))
+            last = (w.V2, w.qx2, w.qy2)
             D += 0.5 * (D1 + D2)
             out_total += 0.5 * (o1 + o2)
         else:
-            V[J, I], qx[J, I], qy[J, I] = w.V1[J, I], w.qx1[J, I], w.qy1[J, I]
             D += D1
             out_total += o1
         t += dt
         steps += 1
-        h = c[J, I] * V[J, I]
-        np.maximum(h_max[J, I], h, out=h_max[J, I])
-        np.maximum(v_max[J, I], tangential_speed(V[J, I], qx[J, I], qy[J, I], geo.sub(J, I)), out=v_max[J, I])
-        arr = arrival[J, I]
-        arr[np.isnan(arr) & (h >= h_arrival)] = t
-        if at_rest and not (qx[J, I].any() or qy[J, I].any()) and stop_at_rest:
+        sg = geo.sub(J, I)
+        was_moving = moving
+        moving = core.finish_step(V[J, I], qx[J, I], qy[J, I], *(a[J, I] for a in last), w.qx1[J, I], w.qy1[J, I], order >= 2,
+                                  c[J, I], sg.bx, sg.by, t, h_arrival, h_max[J, I], v_max[J, I], arrival[J, I])
+        if not was_moving and not moving and stop_at_rest:
             stopped = True
             break
         if t >= next_rec - 1e-12 or t >= t_end:
