@@ -78,6 +78,7 @@ API_MODULES = (
     "runout.plots.ensemble",
     "runout.plots.inference",
     "runout.plots.maps",
+    "runout.plots.balance",
     "runout.plots.reproduce",
     "runout.reproduce",
     "runout.reproduce.studies",

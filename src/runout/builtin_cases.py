@@ -32,7 +32,8 @@ class Case:
         Parameter -> ``(value, origin)`` in user units (value ``None``: from the path; the
         two planes' ``theta`` [deg], ``alpha`` [deg], ``L`` [m] among them).
     observed : dict
-        Output -> ``(value, origin)``: what was observed, in the outputs' units.
+        Output -> ``(value, origin)``: what was observed, in the outputs' units (a list of
+        values for a quantity per bin, e.g. the along-path balance of a DEM case).
     path_table : dict or None
         Its ``[path]`` table where it does not run on two planes.
     """

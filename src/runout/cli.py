@@ -266,7 +266,8 @@ def cmd_cases(args):
                 if resolved:
                     print(f"    path defaults: {', '.join(f'{k} = {format_value(v) if isinstance(v, float) else v}' for k, v in resolved.items())}")
             for k, (v, origin) in case.observed.items():
-                print(f"    observed {k} = {v:.6g}    [{origin}]")
+                shown = "[" + ", ".join(f"{x:.6g}" for x in v) + "]" if isinstance(v, list) else f"{v:.6g}"
+                print(f"    observed {k} = {shown}    [{origin}]")
     return 0
 
 
@@ -417,10 +418,13 @@ def cmd_backanalyze(args):
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{(' (by ' + args.group_by + ')') if args.group_by else ' (hierarchical)' if prob.hierarchical else ''}; "
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
-    n_vol = sum(e.V_final is not None for e in cat.events)
-    if n_vol:
-        print(f"runout: {n_vol} event(s) with an observed final volume: it enters their likelihood, log10-normal with sd {prob.volume_sigma:g}",
-              file=sys.stderr, flush=True)
+    from .events import VOLUME_OBSERVATIONS
+
+    for f, (column, _output) in VOLUME_OBSERVATIONS.items():
+        n_vol = sum(getattr(e, f) is not None for e in cat.events)
+        if n_vol:
+            print(f"runout: {n_vol} event(s) with an observed {column}: it enters their likelihood, log10-normal with sd {prob.volume_sigma:g}",
+                  file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
     if args.json:
         print_json(res)

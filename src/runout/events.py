@@ -10,8 +10,10 @@ Catalogue files (:func:`read_catalogue`):
 
 * CSV with a header.  Our columns: ``name, volume_m3, H_m, L_m`` (``H_m`` only where an
   event has no case file) and optional ``case``
-  (a ``.toml`` case file, relative to the catalogue) and ``final_volume_m3`` (the observed
-  volume after entrainment; the event's case file must have erodible zones).  The layout of the compilation of
+  (a ``.toml`` case file, relative to the catalogue), ``final_volume_m3`` (the observed
+  volume after entrainment; the event's case file must have erodible zones), ``entrained_m3``
+  and ``deposited_m3`` (the observed eroded volume and the volume deposited along the path,
+  :data:`VOLUME_OBSERVATIONS`).  The layout of the compilation of
   Mitchell et al. (2019; header ``Event Name,H,L,Volume,...``, volume in 10^6 m3) is read
   as it is, so ``runout/data/events/canada_calibration.csv`` ships unchanged.
 * TOML: ``[[event]]`` tables with the same keys, and an optional ``[rule]`` table (the
@@ -207,6 +209,10 @@ class Event:
         Confinement).
     V_final : float, optional
         Observed final volume [m^3] (entrainment; its case file's path must have erodible zones).
+    V_eroded : float, optional
+        Observed eroded volume [m^3] (a catalogue's ``entrained_m3``).
+    V_deposited : float, optional
+        Observed volume deposited along the path [m^3] (a catalogue's ``deposited_m3``).
     """
 
     name: str
@@ -216,6 +222,8 @@ class Event:
     case: str | None = None
     attrs: tuple = ()  # the catalogue's other columns, as (column, text) pairs (e.g. Mitchell et al.'s Confinement)
     V_final: float | None = None  # observed final volume [m3] (entrainment; its case file's path must have erodible zones)
+    V_eroded: float | None = None  # observed eroded volume [m3] (its case file's path must have erodible zones)
+    V_deposited: float | None = None  # observed volume deposited along the path [m3] (the deposition law, D_s > 0)
 
     def attr(self, column: str) -> str | None:
         """The text of one of the catalogue's other columns.
@@ -460,9 +468,14 @@ def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool 
     return v * scale
 
 
+# The volumes a catalogue may give for an event: Event field -> (column, the summary output it observes,
+# runout.outcome.OUTPUTS).  Each enters a back-analysis's likelihood as log10-normal about the model's
+# (docs/backanalysis.md, the likelihood; docs/entrainment.md, the S-1000 case).
+VOLUME_OBSERVATIONS = {"V_final": ("final_volume_m3", "volume_final_m3"), "V_eroded": ("entrained_m3", "entrained_m3"),
+                       "V_deposited": ("deposited_m3", "deposited_m3")}
 # header names: ours, and those of the Mitchell et al. (2019) compilation (volume in 10^6 m3)
-_OURS = {"name": "name", "volume_m3": "V", "h_m": "H", "l_m": "L", "case": "case", "final_volume_m3": "V_final"}
-_TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case", "final_volume_m3": "V_final"}
+_OURS = {"name": "name", "volume_m3": "V", "h_m": "H", "l_m": "L", "case": "case", **{c: f for f, (c, _o) in VOLUME_OBSERVATIONS.items()}}
+_TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case", **{c: f for f, (c, _o) in VOLUME_OBSERVATIONS.items()}}
 _MITCHELL = {"event name": "name", "volume": "V", "h": "H", "l": "L"}
 
 
@@ -485,7 +498,8 @@ def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float, attrs: 
     if V_final is not None and V_final < V:
         raise ParameterError(f"{where}: the final volume {V_final:.6g} m3 is below the initial {V:.6g} m3; the model's mass only grows "
                              "(entrainment), nothing is deposited on the way")
-    return Event(name, V, L, H, case, attrs, V_final)
+    more = {f: _number(where, f"the {c}", row.get(f), volume_scale, required=False) for f, (c, _o) in VOLUME_OBSERVATIONS.items() if f != "V_final"}
+    return Event(name, V, L, H, case, attrs, V_final, **more)
 
 
 def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
@@ -554,11 +568,12 @@ def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
         names = _MITCHELL if "event name" in header else _OURS
         scale = 1e6 if names is _MITCHELL else 1.0
         shown = {"h_m": "H_m", "l_m": "L_m", "h": "H", "l": "L", "event name": "Event Name", "volume": "Volume"}
-        optional = ({"case", "final_volume_m3"} | (set() if require_L else {"l_m", "l"})
+        optional = ({"case"} | {c for c, _o in VOLUME_OBSERVATIONS.values()} | (set() if require_L else {"l_m", "l"})
                     | ({"h_m"} if "case" in header else set()))  # with case files, H is needed only on the rows without one (_event)
         missing = [shown.get(h, h) for h in names if h not in optional and h not in header]
         if missing:
-            raise ParameterError(f"{where0}: the header lacks {', '.join(missing)} (columns: name, volume_m3, H_m, L_m and optional case, final_volume_m3; "
+            raise ParameterError(f"{where0}: the header lacks {', '.join(missing)} (columns: name, volume_m3, H_m, L_m and optional case, "
+                                 f"{', '.join(c for c, _o in VOLUME_OBSERVATIONS.values())}; "
                                  "or the layout of Mitchell et al. 2019: Event Name, H, L, Volume in 10^6 m3)")
         events = []
         for k, r in enumerate(reader[1:], start=2):

@@ -315,7 +315,7 @@ OUTPUTS: tuple[Output, ...] = (
     Output("crown_to_front_drop_m", "m", "crown to front, drop", observable=True, member=False),
     Output("detached", "", "left the ground", member=False),
     Output("volume_final_m3", "m^3", "final volume", "{:.4g}", observable=True),
-    Output("entrained_m3", "m^3", "entrained volume", "{:.4g}"),
+    Output("entrained_m3", "m^3", "entrained volume", "{:.4g}", observable=True),
     Output("deposited_m3", "m^3", "volume deposited along the path", "{:.4g}", observable=True),
     Output("Mbar_kg_per_m", "kg/m", "Voellmy coefficient Mbar", member=False),
     Output("Mbar_source", "", "origin of Mbar", member=False),

@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import outcome, rheology
 from ..batch import run_columns
-from ..events import Catalogue, EventRule, ShapedEvent, rule_key
+from ..events import VOLUME_OBSERVATIONS, Catalogue, EventRule, ShapedEvent, rule_key
 from ..params import PARAMETERS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
 from . import errors
@@ -299,8 +299,9 @@ class Problem:
         -------
         dict of str to ndarray
             Summary columns of shape ``(rows, variants)``: ``crown_to_front_horizontal_m`` [m],
-            ``crown_to_front_drop_m`` [m], ``end_code``, ``stopped``, ``volume_final_m3`` [m^3]
-            and ``valid`` (bool).
+            ``crown_to_front_drop_m`` [m], ``end_code``, ``stopped``, the volumes the events may
+            observe (:data:`runout.events.VOLUME_OBSERVATIONS`: ``volume_final_m3``,
+            ``entrained_m3``, ``deposited_m3`` [m^3]) and ``valid`` (bool).
         """
         base, profiles = self._columns()
         m, ne = values.shape[0], len(self.variants)
@@ -317,7 +318,7 @@ class Problem:
             lo, hi = allowed_range(name)
             out_of_range = ((values[:, j, :] < lo) | (values[:, j, :] > hi) | ~np.isfinite(values[:, j, :])).any(axis=1)
             valid &= np.repeat(~out_of_range, ne)
-        keys = ("crown_to_front_horizontal_m", "crown_to_front_drop_m", "end_code", "stopped", "volume_final_m3")
+        keys = ("crown_to_front_horizontal_m", "crown_to_front_drop_m", "end_code", "stopped") + tuple(o for _c, o in VOLUME_OBSERVATIONS.values())
         out = {k: np.full(m * ne, np.nan) for k in keys}
         while valid.any():
             sel = np.flatnonzero(valid)
@@ -405,7 +406,8 @@ class Problem:
         """The log likelihood of each event under each row of ``theta``.
 
         The error model's log density of ``y_obs - y(theta)``, plus, for an event with an
-        observed final volume, a log10-normal term about the model's (sd ``volume_sigma``);
+        observed volume (final, eroded or deposited: :data:`runout.events.VOLUME_OBSERVATIONS`),
+        a log10-normal term about the model's (sd ``volume_sigma``);
         ``-inf`` where the member did not move and come to rest.  The ``log_likelihood`` group
         of PSIS-LOO.
 
@@ -421,18 +423,20 @@ class Problem:
         """
         if "y_obs" not in self._cache:
             self._cache["y_obs"] = self.observed()
-            self._cache["v_obs"] = np.log10([np.nan if s.event.V_final is None else s.event.V_final for s in self.events])
+            self._cache["v_obs"] = {f: np.log10([np.nan if getattr(s.event, f) is None else getattr(s.event, f) for s in self.events])
+                                    for f in VOLUME_OBSERVATIONS}
         r = self.run(self.event_values(theta))
         y, ok = self._observable(r)
         ev = self.error_values(theta)
         with np.errstate(invalid="ignore"):
             ll = errors.get(self.error).logpdf(self._cache["y_obs"][self.owner][None, :] - y, ev["sigma"], ev["nu"])
-        v_obs = self._cache["v_obs"][self.owner]
-        if np.isfinite(v_obs).any():  # the observed final volumes (entrainment): log10-normal about the model's, sd volume_sigma
-            seen = np.isfinite(v_obs)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                lv = errors.get("normal").logpdf(v_obs[None, :] - np.log10(r["volume_final_m3"]), np.full(y.shape[0], self.volume_sigma))
-            ll = ll + np.where(seen[None, :], lv, 0.0)
+        for f, (_column, output) in VOLUME_OBSERVATIONS.items():  # the observed volumes: log10-normal about the model's, sd volume_sigma
+            v_obs = self._cache["v_obs"][f][self.owner]
+            if np.isfinite(v_obs).any():
+                seen = np.isfinite(v_obs)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    lv = errors.get("normal").logpdf(v_obs[None, :] - np.log10(r[output]), np.full(y.shape[0], self.volume_sigma))
+                ll = ll + np.where(seen[None, :], lv, 0.0)
         return self.per_event(np.where(ok, ll, -np.inf))
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from scipy import stats
 
 from .. import empirical
-from ..events import Catalogue, EventRule
+from ..events import VOLUME_OBSERVATIONS, Catalogue, EventRule
 from ..io import json_text
 from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
@@ -136,7 +136,7 @@ def _write_provenance(problem: Problem, out: FsPath, walkers: int, steps: int, b
         "fit": {"model": problem.model, "parameters": list(problem.fit), "observable": problem.observable, "hierarchical": problem.hierarchical,
                 "sigma": "fitted" if problem.sigma is None else problem.sigma, "error": problem.error,
                 **({} if problem.nu is None else {"nu": problem.nu}), **({"group_by": problem.group_by} if problem.group_by else {}),
-                **({"volume_sigma": problem.volume_sigma} if any(s.event.V_final is not None for s in problem.events) else {}),
+                **({"volume_sigma": problem.volume_sigma} if any(getattr(s.event, f) is not None for s in problem.events for f in VOLUME_OBSERVATIONS) else {}),
                 "walkers": walkers, "steps": steps, "burn": burn, "seed": seed},
         "priors": {k: p.text for k, p in problem.priors.items() if not k.startswith("z_")},
         **({"rule_priors": {k: p.text for k, p in problem.rule_priors.items()}, "rule_draws": {"draws": problem.rule_draws}} if problem.rule_priors else {}),

@@ -234,6 +234,10 @@ class MapRun:
         self.cut = cut = dem_cut_of(path)  # the DEM the case's path was cut from, and how
         if cut is None:
             raise ParameterError(f"runout map needs a DEM case (a case file with kind = \"dem\", or frank-1903-dem); {self.case!r} is a {path.kind!r} path")
+        made = dict(cut.built_from)
+        if made.get("release_sign", 1) != 1 or "erodible_dod" in made:
+            raise ParameterError(f"{case}: runout map reads the release and erodible-depth rasters as they are: it does not take "
+                                 "release_sign = -1 or erodible_dod yet; give a thickness raster and an erodible_depth raster")
         if self.scenario.entrainment and not cut.erodible_depth:
             raise ParameterError(f"{case}: its [[entrainment]] zones are positions along its own path; the routed paths of a map "
                                  "have others, so give the erodible ground as an erodible_depth raster in [path] instead (docs/entrainment.md)")

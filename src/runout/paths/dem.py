@@ -367,17 +367,8 @@ class DemPath(ProfilePath):
             The DEM, release and erodible-depth files, the resampling [m] and smoothing
             [points] as resolved, the run-up [m], the bend settings, the plan coordinates of
             the vertices [m] and the table the path was built from.
-
-        Raises
-        ------
-        runout.params.ParameterError
-            A path built with ``release_sign = -1`` or ``erodible_dod``, which the map does not
-            read yet.
         """
         table = dict(self.built_from)
-        if table.get("release_sign", 1) != 1 or "erodible_dod" in table:
-            raise ParameterError("runout map reads the release and erodible-depth rasters as they are: it does not take release_sign = -1 "
-                                 "or erodible_dod yet; give a thickness raster and an erodible_depth raster")
         return DemCut(self.dem, self.release, table.get("erodible_depth", ""), self.erodible_saturated, self.spacing, self.smooth, self.smooth_z,
                       self.runup, self.curvature, self.bend_width, self.E, self.N, self.crs, self.built_from)
 
