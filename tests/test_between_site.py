@@ -6,15 +6,15 @@ import math
 
 import numpy as np
 import pytest
-from scipy import special, stats
+from scipy import special
 
-from runout import simulate
 from runout.events import Catalogue, Event, read_catalogue
 from runout.inference import backanalyze, errors, make_problem, predictive
 from runout.inference.backanalysis import BetweenSite, Posterior, predictive_errors
 from runout.inference.priors import TAU_SITE
 from runout.inference.workflow import compare_validations, coverage_band, crossvalidate, predict_catalogue, sigma_check
 from runout.params import ParameterError
+from test_groups import _grouped  # C-M events with group offsets [log10]
 
 
 def _direct_band(n, level, prob=0.9):
@@ -114,23 +114,11 @@ def test_sigma_check_warns_on_a_tight_posterior_only():
     assert sigma_check(given) is None  # sigma given, not learnt
 
 
-def _grouped(offsets, per_group=4, noise=0.03, phi_true=16.0, seed=1):
-    """C-M events at phi_true, each group's runouts shifted by its offset [log10], noise within."""
-    rng = np.random.default_rng(seed)
-    n = len(offsets) * per_group
-    V, H = 10 ** rng.uniform(5.5, 7.5, n), rng.uniform(300, 1000, n)
-    groups = [f"g{k}" for k in range(len(offsets)) for _ in range(per_group)]
-    cat = Catalogue(tuple(Event(f"e{i}", V[i], 1.0, H[i], attrs=(("Site", groups[i]),)) for i in range(n)), source="synthetic")
-    L = np.array([simulate(s.scenario, "coulomb", phi_b=phi_true).summary["crown_to_front_horizontal_m"] for s in cat.shaped()])
-    shift = np.repeat(offsets, per_group) + noise * rng.standard_normal(n)
-    return Catalogue(tuple(dataclasses.replace(e, L=float(x)) for e, x in zip(cat.events, L * 10**shift)), source="synthetic")
-
-
 def test_leave_one_group_out_with_tau_returns_inside_the_band_and_without_falls_below():
     """Between-group offsets of sd 0.1 (drawn), within-group noise 0.03 and sigma given at it:
     the held-out groups are covered as a calibrated 80% interval would be only with tau = 0.1."""
     offsets = np.random.default_rng(11).normal(0.0, 0.1, 6)
-    cat = _grouped(offsets)
+    cat = _grouped(offsets, per_group=4, noise=0.03, seed=1)
     common = dict(walkers=8, steps=40, burn=20, n_pred=200, progress=False)
     prior = {"phi_b": "uniform(15.9, 16.1)"}
     logo = crossvalidate(cat, "coulomb", ["phi_b"], prior, 0.03, groups="Site", between_site=BetweenSite(0.1), **common)
@@ -143,7 +131,7 @@ def test_leave_one_group_out_with_tau_returns_inside_the_band_and_without_falls_
 
 
 def test_leave_one_out_is_unchanged_by_tau():
-    cat = _grouped([0.0, 0.05], per_group=3)
+    cat = _grouped([0.0, 0.05], per_group=3, noise=0.03, seed=1)
     common = dict(walkers=8, steps=30, burn=10, n_pred=100, progress=False)
     a = crossvalidate(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(12, 20)"}, None, **common)
     b = crossvalidate(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(12, 20)"}, None, between_site=BetweenSite(0.3), **common)

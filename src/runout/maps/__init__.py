@@ -293,9 +293,7 @@ class MapRun:
         if self.spec.posterior is not None and self.spec.posterior.settings["model"] != model:
             raise ParameterError(f"the posterior was fitted with --model {self.spec.posterior.settings['model']}; "
                                  f"this map runs --model {model}: give --model {self.spec.posterior.settings['model']}")
-        self.between_site = None
         if self.spec.posterior is not None:
-            from ..inference.backanalysis import BetweenSite
             from ..inference.workflow import _warn_materials
 
             _warn_materials(self.spec.posterior, self.scenario)  # as predict does: the case's materials against the calibration's
