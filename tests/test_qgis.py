@@ -143,3 +143,21 @@ def test_a_refusal_shows_its_one_line_message(qgis):
     assert res.returncode != 0
     assert "runout: error: release layer" in res.stdout + res.stderr and "the thickness must be > 0 m" in res.stdout + res.stderr
     assert not any((qgis["work"] / "refused").glob("*"))
+
+
+def test_progress_moves_the_bar_and_cancel_ends_the_run(qgis):
+    """The plugin's runner: runout's progress lines set the progress, and cancelling ends the runout process (and its workers)."""
+    d, w = qgis["data"], qgis["work"]
+    run_cli(["site", str(w / "cancel-site"), "--dem", str(d / "frank-dem.tif"), "--release", str(d / "release.gpkg"), "--thickness-field", "thickness"])
+    res = subprocess.run([SYSTEM_PYTHON, str(ROOT / "tests" / "qgis_scripts" / "cancel_run.py"), str(ROOT / "qgis"), str(w / "cancel-site"),
+                          str(w / "cancel-map")], env=qgis["env"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    assert info["progress"] and 0 < info["progress"][0] < 100
+    assert info["error"] == "cancelled: runout was stopped" and info["seconds_to_stop"] < 15
+    assert not (w / "cancel-map" / "map.json").exists()  # the map did not finish
+    import time
+
+    time.sleep(2)
+    left = subprocess.run(["pgrep", "-f", str(w / "cancel-map")], capture_output=True, text=True)
+    assert left.returncode == 1, left.stdout  # no runout process (nor worker) left running

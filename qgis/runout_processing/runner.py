@@ -11,7 +11,7 @@ import time
 
 SETTING = "runout/executable"  # QgsSettings key of the runout command's path
 ENV = "RUNOUT_EXECUTABLE"
-PROGRESS = re.compile(r"\]\s*(\d+)/(\d+)")  # runout.progress: "[####    ] done/total unit, ..."
+PROGRESS = re.compile(r"\b(\d+)/(\d+) [a-z]")  # runout.progress: "[####    ] done/total unit, ..." (a terminal), "done/total unit, ..." (a log)
 _DECLARATION = {}
 
 
