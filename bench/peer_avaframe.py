@@ -34,7 +34,9 @@ Jaccard index and symmetric difference), the centres of mass at the end and the 
 between them, the farthest cell reached (its horizontal distance from the release's top, its highest
 cell, as ``runout flow``'s summary measures it) and the reach angle to it, and the peak speeds.  It writes ``peer-avaframe.json``, a Markdown
 table (``peer-avaframe.md``) and one figure per case (``peer-<case>.png``): ``h_max`` of
-both on a hillshade with the footprints' outlines.
+both on a hillshade with the footprints' outlines.  A case named with the suffix ``-nocurv``
+(``parabola-nocurv``) runs both without the curvature's load in the friction (com1DFA's
+``curvAccInFriction = 0``, runout's ``curvature = false``).
 """
 
 from __future__ import annotations
@@ -55,6 +57,8 @@ CASES = {
     "helix": {"demType": "HX", "test": "avaHelix", "channel": False,
               "release": [(2092.066, -4910.688), (2121.393, -4699.614), (2407.439, -4701.859), (2432.597, -4914.223)]},
 }
+#: a case name with this suffix (``parabola-nocurv``) runs both models without the curvature's load in the friction
+NO_CURVATURE = "-nocurv"
 #: the Coulomb friction angle of both models [deg] (com1DFA's mu = tan of it)
 PHI_DEG = 20.0
 #: simulated time [s]: both models run to it
@@ -67,6 +71,11 @@ THRESHOLDS = (0.1, 1.0)
 # The AvaFrame half (run by AvaFrame's interpreter; imports AvaFrame, never runout)
 # ----------------------------------------------------------------------------------------
 
+def _base(case: str) -> tuple[str, bool]:
+    """The terrain's key in :data:`CASES` and whether the curvature loads the friction."""
+    return case.removesuffix(NO_CURVATURE), not case.endswith(NO_CURVATURE)
+
+
 def _ava_terrain(name: str, ava_dir: pathlib.Path):
     """AvaFrame's test terrain and release for ``name`` (:data:`CASES`), in ``ava_dir/Inputs``."""
     import configparser
@@ -76,7 +85,7 @@ def _ava_terrain(name: str, ava_dir: pathlib.Path):
     from avaframe.in3Utils import initializeProject as initProj
 
     initProj.initializeFolderStruct(str(ava_dir), removeExisting=True)
-    spec = CASES[name]
+    spec = CASES[_base(name)[0]]
     cfgT = configparser.ConfigParser()
     cfgT.optionxform = str
     cfgT.read(pathlib.Path(gT.__file__).with_name("generateTopoCfg.ini"))
@@ -105,8 +114,8 @@ def _ava_terrain(name: str, ava_dir: pathlib.Path):
     return dem, rel, float(cfgR["GENERAL"]["dh"])
 
 
-def _ava_run(ava_dir: pathlib.Path, phi_deg: float, t_end: float):
-    """Run com1DFA (Coulomb, mu = tan(phi), nothing else changed but the outputs and stop)."""
+def _ava_run(ava_dir: pathlib.Path, phi_deg: float, t_end: float, curvature: bool = True):
+    """Run com1DFA (Coulomb, mu = tan(phi), nothing else changed but the outputs, the stop and ``curvature``)."""
     from avaframe.com1DFA import com1DFA
     from avaframe.in3Utils import cfgUtils
 
@@ -126,6 +135,7 @@ def _ava_run(ava_dir: pathlib.Path, phi_deg: float, t_end: float):
     g["tSteps"] = "0"  # the particles at the start too
     g["secRelArea"] = "False"
     g["dam"] = "False"
+    g["curvAccInFriction"] = "1" if curvature else "0"
     com1DFA.com1DFAMain(cfgMain, cfgInfo=cfg)
 
 
@@ -167,7 +177,7 @@ def avaframe_side(argv):
         profile, transform, cell = ds.profile, ds.transform, ds.res[0]
     w0 = time.perf_counter()
     with open(work / f"{a.case}-ava.log", "w") as log, contextlib.redirect_stdout(log):  # com1DFA prints every step
-        _ava_run(ava_dir, a.phi, a.t_end)
+        _ava_run(ava_dir, a.phi, a.t_end, _base(a.case)[1])
     wall = time.perf_counter() - w0
     out = ava_dir / "Outputs" / "com1DFA"
     peak = out / "peakFiles"
@@ -203,7 +213,8 @@ def avaframe_side(argv):
     np.save(work / f"{a.case}-ava-pft.npy", raster("*_pft.*"))
     np.save(work / f"{a.case}-ava-pfv.npy", raster("*_pfv.*"))
     np.save(work / f"{a.case}-ava-ft-final.npy", raster("*_FT.*"))
-    meta = {"avaframe_version": version("avaframe"), "case": a.case, "demType": CASES[a.case]["demType"], "test": CASES[a.case]["test"],
+    meta = {"avaframe_version": version("avaframe"), "case": a.case, "demType": CASES[_base(a.case)[0]]["demType"],
+            "test": CASES[_base(a.case)[0]]["test"], "curvature": _base(a.case)[1],
             "phi_deg": a.phi, "mu": math.tan(math.radians(a.phi)), "t_end_s": a.t_end, "t_last_s": float(p1["t"]), "wall_s": wall,
             "release_thickness_normal_m": dh, "dem": str(dem_path), "release_V": str(rel_file), "cell_m": cell,
             "release_cells": int((V > 0).sum()), "release_cells_rasterio": int(inside.sum()),
@@ -238,7 +249,7 @@ def run_runout(case: str, work: pathlib.Path, ava: dict, phi: float, t_end: floa
     toml = work / f"{case}-runout.toml"
     toml.write_text(f'# AvaFrame {ava["avaframe_version"]} test terrain {ava["demType"]} ({ava["test"]}), its release\n'
                     f'case = "paper-fig8"\nphi_b = {phi!r}\nd_w = "dry"\n\n[path]\nkind = "dem"\n'
-                    f'dem = "{ava["dem"]}"\nrelease = "{ava["release_V"]}"\ncurvature = true\n')
+                    f'dem = "{ava["dem"]}"\nrelease = "{ava["release_V"]}"\ncurvature = {str(_base(case)[1]).lower()}\n')
     out = work / f"{case}-runout"
     w0 = time.perf_counter()
     code = runout_main(["flow", str(toml), "--model", "coulomb", "--t-end", repr(t_end), "--threads", "1", "--quiet", "--out", str(out)])
@@ -372,7 +383,8 @@ def figure(case: str, work: pathlib.Path, ava: dict, run: dict, res: dict, out: 
     axes[0].set_ylabel("N [m]")
     if wide:
         axes[1].set_ylabel("N [m]")
-    fig.suptitle(f"{ava['test']} terrain ({ava['demType']}), Coulomb {ava['phi_deg']:g} deg, {ava['t_end_s']:g} s\n"
+    curv = "" if _base(case)[1] else ", no curvature load"
+    fig.suptitle(f"{ava['test']} terrain ({ava['demType']}), Coulomb {ava['phi_deg']:g} deg{curv}, {ava['t_end_s']:g} s\n"
                  "outlines 0.1 m dashed, 1 m solid: red com1DFA, white runout; centres of mass at the end: o com1DFA, + runout",
                  fontsize=8)
     fig.tight_layout()
@@ -428,7 +440,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--avaframe-python", default="/work/venv-ava/bin/python", help="the interpreter of an environment with avaframe")
     ap.add_argument("--work", default="/tmp/peer-avaframe", help="work folder (AvaFrame's avalanche folders, runout's runs)")
-    ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)}")
+    ap.add_argument("--cases", default=",".join(CASES),
+                    help=f"comma-separated, of {', '.join(CASES)}; with {NO_CURVATURE} (e.g. parabola{NO_CURVATURE}): without the curvature's load")
     ap.add_argument("--out", default="docs/flow", help="where the figures go")
     ap.add_argument("--phi", type=float, default=PHI_DEG, help="Coulomb friction angle of both [deg]")
     ap.add_argument("--t-end", type=float, default=T_END, help="simulated time of both [s]")
