@@ -174,7 +174,10 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     dx, dy = dem.dx, dem.dy
     curvature = bool(getattr(scenario.path, "curvature", True))
     resist, rc = basal.basal_law(model, scenario.params, dx * dy, curvature=curvature)
-    geo = solver.bed_geometry(b, dx, dy, curvature=curvature)
+    # the switch is the lumped engine's: the centripetal load in the basal normal stress only.  The
+    # bed's Hessian stays: its term in the momentum is what keeps the mass on a curved bed (without
+    # it the energy budget of a flow down a concave slope missed 11 %, bench/peer_avaframe.py)
+    geo = solver.bed_geometry(b, dx, dy)
     g = float(scenario.params.g)
     r = solver.run(geo, V0, dx, dy, float(t_end), resist, rc, g=g, h_arrival=h_arrival, threads=threads, progress=progress, order=order,
                    speed_cap=speed_cap)
