@@ -11,6 +11,8 @@ from runout import physics, simulate
 from runout.cases import CASES
 from runout import rheology as rheo
 from runout.cases import Scenario
+from runout.outcome import BUDGET, budget_sum
+from runout.outcome import BUDGET, budget_sum
 
 from strategies import random_params
 from runout.solver import integrate
@@ -63,7 +65,7 @@ def test_granular_temperature_alone_only_slows_the_clock():
 def test_energy_budget_closes(case, model):
     res = simulate(case, model)
     assert res.summary["energy_residual"] < 1e-7
-    E = res.Ep + res.Ek + res.Egt + res.Ecoll + res.Efr
+    E = budget_sum({key: getattr(res, key) for key, _sign in BUDGET})  # every declared term: entrainment and deposition too
     assert np.all(np.diff(res.Ecoll) >= -1e-6 * abs(res.Ep[0])) and np.all(np.diff(res.Efr) >= -1e-6 * abs(res.Ep[0]))
     assert np.max(np.abs(E - E[0])) / abs(res.Ep[0]) < 1e-7
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,8 @@ import pytest
 from runout import simulate, terrain
 from runout.balance import modelled_along, observed_event
 from runout.builtin_cases import DATA
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "s1000"  # the repository's, not installed
 from runout.cases import get_case
 
 GRIDS = DATA / "s1000-2021"
@@ -126,7 +129,7 @@ def test_the_example_catalogue_holds_the_case_observations():
     from runout.events import read_catalogue
 
     obs = get_case("s1000-2021").observed
-    (e,) = read_catalogue(DATA.parent.parent.parent / "examples" / "s1000" / "catalogue.toml").events
+    (e,) = read_catalogue(EXAMPLES / "catalogue.toml").events
     assert e.L == obs["crown_to_front_horizontal_m"][0] and e.H == obs["fall_height_m"][0]
     assert e.V_eroded == obs["entrained_m3"][0] and e.V_deposited == obs["deposited_m3"][0]
     sc = get_case("s1000-2021").scenario()

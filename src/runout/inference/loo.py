@@ -24,6 +24,7 @@ import numpy as np
 from scipy import stats
 
 from ..params import ParameterError
+from ..distributions import coverage_band  # noqa: F401  (the band lives in runout.distributions)
 from .backanalysis import describe
 
 FILE = "log_likelihood.parquet"
@@ -278,30 +279,3 @@ def compare_table(res: dict) -> str:
                      f"{r['weight']:6.2f}  {verdict}")
     lines.append(f"verdict: 'worse' when elpd_diff is at least {TELL_APART:g} x dse below the best")
     return "\n".join(lines)
-
-
-def coverage_band(n: int, level=0.8, prob: float = 0.9):
-    """The band the observed coverage of a calibrated predictive falls in, with n events.
-
-    The number of n independent observations inside a calibrated ``level`` interval is
-    binomial(n, level); its central ``prob`` quantiles, divided by n.  The one place the
-    band is computed: the tables, ``backanalyze`` and the calibration plot call it.
-
-    Parameters
-    ----------
-    n : int
-        Events.
-    level : float or ndarray, optional
-        Nominal level of the interval [-] (an array: a band for each level).
-    prob : float, optional
-        Probability of the band [-].
-
-    Returns
-    -------
-    tuple of (float, float), or of two ndarrays
-        The band's ends, as fractions [-], in the shape of ``level``.
-    """
-    lo, hi = (stats.binom.ppf(q, n, level) / n for q in ((1 - prob) / 2, (1 + prob) / 2))
-    if np.ndim(level) == 0:
-        return float(lo), float(hi)
-    return lo, hi

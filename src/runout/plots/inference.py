@@ -176,7 +176,7 @@ def plot_calibration(cal: dict, path: FsPath) -> FsPath:
     pathlib.Path
         The file written.
     """
-    from ..inference.loo import coverage_band
+    from ..distributions import coverage_band
 
     names = list(cal)
     fig, axes = plt.subplots(1, len(names) + 1, figsize=(4.2 * (len(names) + 1), 4))
