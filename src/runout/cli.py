@@ -125,13 +125,36 @@ def _run_models(params, models):
 
 
 def print_json(obj):
+    """Print ``obj`` as indented JSON on standard output (``--json``).
+
+    Parameters
+    ----------
+    obj : object
+        A JSON-able value (NumPy scalars and arrays are converted by :func:`runout.io.json_text`).
+    """
     from .io import json_text
 
     print(json_text(obj, indent=2))
 
 
 def prepare_out(out) -> FsPath | None:
-    """The output folder, created and checked writable before any computation."""
+    """The output folder, created and checked writable before any computation.
+
+    Parameters
+    ----------
+    out : str or path-like or None
+        The ``--out`` folder; None for no folder.
+
+    Returns
+    -------
+    Path or None
+        The folder, existing and writable; None when ``out`` is None.
+
+    Raises
+    ------
+    ParameterError
+        When ``out`` is a file, or the folder cannot be created or written.
+    """
     if out is None:
         return None
     import os
@@ -166,6 +189,18 @@ def _table(results, case_label):
 
 
 def cmd_run(args):
+    """``runout run``: the case with one or all models, a table or JSON, and a run folder with ``--out``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``case``, ``model``, ``set``, ``out``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code: 0, or 1 when a model did not run or did not stop.
+    """
     overrides = _parse_set(args.set)
     params = resolve(args.case, overrides)
     if args.case.endswith(".toml"):
