@@ -36,14 +36,20 @@ References
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numba
 import numpy as np
+from numba.core import types
 
 from .. import _jit
 from .. import params as prm
 from .. import rheology as rheo
 
 _jit.enable_numba()
+
+from ..stepper import call_kernel  # noqa: E402  (the kernel by its dispatch id, chosen at compile time)
+from . import core  # noqa: E402
 
 #: inputs that are extensive in the block: scaled with the column's height or basal area
 EXTENSIVE = {"d_w": "H", "Mbar": "Omega"}
@@ -112,41 +118,110 @@ def column_exponents(rh, values, curvature: bool = True) -> tuple[np.ndarray, np
     return c0, a, b
 
 
-_LAWS: dict = {}
+@numba.njit(cache=True, error_model="numpy")
+def column_law(kid, s, h, cb, kb, rc, scratch):
+    """Resistance per unit mass [m/s^2] of a cell's column under the rheology of dispatch id ``kid``.
+
+    The column is a block of its own (module docstring): ``scratch`` (zeros at first) gets
+    the member's constants, and those that scale are set for the column's ``H = h`` and
+    ``Omega = dx dy / c`` whenever ``h`` or ``c`` change (not while its speed is solved
+    for); then ``(F_fr + F_coll) / m0`` of the rheology's kernel.  ``kid`` is a compile-time
+    constant (``numba.literally``), so Numba compiles and caches one specialisation per
+    rheology on disk, as the batch stepper does (:attr:`runout.rheology.Rheology.dispatch_id`:
+    a changed kernel has a new id).
+
+    Parameters
+    ----------
+    kid : int
+        The rheology's dispatch id.
+    s : float
+        Tangential speed [m/s].
+    h : float
+        Thickness normal to the bed [m].
+    cb : float
+        ``cos(zeta)`` of the bed [-].
+    kb : float
+        The bed's curvature along the motion [1/m].
+    rc : numpy.ndarray
+        The law's constants (:func:`basal_law`).
+    scratch : numpy.ndarray
+        Work space of ``len(rc)`` floats, zeros at the start of each row.
+
+    Returns
+    -------
+    float
+        The resistance per unit mass [m/s^2].
+    """
+    numba.literally(kid)
+    n = int(rc[0])
+    m = int(rc[5])
+    if scratch[n] == 0.0:  # a fresh work array (zeros): the constants that do not scale, once
+        for k in range(n):
+            scratch[k] = rc[_HEAD + k]
+        scratch[n] = 1.0
+    if scratch[n + 1] != h or scratch[n + 2] != cb:  # a new column (the same one while its speed is solved for)
+        scratch[n + 1] = h
+        scratch[n + 2] = cb
+        fh = h / rc[1]
+        fo = rc[3] / (cb * rc[2])
+        for q in range(m):
+            k = int(rc[_HEAD + n + q])
+            v = rc[_HEAD + k]
+            a = rc[_HEAD + n + m + q]
+            b = rc[_HEAD + n + 2 * m + q]
+            v *= fh if a == 1.0 else fh ** a
+            v *= fo if b == 1.0 else fo ** b
+            scratch[k] = v
+    out = call_kernel(kid, s, 0.0, 0.0, cb, 0.0, kb, scratch)
+    return (out[2] + out[3]) / scratch[int(rc[4])]
 
 
-def _law_for(kernel):
-    """A compiled resistance ``resist(s, h, c, kbar, rc, scratch)`` [m/s2] around ``kernel``
-    (one per kernel and process; it fills ``scratch`` with the column's constants)."""
-    if kernel in _LAWS:
-        return _LAWS[kernel]
+@numba.njit(parallel=True, cache=True, error_model="numpy")
+def _column_stage(kid, V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated):
+    """:func:`runout.flow.core.friction_stage` with :func:`column_law` of rheology ``kid`` (cached)."""
+    numba.literally(kid)
+    core.friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, column_law, kid, rc, dissipated)
 
-    @numba.njit(error_model="numpy")
-    def resist(s, h, cb, kb, rc, scratch):
-        n = int(rc[0])
-        m = int(rc[5])
-        if scratch[n] == 0.0:  # a fresh work array (zeros): the constants that do not scale, once
-            for k in range(n):
-                scratch[k] = rc[_HEAD + k]
-            scratch[n] = 1.0
-        if scratch[n + 1] != h or scratch[n + 2] != cb:  # a new column (the same one while its speed is solved for)
-            scratch[n + 1] = h
-            scratch[n + 2] = cb
-            fh = h / rc[1]
-            fo = rc[3] / (cb * rc[2])
-            for q in range(m):
-                k = int(rc[_HEAD + n + q])
-                v = rc[_HEAD + k]
-                a = rc[_HEAD + n + m + q]
-                b = rc[_HEAD + n + 2 * m + q]
-                v *= fh if a == 1.0 else fh ** a
-                v *= fo if b == 1.0 else fo ** b
-                scratch[k] = v
-        out = kernel(s, 0.0, 0.0, cb, 0.0, kb, scratch)
-        return (out[2] + out[3]) / scratch[int(rc[4])]
 
-    _LAWS[kernel] = resist
-    return resist
+_ENTRY: dict = {}
+
+
+@dataclass(frozen=True)
+class ColumnLaw:
+    """A registered rheology as the flow's basal law: what :func:`basal_law` returns as ``resist``.
+
+    Its friction stage is compiled once per rheology and machine, and cached on disk
+    (:func:`column_law`); a law given as a Numba function instead runs through
+    :func:`runout.flow.core.friction_stage`, compiled in each process.
+
+    Parameters
+    ----------
+    kid : int
+        The rheology's dispatch id (:attr:`runout.rheology.Rheology.dispatch_id`).
+    """
+
+    kid: int
+
+    def friction_stage(self, V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated) -> None:
+        """The implicit basal resistance over ``dt`` [s], on ``q`` in place (:func:`runout.flow.core.friction_stage`).
+
+        Parameters
+        ----------
+        V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated :
+            As :func:`runout.flow.core.friction_stage`'s ([m], [m^2/s], [-], [1/m], [-], [s]).
+        """
+        args = (V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated)
+        key = (self.kid, *(numba.typeof(a) for a in args))  # a window's views may be contiguous or not: one entry each
+        fn = _ENTRY.get(key)
+        if fn is not None:
+            fn(self.kid, *args)
+            return
+        # the first call types kid as a plain integer, which numba.literally turns into a retry with the
+        # literal; the specialisation found is kept and called directly from then on (as runout.stepper does)
+        _column_stage(self.kid, *args)
+        cres = None if numba.config.DISABLE_JIT else _column_stage.overloads.get((types.literal(self.kid), *key[1:]))
+        if cres is not None:
+            _ENTRY[key] = cres.entry_point
 
 
 def basal_law(model: str, params: prm.Params, cell_area: float, curvature: bool = True):
@@ -165,8 +240,8 @@ def basal_law(model: str, params: prm.Params, cell_area: float, curvature: bool 
 
     Returns
     -------
-    resist : numba function
-        ``resist(s, h, c, kbar, rc, scratch)`` [m/s2] (module docstring).
+    resist : ColumnLaw
+        The rheology's law (:func:`column_law`), for :func:`runout.flow.solver.run`.
     rc : array
         Its constants: a header, the member's constants, the scaled ones' indices and exponents
         (at least one more float than the constants: the work array's flag).
@@ -176,4 +251,4 @@ def basal_law(model: str, params: prm.Params, cell_area: float, curvature: bool 
     c0, a, b = column_exponents(rh, values, curvature)
     scaled = np.flatnonzero((a != 0.0) | (b != 0.0))
     head = [float(len(c0)), float(values["H"]), float(values["Omega"]), float(cell_area), float(rheo.C_m0), float(scaled.size)]
-    return _law_for(rh.kernel), np.concatenate([head, c0, scaled.astype(float), a[scaled], b[scaled]])
+    return ColumnLaw(rh.dispatch_id), np.concatenate([head, c0, scaled.astype(float), a[scaled], b[scaled]])

@@ -267,6 +267,10 @@ def x_faces(V, Ux, Uy, B, bfx, c2, kcell, g, order, F):
         for f in range(nx + 1):
             iL = max(f - 1, 0)
             iR = min(f, nx - 1)
+            if V[j, iL] <= V_DRY and V[j, iR] <= V_DRY:  # dry on both sides: no flux (what _sides and _face give)
+                F[j, f, 0], F[j, f, 1], F[j, f, 2] = 0.0, 0.0, 0.0
+                F[j, f, 3], F[j, f, 4], F[j, f, 5] = bfx[j, f], 0.0, 0.0
+                continue
             kf = 0.5 * (kcell[j, iL] + kcell[j, iR])
             c2f = 0.5 * (c2[j, iL] + c2[j, iR])
             i = iL
@@ -329,6 +333,10 @@ def y_faces(V, Ux, Uy, B, bfy, c2, kcell, g, order, G):
         jL = max(f - 1, 0)
         jR = min(f, ny - 1)
         for i in range(nx):
+            if V[jL, i] <= V_DRY and V[jR, i] <= V_DRY:  # dry on both sides: no flux (what _sides and _face give)
+                G[f, i, 0], G[f, i, 1], G[f, i, 2] = 0.0, 0.0, 0.0
+                G[f, i, 3], G[f, i, 4], G[f, i, 5] = bfy[f, i], 0.0, 0.0
+                continue
             kf = 0.5 * (kcell[jL, i] + kcell[jR, i])
             c2f = 0.5 * (c2[jL, i] + c2[jR, i])
             j = jL
@@ -591,22 +599,22 @@ def max_rate(V, Ux, Uy, c2, kcell, g, dx, dy):
 
 
 @numba.njit(inline="always", **_NJ)
-def _implicit_speed(s0, dt, h, cb, kb, resist, rc, scratch):
+def _implicit_speed(s0, dt, h, cb, kb, law, key, rc, scratch):
     """The tangential speed ``s`` [m/s] after a step ``dt`` [s] of the basal resistance alone,
     implicit: ``s = s0 - dt f(s)``, or 0 where ``s0 <= dt f(0)`` (the mass stops and stays:
-    no creep; Mangeney-Castelnau et al. 2003).  ``f(s) = resist(s, h, cb, kb, rc, scratch)`` [m/s^2] is
+    no creep; Mangeney-Castelnau et al. 2003).  ``f(s) = law(key, s, h, cb, kb, rc, scratch)`` [m/s^2] is
     the resistance per unit mass, non-decreasing in ``s`` for a unique root: exact at once for
     a speed-independent ``f``; else the root of the quadratic through ``f(0)``, ``f(s0/2)``,
     ``f(s0)`` (exact for Coulomb with the centripetal load, and for Voellmy's drag) is kept if
     it solves the equation to 1e-12, and otherwise narrows the bracket of the Illinois variant
     of regula falsi."""
-    f0 = resist(0.0, h, cb, kb, rc, scratch)
+    f0 = law(key, 0.0, h, cb, kb, rc, scratch)
     phi0 = dt * f0 - s0
     if phi0 >= 0.0:
         return 0.0
     lo, flo = 0.0, phi0
     hi = s0
-    f1 = resist(s0, h, cb, kb, rc, scratch)
+    f1 = law(key, s0, h, cb, kb, rc, scratch)
     fhi = dt * f1
     if fhi <= 0.0:
         return s0
@@ -614,14 +622,14 @@ def _implicit_speed(s0, dt, h, cb, kb, resist, rc, scratch):
         return -phi0
     # a quadratic through f(0), f(s0/2), f(s0) (exact for Coulomb with the centripetal load and
     # for Voellmy's drag): its root, kept if it solves the equation; else it narrows the bracket
-    fm = resist(0.5 * s0, h, cb, kb, rc, scratch)
+    fm = law(key, 0.5 * s0, h, cb, kb, rc, scratch)
     qa = dt * (2.0 * f1 + 2.0 * f0 - 4.0 * fm) / (s0 * s0)
     qb = 1.0 + dt * ((f1 - f0) / s0 - (2.0 * f1 + 2.0 * f0 - 4.0 * fm) / s0)
     disc = qb * qb - 4.0 * qa * phi0
     if disc >= 0.0 and qb + np.sqrt(disc) > 0.0:
         s = -2.0 * phi0 / (qb + np.sqrt(disc))
         if 0.0 < s < s0:
-            fs = s + dt * resist(s, h, cb, kb, rc, scratch) - s0
+            fs = s + dt * law(key, s, h, cb, kb, rc, scratch) - s0
             if abs(fs) <= 1e-12 * s0:
                 return s
             if fs > 0.0:
@@ -632,7 +640,7 @@ def _implicit_speed(s0, dt, h, cb, kb, resist, rc, scratch):
     s = s0
     for _ in range(60):
         s = (lo * fhi - hi * flo) / (fhi - flo)
-        fs = s + dt * resist(s, h, cb, kb, rc, scratch) - s0
+        fs = s + dt * law(key, s, h, cb, kb, rc, scratch) - s0
         if abs(fs) <= 1e-12 * s0 or hi - lo <= 1e-12 * s0:
             break
         if fs > 0.0:
@@ -648,7 +656,65 @@ def _implicit_speed(s0, dt, h, cb, kb, resist, rc, scratch):
     return s
 
 
-@numba.njit(parallel=True, cache=False, error_model="numpy")  # not cached: it is compiled for each law's function, which may be a plugin's
+@numba.njit(inline="always", **_NJ)
+def _call_raw(resist, s, h, cb, kb, rc, scratch):
+    """``resist(s, h, cb, kb, rc, scratch)``: a basal law given as a function, in the ``law(key, ...)`` form of
+    :func:`friction_rows`."""
+    return resist(s, h, cb, kb, rc, scratch)
+
+
+@numba.njit(inline="always", **_NJ)
+def friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, law, key, rc, dissipated):
+    """:func:`friction_stage`'s loop, with the law called as ``law(key, s, h, c, kbar, rc, scratch)``.
+
+    Inlined into each caller (``prange`` over rows): :func:`friction_stage` for a law given as
+    a function, and the cached kernel of :mod:`runout.flow.basal` for a registered rheology
+    (``key`` its dispatch id, a compile-time constant).
+
+    Parameters
+    ----------
+    V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated :
+        As :func:`friction_stage`'s ([m], [m^2/s], [-], [1/m], [-], [s]).
+    law : callable
+        A Numba function ``law(key, s, h, c, kbar, rc, scratch)``, the resistance per unit
+        mass [m/s^2].
+    key : object
+        Its first argument (a law function, or a rheology's dispatch id).
+    """
+    ny, nx = V.shape
+    for j in prange(ny):
+        acc = 0.0
+        scratch = np.zeros(rc.shape[0])  # the law's work space (a rheology's per-cell constants), zeros
+        for i in range(nx):
+            v = V[j, i]
+            px, py = qx[j, i], qy[j, i]
+            qn = np.sqrt(px * px + py * py)
+            if qn == 0.0:
+                continue
+            gx, gy = bx[j, i], by[j, i]
+            if v <= V_DRY:  # a film with no velocity of its own: its momentum goes, counted if it has mass (as
+                # the kinetic energy of at least a film's volume: a cell drained to round-off in the step
+                # keeps some momentum, whose q^2 / V would be no physical energy)
+                if v > 0.0:
+                    acc += 0.5 * (px * px + py * py + (px * gx + py * gy) ** 2) / max(v, V_DRY)
+                qx[j, i] = 0.0
+                qy[j, i] = 0.0
+                continue
+            ex, ey = px / qn, py / qn
+            slope = ex * gx + ey * gy
+            dirf = 1.0 / np.sqrt(1.0 + slope * slope)  # |U| / |u_t|
+            s0 = qn / (v * dirf)
+            c = np.sqrt(c2[j, i])
+            kb = c * dirf * dirf * (hxx[j, i] * ex * ex + 2.0 * hxy[j, i] * ex * ey + hyy[j, i] * ey * ey)
+            s = _implicit_speed(s0, dt, c * v, c, kb, law, key, rc, scratch)
+            acc += 0.5 * v * (s0 * s0 - s * s)
+            r = s / s0
+            qx[j, i] = px * r
+            qy[j, i] = py * r
+        dissipated[j] = acc
+
+
+@numba.njit(parallel=True, cache=False, error_model="numpy")  # not cached: it is compiled for each law's function
 def friction_stage(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, dissipated):
     """The basal resistance over a step ``dt`` [s], implicit, on ``q`` in place.
 
@@ -690,37 +756,7 @@ def friction_stage(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, dissipa
     .. [1] A. Mangeney-Castelnau et al. (2003), J. Geophys. Res. 108(B11), 2527 (the implicit
        friction that stops without creep).
     """
-    ny, nx = V.shape
-    for j in prange(ny):
-        acc = 0.0
-        scratch = np.zeros(rc.shape[0])  # the law's work space (a rheology's per-cell constants), zeros
-        for i in range(nx):
-            v = V[j, i]
-            px, py = qx[j, i], qy[j, i]
-            qn = np.sqrt(px * px + py * py)
-            if qn == 0.0:
-                continue
-            gx, gy = bx[j, i], by[j, i]
-            if v <= V_DRY:  # a film with no velocity of its own: its momentum goes, counted if it has mass (as
-                # the kinetic energy of at least a film's volume: a cell drained to round-off in the step
-                # keeps some momentum, whose q^2 / V would be no physical energy)
-                if v > 0.0:
-                    acc += 0.5 * (px * px + py * py + (px * gx + py * gy) ** 2) / max(v, V_DRY)
-                qx[j, i] = 0.0
-                qy[j, i] = 0.0
-                continue
-            ex, ey = px / qn, py / qn
-            slope = ex * gx + ey * gy
-            dirf = 1.0 / np.sqrt(1.0 + slope * slope)  # |U| / |u_t|
-            s0 = qn / (v * dirf)
-            c = np.sqrt(c2[j, i])
-            kb = c * dirf * dirf * (hxx[j, i] * ex * ex + 2.0 * hxy[j, i] * ex * ey + hyy[j, i] * ey * ey)
-            s = _implicit_speed(s0, dt, c * v, c, kb, resist, rc, scratch)
-            acc += 0.5 * v * (s0 * s0 - s * s)
-            r = s / s0
-            qx[j, i] = px * r
-            qy[j, i] = py * r
-        dissipated[j] = acc
+    friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, _call_raw, resist, rc, dissipated)
 
 
 @numba.njit(inline="always", **_NJ)

@@ -298,7 +298,7 @@ def window(V, margin: int = MARGIN) -> tuple[slice, slice]:
             slice(max(cols[0] - margin, 0), min(cols[-1] + margin + 1, nx)))
 
 
-def _stage(V, qx, qy, geo, w, out, win, dx, dy, g, dt, order, k_act, k_pass, resist, rc):
+def _stage(V, qx, qy, geo, w, out, win, dx, dy, g, dt, order, k_act, k_pass, friction, rc):
     """One forward Euler stage on the window ``win``, then the implicit basal resistance;
     returns the energy it dissipated [m5/s2] and the volume that left the grid [m3]."""
     J, I = win
@@ -316,7 +316,7 @@ def _stage(V, qx, qy, geo, w, out, win, dx, dy, g, dt, order, k_act, k_pass, res
     Vo, qxo, qyo = (a[J, I] for a in out)
     w.drained += core.drain_limit(Vw, F, G, dx, dy, dt, w.share[J, I])
     core.euler_update(Vw, qxw, qyw, Ux, Uy, F, G, bx, by, hxx, hxy, hyy, c2, dx, dy, g, dt, Vo, qxo, qyo)
-    core.friction_stage(Vo, qxo, qyo, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, D)
+    friction(Vo, qxo, qyo, bx, by, hxx, hxy, hyy, c2, dt, rc, D)
     if w.s_cap is not None:  # the guard: no cell faster than twice free fall from the release's top
         s = tangential_speed(Vo, qxo, qyo, sg)
         over = s > w.s_cap[J, I]
@@ -327,6 +327,20 @@ def _stage(V, qx, qy, geo, w, out, win, dx, dy, g, dt, order, k_act, k_pass, res
             w.capped += int(over.sum())
     out_flow = dt * (np.sum(F[:, -1, 0]) - np.sum(F[:, 0, 0])) * dy + dt * (np.sum(G[-1, :, 0]) - np.sum(G[0, :, 0])) * dx
     return float(np.sum(D)) * dx * dy, float(out_flow)
+
+
+def _friction_of(resist):
+    """The friction stage ``f(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated)`` of a basal law:
+    a registered rheology's own, cached on disk (:class:`runout.flow.basal.ColumnLaw`), or
+    :func:`runout.flow.core.friction_stage` around a law given as a Numba function."""
+    own = getattr(resist, "friction_stage", None)
+    if own is not None:
+        return own
+
+    def friction(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated):
+        core.friction_stage(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, dissipated)
+
+    return friction
 
 
 def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callable, rc, *, g: float = 9.81, order: int = 2,
@@ -345,9 +359,10 @@ def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callab
         Cell size [m].
     t_end : float
         End time [s].
-    resist : numba function
+    resist : numba function or runout.flow.basal.ColumnLaw
         Basal resistance per unit mass, ``resist(s, h, c, kbar, rc, scratch)`` [m/s2]
-        (:func:`runout.flow.core.coulomb_voellmy`, or a rheology's, :func:`runout.flow.basal.basal_law`).
+        (:func:`runout.flow.core.coulomb_voellmy`; compiled in each process), or a rheology's
+        (:func:`runout.flow.basal.basal_law`; compiled once and cached on disk).
     rc : array
         Its constants.
     g : float
@@ -418,6 +433,7 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
     h_max, v_max = c * V, tangential_speed(V, qx, qy, geo)
     arrival = np.where(c * V >= h_arrival, 0.0, np.nan)
     rc = np.asarray(rc, dtype=float)
+    friction = _friction_of(resist)
     rows = {k: [] for k in SERIES}
     t, D, out_total, steps, stopped = 0.0, 0.0, 0.0, 0, False
 
@@ -447,10 +463,10 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
             core.earth_pressure(Uxw, Uyw, Vw, dx, dy, k_act, k_pass, kw)
         rate, _ = core.max_rate(Vw, Uxw, Uyw, c2w, kw, g, dx, dy)
         dt = min(cfl / rate if rate > 0 else dt_max, dt_max, t_end - t)
-        D1, o1 = _stage(V, qx, qy, geo, w, (w.V1, w.qx1, w.qy1), win, dx, dy, g, dt, order, k_act, k_pass, resist, rc)
+        D1, o1 = _stage(V, qx, qy, geo, w, (w.V1, w.qx1, w.qy1), win, dx, dy, g, dt, order, k_act, k_pass, friction, rc)
         last = (w.V1, w.qx1, w.qy1)
         if order >= 2:
-            D2, o2 = _stage(w.V1, w.qx1, w.qy1, geo, w, (w.V2, w.qx2, w.qy2), win, dx, dy, g, dt, order, k_act, k_pass, resist, rc)
+            D2, o2 = _stage(w.V1, w.qx1, w.qy1, geo, w, (w.V2, w.qx2, w.qy2), win, dx, dy, g, dt, order, k_act, k_pass, friction, rc)
             last = (w.V2, w.qx2, w.qy2)
             D += 0.5 * (D1 + D2)
             out_total += 0.5 * (o1 + o2)
