@@ -6,13 +6,14 @@ import math
 
 import numpy as np
 import pytest
-from scipy import special
+from scipy import special, stats
 
 from runout.events import Catalogue, Event, read_catalogue
 from runout.inference import backanalyze, errors, make_problem, predictive
 from runout.inference.backanalysis import BetweenSite, Posterior, predictive_errors
 from runout.inference.priors import TAU_SITE
-from runout.inference.workflow import compare_validations, coverage_band, crossvalidate, predict_catalogue, sigma_check
+from runout.distributions import grouped_coverage_band
+from runout.inference.workflow import compare_validations, coverage_band, crossvalidate, fold_count_pmf, predict_catalogue, sigma_check
 from runout.params import ParameterError
 from test_groups import _grouped  # C-M events with group offsets [log10]
 
@@ -173,3 +174,56 @@ def test_a_map_from_a_posterior_moves_each_front_by_the_predictive_error(tmp_pat
     assert chunk["reach"].sum() > 0
     with pytest.raises(ParameterError, match="apply to a map from a posterior"):
         MapRun("frank-1903-dem", "coulomb", 20, 0, "steepest", tau=0.1)
+
+
+def test_grouped_band_is_the_binomial_band_for_one_event_per_fold():
+    for n in (6, 24, 50):
+        assert grouped_coverage_band([[0.2, 0.8]] * n) == pytest.approx(coverage_band(n), abs=1e-12)
+        assert grouped_coverage_band([stats.binom.pmf(np.arange(n + 1), n, 0.8)]) == pytest.approx(coverage_band(n), abs=1e-12)
+
+
+def test_fold_count_pmf_is_the_shared_offset_mixture_of_binomials():
+    """A fixed posterior (sigma 0.1), tau 0.08 and 5 events at their marginal 80% intervals:
+    the count inside is binomial(5, p(delta)) mixed over delta ~ N(0, tau), by quadrature."""
+    sigma, tau, ne, draws = 0.1, 0.08, 5, 20000
+    post = _fixed_posterior(sigma, n=draws // 2)
+    half = stats.norm.ppf(0.9) * math.hypot(sigma, tau)
+    pr = {"draws": np.arange(draws), "L_model": np.full((draws, ne), 1000.0)}
+    lo, hi = np.full(ne, 1000.0 * 10**-half), np.full(ne, 1000.0 * 10**half)
+    pmf = fold_count_pmf(post, pr, lo, hi, BetweenSite(tau), seed=5)
+    d, w = np.polynomial.hermite_e.hermegauss(60)
+    p = stats.norm.cdf((half - tau * d) / sigma) - stats.norm.cdf((-half - tau * d) / sigma)
+    exact = (w[:, None] * stats.binom.pmf(np.arange(ne + 1)[None, :], ne, p[:, None])).sum(axis=0) / w.sum()
+    assert pmf == pytest.approx(exact, abs=0.012)
+    assert exact @ np.arange(ne + 1) == pytest.approx(0.8 * ne, rel=1e-6)  # marginally calibrated
+    indep = fold_count_pmf(post, pr, lo, hi, None, seed=5)  # no shared offset: binomial at the sigma-only coverage
+    p0 = 2 * stats.norm.cdf(half / sigma) - 1
+    assert indep == pytest.approx(stats.binom.pmf(np.arange(ne + 1), ne, p0), abs=0.012)
+
+
+def test_leave_one_group_out_band_widens_with_a_shared_offset():
+    """Offsets of sd 0.1 shared by groups of 4, sigma 0.03: the coverage count clusters by group, so the
+    band of the joint predictive is wider than the binomial band of 24 independent events."""
+    offsets = np.random.default_rng(11).normal(0.0, 0.1, 6)
+    cat = _grouped(offsets, per_group=4, noise=0.03, seed=1)
+    common = dict(walkers=8, steps=40, burn=20, n_pred=200, progress=False)
+    logo = crossvalidate(cat, "coulomb", ["phi_b"], {"phi_b": "uniform(15.9, 16.1)"}, 0.03, groups="Site", between_site=BetweenSite(0.1), **common)
+    lo, hi = coverage_band(len(cat))
+    jlo, jhi = logo["methods"][logo["model"]]["band_80"]
+    assert jhi - jlo > hi - lo + 0.1 and jlo <= logo["methods"][logo["model"]]["coverage_80"] <= jhi
+    slo, shi = logo["methods"][f"{logo['model']}, sigma only"]["band_80"]  # phi_b pinned, no offset: near independent
+    assert slo == pytest.approx(lo, abs=1.01 / 24) and shi == pytest.approx(hi, abs=1.01 / 24)
+
+
+def test_one_default_between_site_for_python_and_cli():
+    import inspect
+
+    from runout import cli
+    from runout.inference.backanalysis import NEW_SITE
+    from runout.inference.workflow import predict_case
+
+    for f in (crossvalidate, predict_catalogue, predict_case):
+        assert inspect.signature(f).parameters["between_site"].default is NEW_SITE
+    args = cli.build_parser().parse_args(["crossvalidate", "canada", "--model", "coulomb", "--fit", "phi_b", "--groups", "Confinement"])
+    assert cli._between_site(args) is NEW_SITE
+    assert cli._between_site(cli.build_parser().parse_args(["crossvalidate", "canada", "--fit", "phi_b", "--groups", "x", "--no-between-site"])) is None

@@ -45,8 +45,8 @@ def test_group_folds_refusals():
     with pytest.raises(ParameterError, match="all 7 events are in one group"):
         group_folds(cat, "Rock")
     blank = Catalogue(tuple(ev[:6]) + (dataclasses.replace(ev[6], attrs=(("Site", " "),)),))
-    with pytest.raises(ParameterError, match="1 event.*no value"):
-        group_folds(blank, "Site")
+    fold, classes = group_folds(blank, "Site")  # an event with no value: a stated group of its own
+    assert classes == ["(blank)", "a", "b"] and list(fold) == [1, 1, 1, 2, 2, 2, 0]
     small = Catalogue(tuple(dataclasses.replace(e, attrs=(("Site", "a" if i < 5 else "b"),)) for i, e in enumerate(ev)))
     with pytest.raises(ParameterError, match="fewer than 3"):
         group_folds(small, "Site")

@@ -895,10 +895,12 @@ def _between_site_pair(g, where: str) -> None:
 
 
 def _between_site(args):
-    """The :class:`~runout.inference.backanalysis.BetweenSite` of ``--no-between-site`` / ``--tau`` (None: off)."""
-    from .inference.backanalysis import BetweenSite
+    """The :class:`~runout.inference.backanalysis.BetweenSite` of ``--no-between-site`` / ``--tau`` (None: off; neither: the default ``NEW_SITE``)."""
+    from .inference.backanalysis import NEW_SITE, BetweenSite
 
-    return None if args.no_between_site else BetweenSite(args.tau)
+    if args.no_between_site:
+        return None
+    return NEW_SITE if args.tau is None else BetweenSite(args.tau)
 
 
 def _join_negative_values(argv):

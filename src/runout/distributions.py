@@ -650,3 +650,36 @@ def coverage_band(n: int, level=0.8, prob: float = 0.9):
     if np.ndim(level) == 0:
         return float(lo), float(hi)
     return lo, hi
+
+
+def grouped_coverage_band(fold_counts, prob: float = 0.9) -> tuple[float, float]:
+    """The band of the observed coverage when the events of a fold share their predictive.
+
+    The held-out events of one fold share its posterior draws and, at a new kind of site,
+    the site offset: under their joint predictive the number of them inside their intervals
+    is not binomial.  Each fold's count distribution is given (e.g. by
+    ``runout.inference.workflow.fold_count_pmf``); folds are independent, so the total's is
+    their convolution, and the band is its central ``prob`` quantiles (the smallest count
+    whose cumulative probability reaches each), divided by the number of events.  With one
+    event per fold and each fold's probability of coverage ``level``, this is
+    :func:`coverage_band`.
+
+    Parameters
+    ----------
+    fold_counts : sequence of ndarray
+        For each fold, the probabilities of 0, 1, ..., n_fold of its events inside [-].
+    prob : float, optional
+        Probability of the band [-].
+
+    Returns
+    -------
+    tuple of (float, float)
+        The band's ends, as fractions of all events [-].
+    """
+    total = np.ones(1)
+    for pmf in fold_counts:
+        total = np.convolve(total, np.asarray(pmf, float) / np.sum(pmf))
+    cdf = np.cumsum(total)
+    n = total.size - 1
+    lo, hi = (int(np.searchsorted(cdf, q - 1e-12)) for q in ((1 - prob) / 2, (1 + prob) / 2))
+    return lo / n, min(hi, n) / n

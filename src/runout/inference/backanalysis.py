@@ -821,6 +821,9 @@ class BetweenSite:
         return f"between-site tau = {what} [log10 units] included: a new site scatters by sqrt(sigma^2 + tau^2) (--no-between-site: sigma only)"
 
 
+NEW_SITE = BetweenSite()  # the one default of a new site's predictive (predict, map, crossvalidate --groups): tau from its prior
+
+
 def initial_walkers(problem: Problem, nwalkers: int, rng: np.random.Generator, rounds: int = 50) -> np.ndarray:
     """Starting points drawn from the priors, each with a finite posterior.
 

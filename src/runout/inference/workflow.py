@@ -16,7 +16,8 @@ from ..io import json_text
 from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
 from ..progress import Progress
-from .backanalysis import BetweenSite, Posterior, Problem, arviz_summary, backanalyze, describe, intervals, make_problem, predictive
+from .backanalysis import NEW_SITE, BetweenSite, Posterior, Problem, arviz_summary, backanalyze, describe, intervals, make_problem, predictive
+from ..distributions import grouped_coverage_band
 from .loo import coverage_band  # noqa: F401  (re-exported: the band is computed in one place, runout.inference.loo)
 from .priors import parse_prior
 
@@ -305,11 +306,16 @@ def catalogue_columns(catalogue: Catalogue) -> list[str]:
     return list(seen.values())
 
 
+BLANK_GROUP = "(blank)"  # the class of the events with no value in a --groups column
+
+
 def group_folds(catalogue: Catalogue, column: str) -> tuple[np.ndarray, list[str]]:
     """Leave-one-group-out folds: one fold per class of a catalogue column.
 
     A fold holds out every event of its class and fits on the others, so that its
-    predictive is scored on a kind of site it has not seen (issue #31).
+    predictive is scored on a kind of site it has not seen (issue #31).  Events with no value
+    in the column form one more class, :data:`BLANK_GROUP`: held out together, they are
+    sites the catalogue did not class, predicted from the classed ones.
 
     Parameters
     ----------
@@ -328,17 +334,13 @@ def group_folds(catalogue: Catalogue, column: str) -> tuple[np.ndarray, list[str
     Raises
     ------
     runout.params.ParameterError
-        An unknown column (the message lists the columns), an event with no value in it, a
-        single class (a group of all events leaves nothing to fit on), or a class so large
+        An unknown column (the message lists the columns), a single class (a group of all events leaves nothing to fit on), or a class so large
         that fewer than 3 events are left to fit on.
     """
     columns = catalogue_columns(catalogue)
     if column.lower() not in {c.lower() for c in columns}:
         raise ParameterError(f"--groups {column!r}: no such column in {catalogue.source or 'the catalogue'}; its columns: {', '.join(columns) or '(none)'}")
-    values = [e.attr(column) for e in catalogue.events]
-    missing = [e.name for e, v in zip(catalogue.events, values) if v is None]
-    if missing:
-        raise ParameterError(f"--groups {column!r}: {len(missing)} event(s) have no value in that column: {', '.join(missing[:5])}")
+    values = [BLANK_GROUP if e.attr(column) is None else e.attr(column) for e in catalogue.events]  # no value: a group of its own
     classes = sorted(set(values))
     if len(classes) < 2:
         raise ParameterError(f"--groups {column!r}: all {len(values)} events are in one group ({classes[0]!r}); leave-one-group-out needs 2 groups or more")
@@ -459,17 +461,20 @@ def compare_validations(loo: dict, logo: dict) -> dict:
         ``groups``, ``events``, ``band_80`` (:func:`coverage_band`), ``between_site`` (the
         leave-one-group-out's term, or None) and, for ``loo`` and ``logo`` (and, with the
         between-site term, ``logo_sigma_only``), the model's ``coverage_80`` [-], ``bias`` and
-        ``rmse`` [log10].
+        ``rmse`` [log10], and ``band_80``: the 90% band of a calibrated joint predictive's
+        coverage on those folds (:func:`~runout.distributions.grouped_coverage_band`; the
+        binomial band where a result has none).
     """
     def scores(res, name):
         m = res["methods"][name]
-        return {"folds": res["folds"], "coverage_80": m["coverage_80"], "bias": m["bias"], "rmse": m["rmse"]}
+        band = m.get("band_80", coverage_band(res["events"]))
+        return {"folds": res["folds"], "coverage_80": m["coverage_80"], "bias": m["bias"], "rmse": m["rmse"], "band_80": tuple(band)}
 
     out = {"model": logo["model"], "groups": logo["groups"], "fold_groups": logo["fold_groups"], "events": logo["events"],
            "band_80": coverage_band(logo["events"]), "between_site": logo["settings"].get("between_site"),
            "loo": scores(loo, loo["model"]), "logo": scores(logo, logo["model"])}
-    if f"{logo['model']}, {SIGMA_ONLY}" in logo["methods"]:
-        out["logo_sigma_only"] = scores(logo, f"{logo['model']}, {SIGMA_ONLY}")
+    if model_method(logo["model"], SIGMA_ONLY) in logo["methods"]:
+        out["logo_sigma_only"] = scores(logo, model_method(logo["model"], SIGMA_ONLY))
     return out
 
 
@@ -484,17 +489,20 @@ def comparison_table(cmp: dict) -> str:
     Returns
     -------
     str
-        Two lines of scores and the binomial band.
+        The lines of scores with their bands, and the binomial band.
     """
     lo, hi = cmp["band_80"]
     lines = [f"{cmp['model']}: leave-one-out against leave-one-group-out by {cmp['groups']} ({', '.join(cmp['fold_groups'])})",
-             f"{'validation':40s} {'folds':>5s} {'cover80':>8s} {'bias':>7s} {'rmse':>7s}"]
+             f"{'validation':40s} {'folds':>5s} {'cover80':>8s} {'bias':>7s} {'rmse':>7s} {'band (joint)':>12s}"]
     tag = ", with tau" if "logo_sigma_only" in cmp else ""
     for key, what in (("loo", "leave-one-out"), ("logo", f"leave-one-{cmp['groups']}-out{tag}"), ("logo_sigma_only", "  the same, sigma only")):
         if key in cmp:
             m = cmp[key]
-            lines.append(f"{what[:40]:40s} {m['folds']:5d} {m['coverage_80']:8.2f} {m['bias']:7.3f} {m['rmse']:7.3f}")
-    lines.append(f"a calibrated 80% interval covers {lo:.0%} to {hi:.0%} of {cmp['events']} events (90% binomial band); bias, rmse of log10(L_pred / L_obs)")
+            b0, b1 = m["band_80"]
+            lines.append(f"{what[:40]:40s} {m['folds']:5d} {m['coverage_80']:8.2f} {m['bias']:7.3f} {m['rmse']:7.3f} {b0:6.2f}-{b1:.2f}")
+    lines.append(f"a calibrated 80% interval covers {lo:.0%} to {hi:.0%} of {cmp['events']} independent events (90% binomial band); "
+                 "band (joint): the 90% band when a fold's events share its posterior draws and a group's offset")
+    lines.append("bias, rmse of log10(L_pred / L_obs)")
     if cmp.get("between_site"):
         lines.append(f"leave-one-group-out: {cmp['between_site']}; the leave-one-out has none (its events are the catalogue's own)")
     return "\n".join(lines)
@@ -526,7 +534,7 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
                   folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None,
-                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = None) -> dict:
+                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE) -> dict:
     """``runout crossvalidate``: back-analyse each fold's complement, predict the fold; the same for the empirical relations.
 
     Besides the point metrics (:func:`skill`), the model's held-out predictive is scored by
@@ -584,7 +592,9 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     between_site : runout.inference.backanalysis.BetweenSite, optional
         With ``groups``: a held-out group is a new kind of site, its predictive carries the
         between-site term, and the model is also scored without it (:data:`SIGMA_ONLY`).
-        Not used by leave-one-out or K folds (the catalogue's own sample).
+        Default :data:`~runout.inference.backanalysis.NEW_SITE` (``tau`` from its prior, as
+        ``runout crossvalidate --groups``); None: sigma only.  Not used by leave-one-out or K
+        folds (the catalogue's own sample).
 
     Returns
     -------
@@ -615,6 +625,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     pit = {**{k: np.full(ne, np.nan) for k in scored}, "ls": np.full(ne, np.nan)}
     inside = {k: {lv: np.zeros(ne, bool) for lv in LEVELS} for k in [*scored, "ls"]}
     lpds = {k: np.full(ne, np.nan) for k in scored}
+    counts: dict[str, list] = {k: [] for k in scored}  # each fold's count distribution inside the 80% intervals
     lpd_ls = np.full(ne, np.nan)
     emp: dict[str, np.ndarray] = {}
     fold_info: list[dict] = [{} for _ in range(ne)]
@@ -627,7 +638,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, **kw)
         for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, [between_site, None][: len(scored)])):
-            pred[key][:, test_i], pit[key][test_i], fold_inside, lpds[key][test_i] = sc
+            pred[key][:, test_i], pit[key][test_i], fold_inside, lpds[key][test_i], count = sc
+            counts[key].append(count)
             for lv in LEVELS:
                 inside[key][lv][test_i] = fold_inside[lv]
         info = {n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")}  # the population, not a unit's deviates
@@ -637,6 +649,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         bar.update(1)
     label = describe(post.settings)  # the folds differ only in their events
     methods, per_event = _methods_table(catalogue, label, pred, emp, obs, pit, inside, lpds, lpd_ls, fold_info)
+    for key in scored:  # the band of a calibrated joint predictive: a fold's events share its draws (and a group's offset)
+        methods[model_method(label, key)]["band_80"] = grouped_coverage_band(counts[key])
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
     return {"model": label, "events": ne, "folds": folds, "groups": groups, "fold_groups": fold_groups, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn,
             "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "rule_priors": dict(rule_priors or {}),
@@ -669,7 +683,7 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
     Returns
     -------
     list of tuple
-        For each term, ``(q, pit, inside, lpd)``:
+        For each term, ``(q, pit, inside, lpd, count80)``:
     q : ndarray
         The 10th, 50th and 90th percentiles of each event's predictive, shape (3, n) [m].
     pit : ndarray
@@ -678,6 +692,9 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
         For each level of :data:`LEVELS`, whether the observation lies in the central interval.
     lpd : ndarray
         The log predictive density of each observation, as a density of L [ln(1/m)].
+    count80 : ndarray
+        The distribution of the number of events inside their 80% intervals under the joint
+        predictive (:func:`fold_count_pmf`) [-].
     """
     from .backanalysis import observed_runout, predictive_errors
 
@@ -689,8 +706,47 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
     return out
 
 
+def fold_count_pmf(post, pr: dict, lo: np.ndarray, hi: np.ndarray, between_site, seed: int) -> np.ndarray:
+    """The distribution of how many of a fold's held-out events fall inside their intervals, under their joint predictive.
+
+    The events of a fold share each posterior draw ``s`` (its parameters and ``sigma``) and,
+    at a new kind of site, one site offset ``delta_s ~ N(0, tau_s)``: a replicate of the
+    fold's observations is ``log10 L_i = log10 L_model[s, i] + delta_s + eps_si``, with
+    ``eps_si`` from the error model of scale ``sigma_s``.  For a normal error its marginal
+    is the predictive's (``sqrt(sigma^2 + tau^2)``, :meth:`Posterior.residuals`); for the
+    Student-t it is the shared offset plus the event's Student-t.  Counted for each draw.
+
+    Parameters
+    ----------
+    post : runout.inference.backanalysis.Posterior
+        The fold's posterior.
+    pr : dict
+        Its predictive of the held-out events (:func:`~runout.inference.backanalysis.predictive`).
+    lo, hi : ndarray
+        Each event's interval [m].
+    between_site : runout.inference.backanalysis.BetweenSite or None
+        The site offset's term (None: no shared offset).
+    seed : int
+        Seed of the replicates.
+
+    Returns
+    -------
+    ndarray
+        ``(events + 1,)`` probabilities of 0, 1, ..., events inside [-].
+    """
+    idx = pr["draws"]
+    ne = pr["L_model"].shape[1]
+    eps = post.residuals(np.random.default_rng([seed, 19]), idx, ne, None)
+    if between_site is not None:
+        eps = eps + between_site.draws(idx.size, seed)[:, None] * np.random.default_rng([seed, 23]).standard_normal((idx.size, 1))
+    with np.errstate(invalid="ignore", over="ignore"):
+        L = pr["L_model"] * 10.0**eps
+    count = np.sum((lo[None, :] <= L) & (L <= hi[None, :]), axis=1)
+    return np.bincount(count, minlength=ne + 1) / idx.size
+
+
 def _scores(post, pr: dict, Lp: np.ndarray, obs: np.ndarray, between_site, seed: int) -> tuple:
-    """:func:`_score_model_fold`'s ``(q, pit, inside, lpd)`` of one predictive ``Lp`` [m] of the runs ``pr``."""
+    """:func:`_score_model_fold`'s ``(q, pit, inside, lpd, count80)`` of one predictive ``Lp`` [m] of the runs ``pr``."""
     q = intervals(Lp)
     pit = np.mean(Lp < obs[None, :], axis=0)
     inside = {}
@@ -708,7 +764,7 @@ def _scores(post, pr: dict, Lp: np.ndarray, obs: np.ndarray, between_site, seed:
     dens = np.where(np.isfinite(pr["L_model"]), dens, -np.inf)
     with np.errstate(divide="ignore"):
         lpd = np.log(np.mean(np.exp(dens), axis=0)) - np.log(np.log(10.0) * obs)  # density of L [1/m]
-    return q, pit, inside, lpd
+    return q, pit, inside, lpd, fold_count_pmf(post, pr, q[0], q[2], between_site, seed)
 
 
 def _score_empirical_fold(train: Catalogue, test: Catalogue, test_i: np.ndarray, obs: np.ndarray, emp: dict, pit: dict, inside: dict,
@@ -751,6 +807,24 @@ def _score_empirical_fold(train: Catalogue, test: Catalogue, test_i: np.ndarray,
 SIGMA_ONLY = "sigma only"  # the key, and the label's tail, of the model scored without the between-site term
 
 
+def model_method(label: str, key: str) -> str:
+    """The name of a model's predictive in a cross-validation's methods: its label, with the key's tail.
+
+    Parameters
+    ----------
+    label : str
+        The model's label.
+    key : str
+        ``"model"`` (the default predictive) or :data:`SIGMA_ONLY`.
+
+    Returns
+    -------
+    str
+        The method's name.
+    """
+    return label if key == "model" else f"{label}, {key}"
+
+
 def _methods_table(catalogue: Catalogue, label: str, q_models: dict, emp: dict, obs: np.ndarray, pit: dict, inside: dict,
                    lpds: dict, lpd_ls: np.ndarray, fold_info: list[dict]):
     """Each method's held-out metrics and the model's per-event table.
@@ -787,9 +861,8 @@ def _methods_table(catalogue: Catalogue, label: str, q_models: dict, emp: dict, 
     """
     methods = {}
     per_event = []
-    names = {"model": label, SIGMA_ONLY: f"{label}, {SIGMA_ONLY}"}
     for key, q, kind in [(k, v, "model") for k, v in q_models.items()] + [(k, v, "empirical") for k, v in emp.items()]:
-        name = names.get(key, key) if kind == "model" else key
+        name = model_method(label, key) if kind == "model" else key
         with np.errstate(divide="ignore"):
             r = np.log10(q[1] / obs)
         ins = None if np.isnan(q[0]).all() else (q[0] <= obs) & (obs <= q[2])
@@ -839,6 +912,9 @@ def crossvalidation_table(res: dict) -> str:
             cov = m["calibration"]["coverage"]
             short = name if len(name) <= 44 else name[:41] + "..."
             lines.append(f"coverage of {short}: " + ", ".join(f"{float(k):.0%} -> {v:.0%}" for k, v in cov.items()))
+        if "band_80" in m:
+            lo, hi = m["band_80"]
+            lines.append(f"  a calibrated joint predictive's 80% coverage on these folds: {lo:.0%} to {hi:.0%} (90% band; a fold's events share its draws)")
     return "\n".join(lines)
 
 
@@ -903,7 +979,7 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
                         volume_sigma=s.get("volume_sigma"))
 
 
-def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0, between_site: BetweenSite | None = BetweenSite()) -> list[dict]:
+def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0, between_site: BetweenSite | None = NEW_SITE) -> list[dict]:
     """The posterior predictive runout of every event of a catalogue.
 
     An event that the posterior was not fitted on (by name) is a new site, and its
@@ -959,7 +1035,7 @@ def _path_coordinate(profile, h: np.ndarray) -> np.ndarray:
 
 
 def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="runout-predict", progress: bool = True,
-                 overrides: dict | None = None, between_site: BetweenSite | None = BetweenSite()) -> dict:
+                 overrides: dict | None = None, between_site: BetweenSite | None = NEW_SITE) -> dict:
     """``runout predict CASE``: the posterior predictive on a new case, through the ensemble machinery.
 
     The posterior samples are the joint input of the fitted parameters (``posterior`` in an

@@ -209,10 +209,10 @@ class MapRun:
             if tau is not None or not between_site:
                 raise ParameterError("--tau and --no-between-site apply to a map from a posterior (--posterior, or a --spec with one)")
             return
-        from ..inference.backanalysis import BetweenSite
+        from ..inference.backanalysis import NEW_SITE, BetweenSite
         from ..inference.outputs import load_posterior
 
-        self.between_site = BetweenSite(tau) if between_site else None
+        self.between_site = (NEW_SITE if tau is None else BetweenSite(tau)) if between_site else None
         self.posterior = load_posterior(self.spec_raw["posterior"])
 
     def _setup(self, case, model, n, seed, posterior, spec, overrides) -> None:
