@@ -16,7 +16,8 @@ from ..io import json_text
 from ..params import ParameterError
 from ..rheology import REGISTRY as MODELS
 from ..progress import Progress
-from .backanalysis import NEW_SITE, BetweenSite, Posterior, Problem, arviz_summary, backanalyze, describe, intervals, make_problem, predictive
+from .backanalysis import (NEW_SITE, BetweenSite, Posterior, Problem, arviz_summary, backanalyze, check_rule_classes, describe, intervals,
+                           make_problem, predictive)
 from ..distributions import grouped_coverage_band
 from .loo import coverage_band  # noqa: F401  (re-exported: the band is computed in one place, runout.inference.loo)
 from .priors import parse_prior
@@ -614,25 +615,19 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     fold, folds, fold_groups = _folds(catalogue, folds, seed, groups)
     if any(e.L is None or e.H is None for e in catalogue.events):
         raise ParameterError("cross-validation needs the observed runout L and the fall height H of every event")
-    from .backanalysis import check_rule_classes
-
     check_rule_classes(catalogue, rule_priors)
     bar = Progress(folds, unit="folds", enabled=progress)
     obs = np.array([e.L for e in catalogue.events])
     between_site = between_site if groups else None
     scored = ["model"] + ([SIGMA_ONLY] if between_site is not None else [])  # the predictives scored: with tau first
-    pred = {k: np.full((3, ne), np.nan) for k in scored}
+    pred, lpds = {k: np.full((3, ne), np.nan) for k in scored}, {k: np.full(ne, np.nan) for k in scored}
     pit = {**{k: np.full(ne, np.nan) for k in scored}, "ls": np.full(ne, np.nan)}
     inside = {k: {lv: np.zeros(ne, bool) for lv in LEVELS} for k in [*scored, "ls"]}
-    lpds = {k: np.full(ne, np.nan) for k in scored}
     counts: dict[str, list] = {k: [] for k in scored}  # each fold's count distribution inside the 80% intervals
-    lpd_ls = np.full(ne, np.nan)
-    emp: dict[str, np.ndarray] = {}
-    fold_info: list[dict] = [{} for _ in range(ne)]
+    emp, lpd_ls, fold_info = {}, np.full(ne, np.nan), [{} for _ in range(ne)]  # emp: each relation's percentiles
     for k in range(folds):
         test_i = np.flatnonzero(fold == k)
-        train = catalogue.subset(np.flatnonzero(fold != k))
-        test = catalogue.subset(test_i)
+        train, test = catalogue.subset(np.flatnonzero(fold != k)), catalogue.subset(test_i)
         kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws, volume_sigma=volume_sigma)
         prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, **kw)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
@@ -652,10 +647,10 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     for key in scored:  # the band of a calibrated joint predictive: a fold's events share its draws (and a group's offset)
         methods[model_method(label, key)]["band_80"] = grouped_coverage_band(counts[key])
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
-    return {"model": label, "events": ne, "folds": folds, "groups": groups, "fold_groups": fold_groups, "settings": {"walkers": walkers, "hierarchical": hierarchical, "steps": steps, "burn": burn,
-            "seed": seed, "n_pred": n_pred, "error": error, "nu": nu, "rule": catalogue.rule.__dict__, "rule_priors": dict(rule_priors or {}),
-            "rule_draws": rule_draws, "group_by": group_by, "volume_sigma": volume_sigma, "catalogue": catalogue.source,
-            "between_site": None if between_site is None else between_site.text()},
+    settings = dict(walkers=walkers, hierarchical=hierarchical, steps=steps, burn=burn, seed=seed, n_pred=n_pred, error=error, nu=nu,
+                    rule=catalogue.rule.__dict__, rule_priors=dict(rule_priors or {}), rule_draws=rule_draws, group_by=group_by,
+                    volume_sigma=volume_sigma, catalogue=catalogue.source, between_site=None if between_site is None else between_site.text())
+    return {"model": label, "events": ne, "folds": folds, "groups": groups, "fold_groups": fold_groups, "settings": settings,
             "methods": methods, "best_empirical": best_emp, "per_event": per_event}
 
 
