@@ -72,6 +72,7 @@ API_MODULES = (
     "runout.flow.basal",
     "runout.flow.case",
     "runout.flow.core",
+    "runout.flow.mass",
     "runout.flow.solver",
     "runout.plots",
     "runout.plots.run",

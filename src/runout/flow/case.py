@@ -34,13 +34,26 @@ OUTPUTS = {
     "reach_angle_deg": ("deg", "reach angle from the crown to the farthest cell reached"),
     "area_reached_m2": ("m^2", "area of the cells reached"),
     "outflow_m3": ("m^3", "volume that left the grid"),
-    "mass_residual": ("-", "(final + outflow - released) / released volume"),
-    "energy_residual": ("-", "(E_p + E_k + E_dissipated - E_0) / energy released"),
+    "mass_residual": ("-", "(final + outflow + deposited - entrained - released) / released volume"),
+    "energy_residual": ("-", "(E_p + E_k + E_dissipated + E_join - E_in + E_dep - E_0) / energy released"),
     "steps": ("", "time steps"),
     "cells": ("", "cells of the grid"),
     "nodata_filled": ("", "nodata cells of the DEM given the nearest cell's elevation"),
     "speed_capped": ("", "cell stages whose speed the opt-in guard held (speed_cap; off by default: 0)"),
 }
+#: the mass change's outputs are the lumped engine's (:data:`runout.outcome.OUTPUTS`: one declaration)
+MASS_OUTPUTS = ("volume_final_m3", "entrained_m3", "deposited_m3")
+
+
+def _mass_outputs() -> dict:
+    """:data:`MASS_OUTPUTS` as (unit, meaning) from the lumped engine's declaration."""
+    from ..outcome import OUTPUTS as LUMPED
+
+    return {o.key: (o.unit, o.label) for o in LUMPED if o.key in MASS_OUTPUTS}
+
+
+OUTPUTS.update(_mass_outputs())
+OUTPUTS["erodible_exhausted_cells"] = ("", "cells whose erodible material was used up (the erosion there stopped)")
 
 #: bytes per cell the solver holds (about 40 float arrays: state, stages, faces, geometry, maxima)
 BYTES_PER_CELL = 8 * 48
@@ -70,6 +83,9 @@ class FlowRun:
         :data:`OUTPUTS`.
     rho : float
         The bulk density ``rho_b`` [kg/m3].
+    cos : numpy.ndarray, optional
+        ``cos(zeta)`` of the bed per cell [-] (south-up), which turns a volume per unit
+        horizontal area into a thickness normal to the bed.
     """
 
     case: object
@@ -79,6 +95,7 @@ class FlowRun:
     result: object
     summary: dict
     rho: float
+    cos: np.ndarray | None = None
 
 
 def _available_memory() -> float:
@@ -90,9 +107,8 @@ def _available_memory() -> float:
 
 
 def _grids(scenario):
-    """The DEM and the release as south-up arrays, checked (one-line refusals naming the setting)."""
+    """The DEM, the release and the erodible depth as south-up arrays, checked (one-line refusals naming the setting)."""
     from .. import terrain
-    from ..paths.dem import on_grid_of
 
     path = scenario.path
     if getattr(path, "kind", None) != "dem":
@@ -100,8 +116,7 @@ def _grids(scenario):
     if not path.release:
         raise ParameterError("runout flow needs the case's release raster ([path] release = a thickness raster)")
     dem = terrain.read_grid(path.dem, "DEM")
-    rel = terrain.read_grid(path.release, "release raster")
-    on_grid_of(rel, dem)
+    rel, erodible = _rasters(path, dem)
     ny, nx = dem.values.shape
     need = BYTES_PER_CELL * ny * nx
     if need > _available_memory():
@@ -123,7 +138,65 @@ def _grids(scenario):
 
         idx = distance_transform_edt(~np.isfinite(b), return_distances=False, return_indices=True)
         b = b[tuple(idx)]
-    return dem, b[::-1].copy(), released[::-1].copy(), filled
+    ero = None if erodible is None else erodible.values[::-1].copy()
+    return dem, b[::-1].copy(), released[::-1].copy(), filled, ero
+
+
+def _rasters(path, dem):
+    """The release (its ``release_sign`` applied) and the erodible depth of a DEM case's path, on the DEM's grid.
+
+    The rules are the lumped engine's (:func:`runout.paths.dem.release_of`,
+    :func:`runout.paths.dem.erodible_grid`, :func:`runout.paths.dem.erodible_from_dod`); the
+    erodible depth is read as a volume per unit horizontal area [m] (as the release).
+    ``erodible_saturated = true`` is refused: the flow's pore pressure is the rheology's, per
+    column, and does not follow what a cell takes up.
+    """
+    from ..paths.dem import erodible_from_dod, erodible_grid, release_of
+
+    table = dict(getattr(path, "built_from", ()) or ())
+    where = "[path]"
+    rel = release_of(table, where, path.release, dem)
+    if table.get("erodible_saturated", False):
+        raise ParameterError(f"{where}: erodible_saturated = true is for the lumped engine; the flow takes up dry material only "
+                             "(its pore pressure is the rheology's per column): drop it for runout flow")
+    if table.get("erodible_depth"):
+        return rel, erodible_grid(table["erodible_depth"], dem)
+    if table.get("erodible_dod"):
+        return rel, erodible_from_dod(table["erodible_dod"], dem, rel)
+    return rel, None
+
+
+def mass_law(params, erodible, shape):
+    """The flow's entrainment and deposition (:class:`runout.flow.solver.MassLaw`) from a run's parameters.
+
+    Parameters
+    ----------
+    params : runout.params.SI
+        The run's parameters in SI (:meth:`runout.params.Params.si`): ``E_s`` [1/m] (``None``:
+        0), ``D_s`` [1/m], ``theta_dep`` [rad].
+    erodible : numpy.ndarray or None
+        Erodible depth per cell, volume per unit horizontal area [m], south-up; ``None``: none.
+    shape : tuple of int
+        The grid's shape (ny, nx).
+
+    Returns
+    -------
+    runout.flow.solver.MassLaw or None
+        The law, or ``None`` where it cannot change any mass (then the run is the constant-mass one).
+
+    Raises
+    ------
+    runout.params.ParameterError
+        An erodible depth without a rate ``E_s`` (one line, naming it).
+    """
+    from .solver import MassLaw
+
+    E_s = getattr(params, "E_s", None)
+    if erodible is not None and E_s is None:
+        raise ParameterError("the case's erodible depth needs the entrainment rate E_s [1/m] (--set E_s=..., in [0, 1]); "
+                             "it is not set")
+    law = MassLaw(np.zeros(shape) if erodible is None else erodible, float(E_s or 0.0), float(params.D_s), float(params.theta_dep))
+    return law if law.active else None
 
 
 def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END, threads=None, progress=None, order: int = 2,
@@ -170,7 +243,8 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise ParameterError(f"--t-end must be a time in s greater than 0, got {t_end!r}")
     scenario = resolve(case, dict(overrides or {}))
-    dem, b, V0, filled = _grids(scenario)
+    dem, b, V0, filled, erodible = _grids(scenario)
+    law = mass_law(scenario.params.si(), erodible, V0.shape)
     dx, dy = dem.dx, dem.dy
     curvature = bool(getattr(scenario.path, "curvature", True))
     resist, rc = basal.basal_law(model, scenario.params, dx * dy, curvature=curvature)
@@ -180,9 +254,9 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     geo = solver.bed_geometry(b, dx, dy)
     g = float(scenario.params.g)
     r = solver.run(geo, V0, dx, dy, float(t_end), resist, rc, g=g, h_arrival=h_arrival, threads=threads, progress=progress, order=order,
-                   speed_cap=speed_cap)
+                   speed_cap=speed_cap, mass=law)
     summary = _summary(model, r, geo, dem, V0, filled)
-    return FlowRun(case, scenario, dem, model, r, summary, float(scenario.params.rho_b))
+    return FlowRun(case, scenario, dem, model, r, summary, float(scenario.params.rho_b), np.sqrt(geo.c2))
 
 
 def _summary(model, r, geo, dem, V0, filled) -> dict:
@@ -201,16 +275,17 @@ def _summary(model, r, geo, dem, V0, filled) -> dict:
     dist = np.hypot(X[None, :] - X[ic], Y[:, None] - Y[jc])
     jf, i_f = np.unravel_index(np.argmax(np.where(reached, dist, -1.0)), V0.shape)
     reach, rdrop = float(dist[jf, i_f]), float(geo.B[jc, ic] - geo.B[jf, i_f])
-    E = S["E_k"] + S["E_p"] + S["E_d"]
-    released = S["E_p"][0] - S["E_p"][-1]
+    E = S["E_k"] + S["E_p"] + S["E_d"] + S["Ejoin"] - S["Ein"] + S["Edep"]
+    released = S["E_p"][0] - S["E_p"][-1] + S["Ein"][-1]
     values = {
         "model": model, "volume_m3": vol0, "duration_s": float(r.t), "stopped": bool(r.stopped), "v_max_m_s": float(r.v_max.max()),
         "com_travel_m": travel, "com_drop_m": drop, "com_reach_angle_deg": math.degrees(math.atan2(drop, travel)),
         "com_azimuth_deg": math.degrees(math.atan2(dxc, dyc)) % 360.0, "h_reach_m": H_REACH, "reach_m": reach, "reach_drop_m": rdrop,
         "reach_angle_deg": math.degrees(math.atan2(rdrop, reach)), "area_reached_m2": float(reached.sum()) * A, "outflow_m3": float(r.outflow),
-        "mass_residual": (float(r.V.sum()) * A + r.outflow - vol0) / vol0,
+        "mass_residual": (float(r.V.sum()) * A + r.outflow + S["deposited"][-1] - S["entrained"][-1] - vol0) / vol0,
         "energy_residual": float((E[-1] - E[0]) / released) if released > 0 else 0.0, "steps": int(r.steps), "cells": int(V0.size),
-        "nodata_filled": filled, "speed_capped": int(r.capped),
+        "nodata_filled": filled, "speed_capped": int(r.capped), "volume_final_m3": float(r.V.sum()) * A,
+        "entrained_m3": float(S["entrained"][-1]), "deposited_m3": float(S["deposited"][-1]), "erodible_exhausted_cells": int(r.exhausted),
     }
     return {k: values[k] for k in OUTPUTS}
 
@@ -219,7 +294,9 @@ def write_folder(run: FlowRun, out, command: list[str], overrides=None) -> list[
     """Write a flow's folder: rasters, summary, series, picture and provenance.
 
     ``h_max.tif``, ``v_max.tif``, ``h_final.tif``, ``p_max.tif`` (``rho_b v_max^2`` [Pa]),
-    ``arrival.tif`` [s] on the DEM's grid and CRS (rasterio, north-up, NaN nodata), each with
+    ``arrival.tif`` [s], and where the mass changed (:mod:`runout.flow.mass`) ``deposit.tif``
+    (the thickness the deposition law left, apart from ``h_final``) and ``eroded.tif`` (the
+    depth taken up) [m, normal to the bed], on the DEM's grid and CRS (rasterio, north-up, NaN nodata), each with
     its QGIS style (``.qml``), ``summary.json``, ``series.csv``, ``flow.png``, ``inputs.toml``,
     ``provenance.json`` and ``flow.qgz`` (a QGIS project of the rasters over the DEM's hillshade).
 
@@ -249,6 +326,8 @@ def write_folder(run: FlowRun, out, command: list[str], overrides=None) -> list[
     r, dem = run.result, run.dem
     grids = {"h_max": (r.h_max, "m"), "v_max": (r.v_max, "m/s"), "h_final": (r.h, "m"), "p_max": (run.rho * r.v_max ** 2, "Pa"),
              "arrival": (r.arrival, "s")}
+    if r.deposited is not None:  # the mass law ran: what it left along the path and what it took, normal to the bed
+        grids.update(deposit=(run.cos * r.deposited, "m"), eroded=(run.cos * r.eroded, "m"))
     written = []
     for name, (a, unit) in grids.items():  # rows south first: the GeoTIFF's north first; NaN kept as nodata (runout.io.write_geotiff)
         written.append(str(io.write_geotiff(out / f"{name}.tif", a[::-1], dem, unit, f"{name} of the depth-averaged flow", nodata=np.nan, compress=None)))
@@ -259,13 +338,19 @@ def write_folder(run: FlowRun, out, command: list[str], overrides=None) -> list[
     written += [str(out / "summary.json"), str(out / "series.csv")]
     written.append(_picture(run, out / "flow.png"))
     written += provenance.write_for_scenario(out, run.case, overrides or {}, run.scenario, [" ".join(command)],
-                                             files=[run.scenario.path.dem, run.scenario.path.release])
+                                             files=[run.scenario.path.dem, run.scenario.path.release] + _erodible_files(run.scenario.path))
     from .. import styles
 
     layers = [styles.raster_layer(out / f"{name}.tif", visible=name == "h_max") for name in sorted(grids, key=lambda n: n != "h_max")]
     crs = None if dem.crs is None else dem.crs.to_wkt()
     written.append(str(styles.write_project(out / "flow.qgz", f"runout flow {run.case}", layers + [styles.raster_layer(run.scenario.path.dem, hillshade=True)], crs)))
     return written
+
+
+def _erodible_files(path) -> list[str]:
+    """The erodible-depth raster (or DEM of difference) a DEM case's path names, for the provenance."""
+    table = dict(getattr(path, "built_from", ()) or ())
+    return [table[k] for k in ("erodible_depth", "erodible_dod") if table.get(k)]
 
 
 def _picture(run: FlowRun, f) -> str:

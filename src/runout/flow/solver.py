@@ -23,8 +23,10 @@ from . import core  # noqa: E402
 
 #: what the time series records, one column each: time [s], volume [m3], centre of mass x, y,
 #: z [m], kinetic and potential energy and energy dissipated by the basal resistance
-#: [m5/s2, per unit density], mean (mass-weighted) and largest speed along the bed [m/s]
-SERIES = ("t", "volume", "x_c", "y_c", "z_c", "E_k", "E_p", "E_d", "v_mean", "v_max")
+#: [m5/s2, per unit density], mean (mass-weighted) and largest speed along the bed [m/s]; the
+#: volumes entrained and deposited so far [m3] and the budget's terms of mass change (the
+#: lumped budget's names, :data:`runout.outcome.BUDGET`; :mod:`runout.flow.mass`) [m5/s2]
+SERIES = ("t", "volume", "x_c", "y_c", "z_c", "E_k", "E_p", "E_d", "v_mean", "v_max", "entrained", "deposited", "Ejoin", "Ein", "Edep")
 
 
 @dataclass(frozen=True)
@@ -173,6 +175,13 @@ class FlowResult:
         The basal resistance's work per unit density [m5/s2].
     capped : int, optional
         Cell stages whose speed the guard held [-].
+    eroded, deposited : numpy.ndarray, optional
+        Volume per unit horizontal area eroded and deposited per cell [m] (:class:`MassLaw`;
+        ``None`` without one).
+    erodible_left : numpy.ndarray, optional
+        Erodible material left per cell, volume per unit horizontal area [m].
+    exhausted : int, optional
+        Cells whose erodible material was used up [-].
     """
 
     t: float
@@ -189,6 +198,43 @@ class FlowResult:
     outflow: float = 0.0
     dissipated: float = 0.0
     capped: int = 0
+    eroded: np.ndarray | None = None
+    deposited: np.ndarray | None = None
+    erodible_left: np.ndarray | None = None
+    exhausted: int = 0
+
+
+@dataclass(frozen=True)
+class MassLaw:
+    """Entrainment and deposition of a flow (:mod:`runout.flow.mass`): the lumped laws' parameters per cell.
+
+    Parameters
+    ----------
+    erodible : numpy.ndarray
+        Erodible material per cell, volume per unit horizontal area [m] (the case's
+        ``erodible_depth`` raster, south-up), >= 0; zeros: none.
+    E_s : float
+        Entrainment rate [1/m], ``dV/ds = E_s V`` (McDougall and Hungr 2005).
+    D_s : float
+        Deposition rate on level ground [1/m].
+    theta_dep : float
+        Critical slope angle of deposition [rad]; cells with erodible ground do not deposit.
+
+    References
+    ----------
+    .. [1] S. McDougall and O. Hungr (2005), Can. Geotech. J. 42, 1437-1448.
+    .. [2] J. R. Keck et al. (2024), Earth Surf. Dynam. 12, 1165-1191.
+    """
+
+    erodible: np.ndarray
+    E_s: float = 0.0
+    D_s: float = 0.0
+    theta_dep: float = 0.17453292519943295
+
+    @property
+    def active(self) -> bool:
+        """Whether the law can change any mass: ``E_s > 0`` on some erodible cell, or ``D_s > 0``."""
+        return (self.E_s > 0.0 and bool((self.erodible > 0.0).any())) or self.D_s > 0.0
 
 
 def tangential_speed(V, qx, qy, geo: BedGeometry) -> np.ndarray:
@@ -346,7 +392,7 @@ def _friction_of(resist):
 def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callable, rc, *, g: float = 9.81, order: int = 2,
         cfl: float = 0.25, k_act: float = 1.0, k_pass: float = 1.0, q0=None, h_arrival: float = 0.1, dt_series: float = 1.0,
         dt_max: float = 1.0, progress: Callable | None = None, stop_at_rest: bool = True, threads: int | None = None,
-        speed_cap: bool = False) -> FlowResult:
+        speed_cap: bool = False, mass: MassLaw | None = None) -> FlowResult:
     """Integrate the depth-averaged equations from the release ``V0`` to ``t_end`` or to rest.
 
     Parameters
@@ -395,6 +441,10 @@ def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callab
     threads : int, optional
         Numba threads for the cell loops (default: Numba's; 1 is faster on small grids and on
         a loaded machine, where every parallel region waits for its threads).
+    mass : MassLaw, optional
+        Entrainment and deposition (:mod:`runout.flow.mass`), applied once per step after the
+        transport; ``None`` (or a law that cannot change any mass): the mass is constant and
+        the run is the one without it, bit for bit.
 
     Returns
     -------
@@ -410,12 +460,13 @@ def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callab
     before = numba.get_num_threads()
     numba.set_num_threads(before if threads is None else max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
     try:
-        return _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h_arrival, dt_series, dt_max, progress, stop_at_rest, speed_cap)
+        return _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h_arrival, dt_series, dt_max, progress, stop_at_rest, speed_cap,
+                    mass if mass is not None and mass.active else None)
     finally:
         numba.set_num_threads(before)
 
 
-def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h_arrival, dt_series, dt_max, progress, stop_at_rest, speed_cap):
+def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h_arrival, dt_series, dt_max, progress, stop_at_rest, speed_cap, mass):
     """:func:`run`'s loop (its arguments, positional)."""
     V = np.array(V0, dtype=float)
     qx = np.zeros_like(V) if q0 is None else np.array(q0[0], dtype=float)
@@ -436,6 +487,7 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
     friction = _friction_of(resist)
     rows = {k: [] for k in SERIES}
     t, D, out_total, steps, stopped = 0.0, 0.0, 0.0, 0, False
+    ex = _Exchange(mass, V.shape, cell)
 
     def record():
         Ek, Ep = energies(V, qx, qy, geo, cell, g)
@@ -446,7 +498,8 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
         ny, nx = V.shape
         X, Y = (np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dy
         for key, val in zip(SERIES, (t, vol, float((m.sum(0) * X).sum()) / tot, float((m.sum(1) * Y).sum()) / tot,
-                                     float((m * geo.B).sum()) / tot, Ek, Ep, D, float((m * s).sum()) / tot, float(s.max()))):
+                                     float((m * geo.B).sum()) / tot, Ek, Ep, D, float((m * s).sum()) / tot, float(s.max()),
+                                     *ex.sums)):
             rows[key].append(val)
         if progress is not None:
             progress(t, t_end)
@@ -463,6 +516,8 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
             core.earth_pressure(Uxw, Uyw, Vw, dx, dy, k_act, k_pass, kw)
         rate, _ = core.max_rate(Vw, Uxw, Uyw, c2w, kw, g, dx, dy)
         dt = min(cfl / rate if rate > 0 else dt_max, dt_max, t_end - t)
+        if ex.law is not None:  # Strang splitting: half of the last step's mass change and half of this one's
+            ex.step(V, qx, qy, geo.sub(J, I), win, ex.pending + 0.5 * dt, g, c, t, h_arrival, h_max, arrival)
         D1, o1 = _stage(V, qx, qy, geo, w, (w.V1, w.qx1, w.qy1), win, dx, dy, g, dt, order, k_act, k_pass, friction, rc)
         last = (w.V1, w.qx1, w.qy1)
         if order >= 2:
@@ -479,6 +534,11 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
         was_moving = moving
         moving = core.finish_step(V[J, I], qx[J, I], qy[J, I], *(a[J, I] for a in last), w.qx1[J, I], w.qy1[J, I], order >= 2,
                                   c[J, I], sg.bx, sg.by, t, h_arrival, h_max[J, I], v_max[J, I], arrival[J, I])
+        if ex.law is not None:
+            ex.pending = 0.5 * dt
+            if t >= t_end:  # the last step: its second half now
+                ex.step(V, qx, qy, sg, win, ex.pending, g, c, t, h_arrival, h_max, arrival)
+                ex.pending = 0.0
         if not was_moving and not moving and stop_at_rest:
             stopped = True
             break
@@ -488,4 +548,45 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
     if rows["t"][-1] != t:
         record()
     series = {k: np.asarray(v) for k, v in rows.items()}
-    return FlowResult(t, V, c * V, qx, qy, h_max, v_max, arrival, series, stopped, steps, out_total, D, w.capped)
+    return FlowResult(t, V, c * V, qx, qy, h_max, v_max, arrival, series, stopped, steps, out_total, D, w.capped, *ex.fields())
+
+
+class _Exchange:
+    """The mass law's state over a run (:mod:`runout.flow.mass`): stores and running sums."""
+
+    def __init__(self, law, shape, cell):
+        self.law, self.cell = law, cell
+        self.sums = [0.0] * 5  # entrained, deposited [m3]; Ejoin, Ein, Edep [m5/s2] (SERIES' last five)
+        self.exhausted = 0
+        self.pending = 0.0  # the time of mass change [s] owed to the last step (the second half of its Strang split)
+        if law is not None:
+            from . import mass
+
+            self.kernel = mass.exchange
+            self.erodible = np.array(law.erodible, dtype=float)
+            self.depositable = ~(self.erodible > 0.0)
+            self.eroded, self.deposited = np.zeros(shape), np.zeros(shape)
+            self.totals = np.zeros((shape[0], len(mass.TOTALS)))
+            self.S_c = float(np.tan(law.theta_dep))
+
+    def step(self, V, qx, qy, sg, win, dt, g, c, t, h_arrival, h_max, arrival):
+        """Apply the law over the time ``dt`` [s] on the window ``win`` (``sg`` its bed), then update the maxima."""
+        J, I = win
+        tot = self.totals[:J.stop - J.start]
+        law = self.law
+        self.kernel(V[J, I], qx[J, I], qy[J, I], sg.B, sg.bx, sg.by, sg.c2, self.erodible[J, I], self.depositable[J, I], dt,
+                    law.E_s, law.D_s, self.S_c, g, self.eroded[J, I], self.deposited[J, I], tot)
+        t0, t1, t2, t3, t4, t5 = tot.sum(axis=0)
+        for k, v in enumerate((t0 * self.cell, t1 * self.cell, t2 * self.cell, t3 * self.cell, t4 * self.cell)):
+            self.sums[k] += v
+        self.exhausted += int(t5)
+        hw = c[J, I] * V[J, I]  # an entrained cell is thicker after the step than finish_step saw
+        np.maximum(h_max[J, I], hw, out=h_max[J, I])
+        arr = arrival[J, I]
+        arr[np.isnan(arr) & (hw >= h_arrival)] = t
+
+    def fields(self):
+        """``FlowResult``'s eroded, deposited, erodible_left and exhausted."""
+        if self.law is None:
+            return None, None, None, 0
+        return self.eroded, self.deposited, self.erodible, self.exhausted

@@ -64,7 +64,7 @@ class FlowMapRun(MapRun):
     SOLVER = "flow"
     QUANTITIES = (SPEED, PRESSURE, ARRIVAL)
     MEANINGS = {"p_reach": "fraction of members whose flow had h_max >= h_min in the cell",
-                "p_deposit": "fraction of members whose flow at rest is at least h_min thick in the cell",
+                "p_deposit": "fraction of members whose deposit (the flow at rest, and what its deposition law left along the path) is at least h_min thick in the cell",
                 "speed": "the flow's largest speed along the bed in the cell", "pressure": "the flow's largest impact pressure rho_b v^2 in the cell",
                 "arrival": "the time the flow first reached h_min in the cell"}
     SETTINGS = ("chunk", "levels", "h_min", "t_end")  # the [map] settings a flow map reads (map.json)
@@ -85,9 +85,7 @@ class FlowMapRun(MapRun):
         self._setup(case, model, n, seed, posterior, spec, overrides)
         if self.release is None:
             raise ParameterError(f"runout map --solver flow needs the case's release raster ([path] release = a thickness raster); {self.case!r} has none")
-        if self.erodible is not None:
-            raise ParameterError(f"{self.case}: the flow does not entrain yet (its erodible_depth raster would be ignored); "
-                                 "map it with --solver routed, or without the raster")
+        # an erodible_depth raster: every member's flow entrains from it at the member's E_s (runout.flow.mass)
         basal.basal_law(model, self.scenario.params, self.dem.dx * self.dem.dy)  # a rheology the flow cannot take: refused here, not per member
 
     @property
@@ -173,7 +171,8 @@ class FlowMapRun(MapRun):
         -------
         dict
             ``reach`` and ``deposit``: members per cell of the DEM (north-up) whose ``h_max``,
-            and whose final thickness, is at least ``h_min`` [-]; ``cells``: the flat indices
+            and whose final thickness with what the deposition law left there
+            (:mod:`runout.flow.mass`), is at least ``h_min`` [-]; ``cells``: the flat indices
             of the cells reached, with their histograms ``hist_v`` (``v_max`` [m/s]),
             ``hist_p`` (``rho_b v_max^2`` [Pa]) and ``hist_t`` (arrival [s]); ``rows``: per
             member ``member``, ``end_code`` (rest, t_max or failed) and :data:`ROWS`; ``why``:
@@ -196,6 +195,8 @@ class FlowMapRun(MapRun):
             if run is not None:
                 r = run.result
                 h_max, h_end, v_max, arrival = (np.asarray(a)[::-1] for a in (r.h_max, r.h, r.v_max, r.arrival))  # north-up, as the DEM
+                if r.deposited is not None:  # the deposition law's material left along the path is deposit too (normal to the bed)
+                    h_end = h_end + (run.cos * r.deposited)[::-1]
                 if not (np.isfinite(h_max).all() and np.isfinite(v_max).all()):
                     run, why[int(m)] = None, "its thickness or speed became non-finite"
             if run is None:
@@ -257,6 +258,8 @@ class FlowMapRun(MapRun):
                          "and are not counted in the fractions")
         spread = {k: [float(v) for v in np.percentile(rows[k][ok], [10, 50, 90])] if ok.any() else None
                   for k in ("reach_m", "com_travel_m", "com_azimuth_deg", "area_reached_m2", "v_max_m_s", "duration_s")}
+        changed = [k for k in ("entrained_m3", "deposited_m3") if ok.any() and np.any(rows[k][ok] > 0)]  # the mass law acted (runout.flow.mass)
+        spread.update({k: [float(v) for v in np.percentile(rows[k][ok], [10, 50, 90])] for k in changed})
         entries = {"stopped": int(np.sum(codes == outcome.REST)), "still_moving": moving, "lost_over_edge": left,
                    "failed_why": {str(k): v for k, v in sorted(why.items())[:50]},
                    "members_p10_p50_p90": spread,
