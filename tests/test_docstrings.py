@@ -111,6 +111,18 @@ def test_every_public_object_has_its_numpydoc_sections(objects):
         f"  {p}: {'; '.join(f)}" for p, f in sorted(missing.items()))
 
 
+def test_the_command_line_functions_have_their_numpydoc_sections():
+    """``runout.cli`` has no API page (``runout --help`` documents the commands), but its public
+    functions are the commands' entry points, called by ``main`` and by tests: the same sections."""
+    import runout.cli as cli
+
+    names = [n for n, f in vars(cli).items() if inspect.isfunction(f) and f.__module__ == cli.__name__ and not n.startswith("_")]
+    assert "main" in names and "cmd_run" in names
+    missing = {n: f for n in names if (f := _failures(f"runout.cli.{n}"))}
+    assert not missing, "undocumented (numpydoc sections missing):\n" + "\n".join(
+        f"  runout.cli.{n}: {'; '.join(f)}" for n, f in sorted(missing.items()))
+
+
 def test_known_gaps_only_shrink(objects):
     listed = {f"{m}.{n}" for m, names in KNOWN_GAPS.items() for n in "".join(names).split()}
     gone = sorted(listed - set(objects))

@@ -54,8 +54,10 @@ def _parse_set(items) -> dict:
 
 
 def drawn_by(names, who: str, verb: str = "draws") -> dict[str, str]:
-    """Why a ``--set`` of each of these parameters would be ignored: ``who`` draws (or fits) them,
-    and each one's :attr:`runout.params.ParamSpec.alternative` with them (``xi`` drawn unsets ``Mbar``).
+    """Why a ``--set`` of each of these parameters would be ignored.
+
+    ``who`` draws (or fits) them, and each one's :attr:`runout.params.ParamSpec.alternative`
+    with them (``xi`` drawn unsets ``Mbar``).
 
     Parameters
     ----------
@@ -199,7 +201,12 @@ def cmd_run(args):
     Returns
     -------
     int
-        The exit code: 0, or 1 when a model did not run or did not stop.
+        The exit code: 0, or 1 when a model did not run or a run's energy budget is open (:func:`_not_results`).
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A bad case, a bad ``--set``, a ``--set`` no model run reads, an unwritable ``--out``, or no model could run.
     """
     overrides = _parse_set(args.set)
     params = resolve(args.case, overrides)
@@ -261,6 +268,18 @@ def _not_results(results) -> list[str]:
 
 
 def cmd_params(args):
+    """``runout params``: the parameters of a case with their units, values, ranges and meanings, and the derived SI values.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``case``, ``markdown``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+    """
     if args.markdown:
         from .params import params_markdown
 
@@ -285,6 +304,18 @@ def cmd_params(args):
 
 
 def cmd_cases(args):
+    """``runout cases``: the built-in cases, with ``-v`` every value and its origin, the path and the observations.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``verbose``).
+
+    Returns
+    -------
+    int
+        The exit code: 0.
+    """
     for name, case in CASES.items():
         print(f"{name}{' (default)' if name == DEFAULT_CASE else ''}: {case.description}")
         if args.verbose:
@@ -307,6 +338,18 @@ def cmd_cases(args):
 
 
 def cmd_reproduce(args):
+    """``runout reproduce``: the paper's figures, its findings judged, the report in ``--out``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``out``, ``quick``).
+
+    Returns
+    -------
+    int
+        The exit code: 0, whether or not every finding holds (the findings are printed and in the report).
+    """
     from .reproduce import reproduce
 
     prepare_out(args.out)
@@ -319,6 +362,23 @@ def cmd_reproduce(args):
 
 
 def cmd_calibrate(args):
+    """``runout calibrate``: the value of one parameter that makes one model match one observed quantity.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``case``, ``observed``, ``fit``, ``model``, ``bounds`` (LO,HI in the parameter's user units), ``set``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 when the observation is matched, 3 when only the closest run was found.
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A bad ``--observed``, ``--bounds`` or ``--set`` (one line; :func:`main` exits 2).
+    """
     from .calibrate import calibrate
 
     ((name, value),) = _pairs(args.observed, "--observed", form="NAME=VALUE, e.g. front_beyond_toe_m=1620", number=True).items()
@@ -361,6 +421,18 @@ def _fmt_val(v):
 
 
 def cmd_empirical(args):
+    """``runout empirical``: the empirical runout relations for a volume [m3] and a drop [m].
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``volume`` [m3], ``drop`` [m], ``relation``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code: 0.
+    """
     from . import empirical
 
     rows = empirical.relations(args.volume, args.drop, args.relation)
@@ -380,6 +452,23 @@ def cmd_empirical(args):
 
 
 def cmd_ensemble(args):
+    """``runout ensemble``: the members of an ensemble spec, run in chunks (resumable), the statistics printed as JSON.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``spec``, ``out``, ``workers``, ``scheduler``, ``csv``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+
+    Raises
+    ------
+    runout.params.ParameterError
+        ``--workers`` with ``--scheduler``, fewer than 1 worker, or a bad spec (one line; :func:`main` exits 2).
+    """
     from .ensemble import load_spec, run_ensemble
 
     if args.workers is not None and args.scheduler:
@@ -437,6 +526,18 @@ def _rule_priors(items) -> dict:
 
 
 def cmd_backanalyze(args):
+    """``runout backanalyze``: the Bayesian back-analysis of a catalogue (emcee), its posterior summary printed and written to ``--out``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``catalogue``, ``model``, ``fit``, ``prior``, ``sigma``, ``error``, ``nu``, ``rule``, ``rule_prior``, ``walkers``, ``steps``, ``burn``, ``seed``, ``out``, ``json``, ...).
+
+    Returns
+    -------
+    int
+        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+    """
     from .inference import make_problem
     from .inference.backanalysis import check_sampler, default_walkers
     from .inference.workflow import run_backanalysis
@@ -493,6 +594,23 @@ def cmd_backanalyze(args):
 
 
 def cmd_crossvalidate(args):
+    """``runout crossvalidate``: leave-one-out, K-fold or leave-one-group-out skill of a model on a catalogue, or ``--compare`` of back-analyses.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``catalogue``, ``fit``, ``folds``, ``groups``, ``compare``, ``tau``, ``no_between_site``, ``out``, ``json`` and the back-analysis options).
+
+    Returns
+    -------
+    int
+        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A bad catalogue or option, or options that exclude each other (one line; :func:`main` exits 2).
+    """
     from .inference.backanalysis import check_sampler, default_walkers
     from .inference.workflow import check_folds, crossvalidate, crossvalidation_table, write_crossvalidation
 
@@ -602,6 +720,18 @@ def _compare(args):
 
 
 def cmd_site(args):
+    """``runout site``: a case folder from a DEM and release polygons (:func:`runout.site.write_site`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``dir``, ``dem``, ``release``, ``thickness_field`` / ``thickness`` [m] / ``surface``, ``layer``, ``erodible``, ``depth_field``, ``erodible_layer``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+    """
     from .site import SiteRequest, write_site
 
     req = SiteRequest(args.dem, args.release, args.thickness_field, args.thickness, args.surface, args.erodible, args.depth_field, args.layer,
@@ -624,12 +754,36 @@ def cmd_site(args):
 
 
 def cmd_flow(args):
+    """``runout flow``: a depth-averaged flow of a DEM case on its grid (:func:`runout.flow.case.command`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``case``, ``model``, ``set``, ``t_end`` [s], ``threads``, ``out``, ``quiet``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code of :func:`runout.flow.case.command`.
+    """
     from .flow.case import command
 
     return command(args, _parse_set(args.set), prepare_out(args.out), print_json)
 
 
 def cmd_map(args):
+    """``runout map``: the hazard map of a DEM case, routed or by flow (:func:`runout.maps.run_map`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``case``, ``model``, ``solver``, ``posterior`` / ``spec``, ``n``, ``seed``, ``set``, ``paths``, ``workers`` / ``scheduler``, ``tau``, ``no_between_site``, ``out``, ``quiet``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code: 0, or 1 when no member of the map ran (an empty map is no result).
+    """
     from .maps import map_request, run_map
 
     out = prepare_out(args.out)
@@ -674,6 +828,23 @@ def _map_draws(args) -> dict[str, str]:
 
 
 def cmd_predict(args):
+    """``runout predict``: the posterior-predictive runout of a case, or of every event of a catalogue.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``case``, ``posterior``, ``n``, ``seed``, ``out``, ``set``, ``tau``, ``no_between_site``, ``quiet``, ``json``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A bad ``--n`` or ``--set``, or ``--set`` with a catalogue (one line; :func:`main` exits 2).
+    """
     from .inference.outputs import load_posterior
     from .inference.workflow import predict_case, predict_catalogue
 
@@ -758,6 +929,15 @@ def _inference_options(p, steps, burn, compare: bool = False):
 
 
 def build_parser():
+    """The ``runout`` argument parser: every command, its options and its function (``func``).
+
+    Rheologies of installed plugins are loaded first, so that ``--model`` offers them.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser of ``runout`` and its subcommands.
+    """
     from . import __version__
     from .flow.case import T_END
     from .rheology import load_plugins
@@ -918,6 +1098,19 @@ def _join_negative_values(argv):
 
 
 def main(argv=None):
+    """Run the ``runout`` command: parse, call the command's function, turn a refusal into one line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``runout``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status: the command's (0, or 1 or 3 as it says), 2 for bad input (one line
+        ``runout: error: ...``), 1 for a closed pipe, 130 when interrupted, 70 for an internal error.
+    """
     import os
 
     ap = build_parser()
