@@ -1,4 +1,9 @@
-"""The ``runout`` command: it parses the arguments, calls the library and prints; nothing else lives here."""
+"""The ``runout`` command: it parses the arguments, calls the library and prints; nothing else lives here.
+
+Each ``cmd_NAME(args)`` runs ``runout NAME`` and returns its exit code; a refusal (a
+:class:`runout.params.ParameterError`) it raises, and :func:`main` prints it as one line
+and exits 2.
+"""
 
 from __future__ import annotations
 
@@ -278,7 +283,7 @@ def cmd_params(args):
     Returns
     -------
     int
-        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+        The exit code: 0.
     """
     if args.markdown:
         from .params import params_markdown
@@ -462,7 +467,7 @@ def cmd_ensemble(args):
     Returns
     -------
     int
-        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+        The exit code: 0.
 
     Raises
     ------
@@ -536,7 +541,7 @@ def cmd_backanalyze(args):
     Returns
     -------
     int
-        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+        The exit code: 0.
     """
     from .inference import make_problem
     from .inference.backanalysis import check_sampler, default_walkers
@@ -604,7 +609,7 @@ def cmd_crossvalidate(args):
     Returns
     -------
     int
-        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+        The exit code: 0.
 
     Raises
     ------
@@ -730,7 +735,7 @@ def cmd_site(args):
     Returns
     -------
     int
-        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+        The exit code: 0.
     """
     from .site import SiteRequest, write_site
 
@@ -838,7 +843,7 @@ def cmd_predict(args):
     Returns
     -------
     int
-        The exit code: 0 (a refused input raises :class:`runout.params.ParameterError`, which :func:`main` turns into exit 2).
+        The exit code: 0.
 
     Raises
     ------
