@@ -16,7 +16,10 @@ from ..cases import get_case
 def make_figures(data: dict, out: FsPath) -> list[tuple]:
     """Draw the paper's Figs. 2-15 from the studies' runs.
 
-    The caller makes the tables (:mod:`runout.reproduce.tables`) from what it returns.
+    The caller makes the tables (:mod:`runout.reproduce.tables`) from what it returns.  Each
+    drawer of a group of figures (``_parameter_figures``, ``_model_figures``, ...) is called as
+    ``draw(data, plt, save)``, ``save(fig, number, title, labelled, note="")`` writing a figure
+    and recording it.
 
     Parameters
     ----------
@@ -85,17 +88,7 @@ def _curves(plt, labelled, panels, xkey="x", xlabel="travel x [m]", legend_size=
 
 
 def _parameter_figures(data: dict, plt, save) -> None:
-    """Figs. 2-7: the series for different values of k and of d_p.
-
-    Parameters
-    ----------
-    data : dict
-        The runs (:func:`runout.reproduce.run_studies`).
-    plt : module
-        ``matplotlib.pyplot``.
-    save : callable
-        ``save(fig, number, title, labelled, note="")``: writes a figure and records it.
-    """
+    """Figs. 2-7: the series for different values of k and of d_p."""
     klab = [(f"e = {e}, beta = {b} (k = {r.params.si().k:.2f})", r) for (e, b), r in data["k"]]
     dlab = [(f"d_p = {d} m", r) for d, r in data["dp"]]
     save(_curves(plt, klab, [_SB, _SS, _HH])[0], 2, "Curves [s^b(x(t)), x(t)]; [s^s(x(t)), x(t)]; [H, x(t)] for different values of k", klab)
@@ -107,17 +100,7 @@ def _parameter_figures(data: dict, plt, save) -> None:
 
 
 def _model_figures(data: dict, plt, save) -> None:
-    """Figs. 8-10: the General, Coulomb and Voellmy models compared, and the G-M energies.
-
-    Parameters
-    ----------
-    data : dict
-        The runs (:func:`runout.reproduce.run_studies`).
-    plt : module
-        ``matplotlib.pyplot``.
-    save : callable
-        ``save(fig, number, title, labelled, note="")``: writes a figure and records it.
-    """
+    """Figs. 8-10: the General, Coulomb and Voellmy models compared, and the G-M energies."""
     cmp_ = list(data["cmp"].items())
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
     for (lab, r), ls in zip(cmp_, ("-", "--", "-.", ":")):  # line styles: the two V-M curves lie close
@@ -143,17 +126,7 @@ def _model_figures(data: dict, plt, save) -> None:
 
 
 def _volume_figure(data: dict, plt, save) -> None:
-    """Fig. 11: travel against volume for the three models, dry and with the paper's values.
-
-    Parameters
-    ----------
-    data : dict
-        The runs (:func:`runout.reproduce.run_studies`).
-    plt : module
-        ``matplotlib.pyplot``.
-    save : callable
-        ``save(fig, number, title, labelled, note="")``: writes a figure and records it.
-    """
+    """Fig. 11: travel against volume for the three models, dry and with the paper's values."""
     V = data["volumes"]
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
     for ax, variant, ttl in ((axes[0], "dry", "dry (d_w = H)"), (axes[1], "paper", "paper's values (d_w = 0): never stop")):
@@ -176,17 +149,7 @@ def _volume_figure(data: dict, plt, save) -> None:
 
 
 def _frank_figures(data: dict, plt, save) -> None:
-    """Figs. 12-13: the Frank slide back analysis.
-
-    Parameters
-    ----------
-    data : dict
-        The runs (:func:`runout.reproduce.run_studies`).
-    plt : module
-        ``matplotlib.pyplot``.
-    save : callable
-        ``save(fig, number, title, labelled, note="")``: writes a figure and records it.
-    """
+    """Figs. 12-13: the Frank slide back analysis."""
     fr = list(data["frank"].items())
     obs = get_case("frank-1903").observed
     gm = data["frank"]["general"]
@@ -204,17 +167,7 @@ def _frank_figures(data: dict, plt, save) -> None:
 
 
 def _empirical_figures(data: dict, plt, save) -> None:
-    """Figs. 14-15: the G-M against Rickenmann's travel and Corominas' H/L.
-
-    Parameters
-    ----------
-    data : dict
-        The runs (:func:`runout.reproduce.run_studies`).
-    plt : module
-        ``matplotlib.pyplot``.
-    save : callable
-        ``save(fig, number, title, labelled, note="")``: writes a figure and records it.
-    """
+    """Figs. 14-15: the G-M against Rickenmann's travel and Corominas' H/L."""
     V = data["volumes"]
     fig, ax = plt.subplots(figsize=(10, 4.5))
     emp_rows = []

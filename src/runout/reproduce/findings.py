@@ -50,6 +50,10 @@ def _increasing(xs):
 def evaluate_findings(n: dict) -> list[Finding]:
     """Each finding the paper states in words, judged from the computed numbers (never by hand).
 
+    Each judge of a group of findings (``_comparison_findings``, ``_dp_findings``, ...) is
+    called as ``judge(n, add)``, ``add(key, statement, holds, numbers, why="")`` recording one
+    finding (``why``: where it does not hold, our explanation).
+
     Parameters
     ----------
     n : dict
@@ -71,15 +75,7 @@ def evaluate_findings(n: dict) -> list[Finding]:
 
 
 def _comparison_findings(n: dict, add) -> None:
-    """The three models compared, and eq. 47 (Figs. 8-9).
-
-    Parameters
-    ----------
-    n : dict
-        The numbers (:func:`numbers`).
-    add : callable
-        ``add(key, statement, holds, numbers, why="")``: records one finding.
-    """
+    """The three models compared, and eq. 47 (Figs. 8-9)."""
     g, c, v = n["cmp"]["G-M"], n["cmp"]["C-M"], n["cmp"]["V-M"]
     add("cmp-runout", "C-M runout exceeds G-M and V-M (Fig. 8-9)", c["travel"] > g["travel"] and c["travel"] > v["travel"],
         f"travel C-M {c['travel']:.0f} m, G-M {g['travel']:.0f} m, V-M {v['travel']:.0f} m")
@@ -97,15 +93,7 @@ def _comparison_findings(n: dict, add) -> None:
 
 
 def _dp_findings(n: dict, add) -> None:
-    """The effect of the particle diameter d_p (Figs. 6-7).
-
-    Parameters
-    ----------
-    n : dict
-        The numbers (:func:`numbers`).
-    add : callable
-        ``add(key, statement, holds, numbers, why="")``: records one finding.
-    """
+    """The effect of the particle diameter d_p (Figs. 6-7)."""
     dp = n["dp"]
     add("dp-runout", "runout falls as d_p grows (Fig. 6)", _decreasing(dp["travel"]), "travel " + ", ".join(f"{x:.0f}" for x in dp["travel"]) + " m for d_p = 0.05, 0.10, 0.15 m")
     add("dp-speed", "maximum speed falls as d_p grows (Fig. 6)", _decreasing(dp["vmax"]), "vmax " + ", ".join(f"{x:.1f}" for x in dp["vmax"]) + " m/s")
@@ -121,15 +109,7 @@ def _dp_findings(n: dict, add) -> None:
 
 
 def _k_findings(n: dict, add) -> None:
-    """The effect of k, through e and beta (Table 1, Figs. 2-5).
-
-    Parameters
-    ----------
-    n : dict
-        The numbers (:func:`numbers`).
-    add : callable
-        ``add(key, statement, holds, numbers, why="")``: records one finding.
-    """
+    """The effect of k, through e and beta (Table 1, Figs. 2-5)."""
     k = n["k"]  # dict (e, beta) -> numbers
     fixed_beta = [k[(e, 1.75)] for e in (0.3, 0.5, 0.7)]  # k decreasing
     fixed_e = [k[(0.3, b)] for b in (1.75, 1.5, 1.0, 0.5)]  # k decreasing
@@ -155,15 +135,7 @@ def _k_findings(n: dict, add) -> None:
 
 
 def _volume_findings(n: dict, add) -> None:
-    """The effect of the volume V (Fig. 11).
-
-    Parameters
-    ----------
-    n : dict
-        The numbers (:func:`numbers`).
-    add : callable
-        ``add(key, statement, holds, numbers, why="")``: records one finding.
-    """
+    """The effect of the volume V (Fig. 11)."""
     vol = n["volume_dry"]
     cm = vol["C-M"]
     add("vol-cm", "C-M runout does not depend on V (Fig. 11; within 2%), dry variant", max(cm) / min(cm) - 1 < 0.02,
@@ -189,15 +161,7 @@ def _volume_findings(n: dict, add) -> None:
 
 
 def _frank_findings(n: dict, add) -> None:
-    """The Frank slide back analysis (Figs. 12-13).
-
-    Parameters
-    ----------
-    n : dict
-        The numbers (:func:`numbers`).
-    add : callable
-        ``add(key, statement, holds, numbers, why="")``: records one finding.
-    """
+    """The Frank slide back analysis (Figs. 12-13)."""
     fr = n["frank"]
     obs = n["frank_observed"]
     g_err = fr["G-M"]["front"] / obs["front"] - 1
@@ -223,15 +187,7 @@ def _frank_findings(n: dict, add) -> None:
 
 
 def _empirical_findings(n: dict, add) -> None:
-    """The G-M against Rickenmann's and Corominas' relations (Figs. 14-15).
-
-    Parameters
-    ----------
-    n : dict
-        The numbers (:func:`numbers`).
-    add : callable
-        ``add(key, statement, holds, numbers, why="")``: records one finding.
-    """
+    """The G-M against Rickenmann's and Corominas' relations (Figs. 14-15)."""
     ric = n["rickenmann"]
     best = min(ric, key=lambda r: r["median_dev"])
     add("rickenmann", "for a suitable choice of parameters the G-M runout is close to Rickenmann's (median deviation below 30%)",
