@@ -22,7 +22,7 @@ from ..params import ParameterError
 from .dem import DemPath
 from .planes import Planes
 from .profile import Given, ProfilePath
-from .protocol import DemCut, PathKind, members
+from .protocol import DemCut, NoFiles, PathKind, members
 from .tables import BEND_WIDTH, bend_width_of, check_keys, curvature_of, erodible_saturated_of
 
 KINDS: Mapping[str, type] = CATALOGUE.kinds  # read-only (the model catalogue); register_kind and unregister_kind change it
@@ -262,6 +262,6 @@ def dem_cut_of(path: PathKind) -> DemCut | None:
 for _cls in (Planes, ProfilePath, DemPath):
     register_kind(_cls)
 
-__all__ = ["KINDS", "PathKind", "DemCut", "register_kind", "unregister_kind", "get_kind", "from_table", "parameters_of", "parameter_owner",
+__all__ = ["KINDS", "PathKind", "NoFiles", "DemCut", "register_kind", "unregister_kind", "get_kind", "from_table", "parameters_of", "parameter_owner",
            "parametric_kind", "zones_of", "dem_cut_of", "check_keys", "curvature_of", "bend_width_of", "erodible_saturated_of", "BEND_WIDTH",
            "Planes", "ProfilePath", "DemPath", "Given", "load_plugins"]

@@ -9,11 +9,12 @@ import numpy as np
 
 from ..geometry import Profile, planes
 from ..params import PLANES_PARAMETERS, check_planes
+from .protocol import NoFiles
 from .tables import check_keys
 
 
 @dataclass(frozen=True)
-class Planes:
+class Planes(NoFiles):
     """A path of the paper's two planes (Fig. 1), in user units.
 
     Slope 1 at ``theta`` descends to the toe, slope 2 at ``alpha`` lies beyond it, the
@@ -41,7 +42,6 @@ class Planes:
     kind = "planes"
     KEYS = tuple(PLANES_PARAMETERS)
     parameters = tuple(PLANES_PARAMETERS)
-    outputs = ()
 
     def __post_init__(self):
         v = check_planes(self.values(), 0.0)
@@ -172,35 +172,6 @@ class Planes:
             Its ``kind`` and keys as resolved (``theta``, ``alpha`` [deg], ``L`` [m]).
         """
         return {"kind": self.kind, **self.values()}
-
-    def files(self) -> list[str]:
-        """The input files it was read from (their SHA-256 go into ``provenance.json``).
-
-        Returns
-        -------
-        list of str
-            Absolute file names (none: two planes are given by values).
-        """
-        return []
-
-    def write_outputs(self, results, out, title: str) -> list:
-        """Write its own files of ``runout run --out`` (none for two planes).
-
-        Parameters
-        ----------
-        results : sequence of runout.solver.Result
-            The runs on this path.
-        out : path
-            The output folder.
-        title : str
-            The figures' title.
-
-        Returns
-        -------
-        list of pathlib.Path
-            The files written.
-        """
-        return []
 
     @staticmethod
     def profiles_from_columns(cols: dict) -> tuple[list[Profile], np.ndarray]:

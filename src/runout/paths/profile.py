@@ -11,6 +11,7 @@ import numpy as np
 
 from ..geometry import Profile
 from ..params import ParameterError
+from .protocol import NoFiles
 from .tables import BEND_WIDTH, bend_width_of, check_keys, curvature_of, erodible_saturated_of
 
 
@@ -256,7 +257,7 @@ class ProfilePath(_DataPath):
 
 
 @dataclass(frozen=True, eq=False)
-class Given(_DataPath):
+class Given(NoFiles, _DataPath):
     """A :class:`runout.geometry.Profile` as it is; not a ``[path]`` kind.
 
     The batch hands a member over to the single-run engine on its own profile.
@@ -270,7 +271,6 @@ class Given(_DataPath):
     prof: Profile
     kind = "given"
     KEYS = ()
-    outputs = ()
     NO_TABLE = "a given profile has no [path] table; write it with runout.io.write_profile_csv and use kind = \"profile\""
 
     @classmethod
@@ -351,32 +351,3 @@ class Given(_DataPath):
             Always (write the profile with :func:`runout.io.write_profile_csv` and use kind ``profile``).
         """
         raise ParameterError(self.NO_TABLE)
-
-    def files(self) -> list[str]:
-        """The input files it was read from (their SHA-256 go into ``provenance.json``).
-
-        Returns
-        -------
-        list of str
-            Absolute file names (none).
-        """
-        return []
-
-    def write_outputs(self, results, out, title: str) -> list:
-        """Write its own files of ``runout run --out`` (none).
-
-        Parameters
-        ----------
-        results : sequence of runout.solver.Result
-            The runs on this path.
-        out : path
-            The output folder.
-        title : str
-            The figures' title.
-
-        Returns
-        -------
-        list of pathlib.Path
-            The files written.
-        """
-        return []

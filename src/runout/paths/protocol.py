@@ -193,6 +193,50 @@ class PathKind(Protocol):
         """
 
 
+class NoFiles:
+    """The protocol's file members for a path kind that reads no file and adds none to ``runout run --out``.
+
+    Two planes and a given profile inherit them; a kind of data files (a profile, a DEM
+    transect) gives its own.
+
+    Attributes
+    ----------
+    outputs : tuple of str
+        ``()``: no files of its own in ``runout run --out``.
+    """
+
+    outputs: ClassVar[tuple[str, ...]] = ()
+
+    def files(self) -> list[str]:
+        """The input files it was read from: none (it is given by values or in memory).
+
+        Returns
+        -------
+        list of str
+            ``[]``.
+        """
+        return []
+
+    def write_outputs(self, results: Any, out: FsPath, title: str) -> list:
+        """Write its own files of ``runout run --out``: none.
+
+        Parameters
+        ----------
+        results : sequence of runout.solver.Result
+            The runs on this path.
+        out : pathlib.Path
+            The output folder.
+        title : str
+            The figures' title.
+
+        Returns
+        -------
+        list of pathlib.Path
+            ``[]``.
+        """
+        return []
+
+
 @dataclass(frozen=True)
 class DemCut:
     """How a path was cut from a DEM (:meth:`runout.paths.DemPath.dem_cut`).
