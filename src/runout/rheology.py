@@ -202,7 +202,51 @@ def grow(c, c0, g, sat):
 
 
 # -- the kernels --------------------------------------------------------------------------
+# The arguments and the returned terms of every force kernel, documented once: a kernel's
+# docstring says {arguments} in its Parameters and {terms} in its Returns (kernel_doc).
+KERNEL_DOC = {
+    "arguments": """u : float or numpy.ndarray
+        Speed along the motion [m/s], signed (``u < 0`` only inside a trial step past a stop).
+    zbar : float or numpy.ndarray
+        Mean elevation of the block's base above the toe [m] (:func:`runout.geometry.block_average`).
+    dzdx : float or numpy.ndarray
+        Its derivative along the path [-] (minus the weighted sine of the slope, eq. 27).
+    cbar : float or numpy.ndarray
+        Weighted cosine of the slope under the block [-].
+    dcbar : float or numpy.ndarray
+        Its derivative along the path [1/m].
+    kbar : float or numpy.ndarray
+        Mean curvature of the path under the block [1/m] (positive where concave).
+    c : numpy.ndarray
+        The member's constant vector, SI (layout :data:`CONSTANTS`, a row of :func:`pack`).""",
+    "terms": """tuple of float or numpy.ndarray
+        The :data:`TERMS` in their order: inertia [kg], ``F_drive``, ``F_fr``, ``F_coll``
+        [N], ``Ep``, ``Egt`` [J], ``s_b``, ``s_s`` [m], ``r`` [-], ``at_bound`` and
+        ``detached`` (1.0 or 0.0).""",
+}
+
+
+def kernel_doc(fn: Callable) -> Callable:
+    """Fill a force kernel's docstring with the sections all kernels share (:data:`KERNEL_DOC`).
+
+    Parameters
+    ----------
+    fn : callable
+        A kernel ``kernel(u, zbar, dzdx, cbar, dcbar, kbar, c)`` whose docstring holds
+        ``{arguments}`` and ``{terms}``.
+
+    Returns
+    -------
+    callable
+        ``fn`` itself, its ``__doc__`` filled in (the code is not touched).
+    """
+    if fn.__doc__:  # None under python -OO
+        fn.__doc__ = fn.__doc__.format(**KERNEL_DOC)
+    return fn
+
+
 @jitable
+@kernel_doc
 def general_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
     """General Model (G-M) at speed ``u`` [m/s] on the path averages: eqs. 6-10, 15-27, 34-44.
 
@@ -220,27 +264,11 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
 
     Parameters
     ----------
-    u : float or numpy.ndarray
-        Speed along the motion [m/s], signed (``u < 0`` only inside a trial step past a stop).
-    zbar : float or numpy.ndarray
-        Mean elevation of the block's base above the toe [m] (:func:`runout.geometry.block_average`).
-    dzdx : float or numpy.ndarray
-        Its derivative along the path [-] (minus the weighted sine of the slope, eq. 27).
-    cbar : float or numpy.ndarray
-        Weighted cosine of the slope under the block [-].
-    dcbar : float or numpy.ndarray
-        Its derivative along the path [1/m].
-    kbar : float or numpy.ndarray
-        Mean curvature of the path under the block [1/m] (positive where concave).
-    c : numpy.ndarray
-        The member's constant vector, SI (layout :data:`CONSTANTS`, a row of :func:`pack`).
+    {arguments}
 
     Returns
     -------
-    tuple of float or numpy.ndarray
-        The :data:`TERMS` in their order: inertia [kg], ``F_drive``, ``F_fr``, ``F_coll``
-        [N], ``Ep``, ``Egt`` [J], ``s_b``, ``s_s`` [m], ``r`` [-], ``at_bound`` and
-        ``detached`` (1.0 or 0.0).
+    {terms}
 
     References
     ----------
@@ -280,6 +308,7 @@ def general_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
 
 
 @jitable
+@kernel_doc
 def voellmy_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
     """Voellmy (V-M) and Coulomb (C-M, ``Mbar = 0``) models, eq. 45.
 
@@ -288,27 +317,11 @@ def voellmy_kernel(u, zbar, dzdx, cbar, dcbar, kbar, c):
 
     Parameters
     ----------
-    u : float or numpy.ndarray
-        Speed along the motion [m/s], signed (``u < 0`` only inside a trial step past a stop).
-    zbar : float or numpy.ndarray
-        Mean elevation of the block's base above the toe [m] (:func:`runout.geometry.block_average`).
-    dzdx : float or numpy.ndarray
-        Its derivative along the path [-] (minus the weighted sine of the slope, eq. 27).
-    cbar : float or numpy.ndarray
-        Weighted cosine of the slope under the block [-].
-    dcbar : float or numpy.ndarray
-        Its derivative along the path [1/m].
-    kbar : float or numpy.ndarray
-        Mean curvature of the path under the block [1/m] (positive where concave).
-    c : numpy.ndarray
-        The member's constant vector, SI (layout :data:`CONSTANTS`, a row of :func:`pack`).
+    {arguments}
 
     Returns
     -------
-    tuple of float or numpy.ndarray
-        The :data:`TERMS` in their order: inertia [kg], ``F_drive``, ``F_fr``, ``F_coll``
-        [N], ``Ep``, ``Egt`` [J], ``s_b``, ``s_s`` [m], ``r`` [-], ``at_bound`` and
-        ``detached`` (1.0 or 0.0).
+    {terms}
         ``Egt``, ``s_s``, ``r`` and ``at_bound`` are 0 and ``s_b`` is ``H``.
 
     References
