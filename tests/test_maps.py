@@ -564,3 +564,30 @@ def test_a_map_folder_has_inputs_toml_and_provenance_json(tmp_path):
     prov = json.loads((tmp_path / "o" / "provenance.json").read_text())
     assert prov["map"]["name"] == req.name and prov["map"]["seed"] == 2 and prov["map"]["settings"]["exponent"] == 4.0
     assert str(FsPath(dem).resolve()) in prov["input_files_sha256"]
+
+
+@pytest.mark.parametrize("relief", [False, True])
+def test_the_hillshade_of_a_plane_is_uniform_mid_grey(relief):
+    """A plane (one slope and aspect) has a uniform hillshade: drawn mid-grey, not black; a DEM
+    with relief keeps the shade stretched over its range."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from runout.plots.run import draw_terrain
+    from runout.terrain import Grid
+
+    ny, nx = 40, 50
+    z = np.add.outer(np.arange(ny) * 3.0, np.arange(nx) * 1.0)
+    if relief:
+        z = z + 20.0 * np.sin(np.arange(nx) / 5.0)[None, :]
+    fig, ax = plt.subplots()
+    draw_terrain(ax, Grid(z, 0.0, 0.0, 10.0, 10.0, None, "dem"))
+    im = ax.images[0]
+    grey = im.norm(im.get_array())
+    plt.close(fig)
+    if relief:
+        assert float(np.min(grey)) == pytest.approx(0.0) and float(np.max(grey)) == pytest.approx(1.0)
+    else:
+        assert np.allclose(grey, 0.5, atol=1e-6)

@@ -179,7 +179,8 @@ def rasterize(polys: Polygons, dem, value: float | None = None, what: str = "thi
             raise ParameterError(f"{polys.source}: the {what} must be > 0 m; polygon {k + 1} has {v!r}")
     _refuse_conflicts(polys.geoms, values, polys.source, what)
     ny, nx = dem.values.shape
-    box = shapely.box(dem.x0, dem.y0 - ny * dem.dy, dem.x0 + nx * dem.dx, dem.y0)
+    W, E, S, N = dem.extent
+    box = shapely.box(W, S, E, N)
     whole = shapely.union_all(list(polys.geoms))
     outside = float(shapely.difference(whole, box).area)
     if outside > 0 and not clip:

@@ -23,7 +23,7 @@ release raster on another grid, a start outside the DEM) is a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -81,6 +81,12 @@ class Grid:
         """The cell size, the smaller of the width and the height [m].
         """
         return min(self.dx, self.dy)
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """The grid's outer edges ``(W, E, S, N)`` [m] (Matplotlib's ``extent`` of an image of :attr:`values`)."""
+        ny, nx = self.values.shape
+        return (self.x0, self.x0 + nx * self.dx, self.y0 - ny * self.dy, self.y0)
 
     def same_grid(self, other: "Grid") -> bool:
         """Whether two grids have the same cells.
@@ -310,8 +316,6 @@ class Transect:
         Horizontal spacing of the points [m].
     crs : rasterio.crs.CRS or None, optional
         The DEM's coordinate reference system (None: not known).
-    notes : list of str, optional
-        Notes on the transect (none by default; :func:`transect` writes none).
     smooth_z : int, optional
         Points of the moving average of the sampled elevations [-] (1: none;
         :func:`transect` gives :func:`elevation_window` by default).
@@ -323,7 +327,6 @@ class Transect:
     z: np.ndarray  # elevation [m]
     spacing: float
     crs: object = None
-    notes: list = field(default_factory=list)
     smooth_z: int = 1  # points of the moving average of the sampled elevations (elevation_window by default)
 
 

@@ -28,13 +28,8 @@ def plot_balance(results, edges, eroded_obs, deposited_obs, path: FsPath, title:
     pathlib.Path
         The file written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from ..balance import modelled_along
-    from .run import COLORS
+    from .run import COLORS, plt, save_figure
 
     edges = np.asarray(edges, dtype=float)
     mid, width = 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
@@ -55,10 +50,7 @@ def plot_balance(results, edges, eroded_obs, deposited_obs, path: FsPath, title:
     ax.set_xlabel("path coordinate of the centroid (observed: of the nearest path vertex) [m]")
     ax.set_ylabel("volume per bin [m$^3$] (erosion < 0)")
     ax.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return FsPath(path)
+    return save_figure(fig, FsPath(path))
 
 
 def plot_deposit_maps(result, dem, dod, source, path: FsPath, title: str) -> FsPath:
@@ -82,16 +74,12 @@ def plot_deposit_maps(result, dem, dod, source, path: FsPath, title: str) -> FsP
     pathlib.Path
         The file written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from ..balance import deposit_grid
+    from .run import plt, save_figure
 
     t = deposit_grid(result, result.scenario.path, dem)
     ny, nx = dem.values.shape
-    ext = (dem.x0, dem.x0 + nx * dem.dx, dem.y0 - ny * dem.dy, dem.y0)
+    ext = dem.extent
     fig, axes = plt.subplots(1, 2, figsize=(10, 7), sharex=True, sharey=True)
     v = np.nan_to_num(dod.values, nan=0.0)
     lim = float(np.nanmax(np.abs(v))) if v.size else 1.0
@@ -108,7 +96,4 @@ def plot_deposit_maps(result, dem, dod, source, path: FsPath, title: str) -> FsP
         fig.colorbar(im, ax=ax, shrink=0.6)
     axes[0].set_ylabel("y [m]")
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return FsPath(path)
+    return save_figure(fig, FsPath(path))

@@ -181,8 +181,6 @@ def plot_profile(results: Sequence, profile, path: FsPath, title: str) -> FsPath
     pathlib.Path
         The file written.
     """
-    import numpy as np
-
     fig, axes = plt.subplots(3, 1, figsize=(10, 10), gridspec_kw={"height_ratios": [2.2, 1, 1]})
     ax = axes[0]
     first = results[0]
@@ -213,8 +211,6 @@ def plot_profile(results: Sequence, profile, path: FsPath, title: str) -> FsPath
 
 def _block_outline(profile, x, l, H):
     """The outline of a block of length l and height H draped on the profile around centroid x."""
-    import numpy as np
-
     u = np.linspace(x - 0.5 * l, x + 0.5 * l, 60)
     h, z = profile.point(u)
     du = 1e-3 * max(l, 1.0)
@@ -226,8 +222,14 @@ def _block_outline(profile, x, l, H):
     return hh, zz
 
 
+UNIFORM_SHADE = 1e-6  # a hillshade whose range [-] is below this is uniform (a plane's, but for rounding)
+
+
 def draw_terrain(ax, dem) -> tuple:
     """Draw the hillshade (sun from the north-west at 45 deg) and 15 contours of a DEM.
+
+    The shade is stretched over its range; a uniform one (a plane: one slope and aspect) is
+    drawn mid-grey, not at the colour map's end.
 
     Parameters
     ----------
@@ -247,11 +249,34 @@ def draw_terrain(ax, dem) -> tuple:
     slope = np.arctan(np.hypot(gx, gy))
     aspect = np.arctan2(-gx, gy)
     shade = np.sin(alt) * np.cos(slope) + np.cos(alt) * np.sin(slope) * np.cos(az - aspect)
-    extent = (dem.x0, dem.x0 + dem.dx * Z.shape[1], dem.y0 - dem.dy * Z.shape[0], dem.y0)
-    ax.imshow(shade, cmap="gray", extent=extent, origin="upper")
+    extent = dem.extent
+    lo, hi = float(np.min(shade)), float(np.max(shade))
+    if hi - lo < UNIFORM_SHADE:  # a plane: no relief to stretch (Matplotlib would draw a constant image black)
+        lo, hi = lo - 0.5, hi + 0.5
+    ax.imshow(shade, cmap="gray", vmin=lo, vmax=hi, extent=extent, origin="upper")
     ax.contour(np.linspace(extent[0], extent[1], Z.shape[1]), np.linspace(extent[3], extent[2], Z.shape[0]), Z, levels=15, colors="0.5",
                linewidths=0.4)
     return extent
+
+
+def _dem_figure(scenario, release_alpha: float, path_label: str):
+    """The figure of a DEM path (:func:`plot_map`, :func:`plot_site`): the DEM's terrain
+    (:func:`draw_terrain`), its release raster in orange (``release_alpha`` opaque) and the
+    path in plan; returns ``fig, ax``, the release's image (None without one), the DEM and the
+    path's ``(E, N)`` [m]."""
+    from ..terrain import read_grid
+
+    cut = scenario.path.dem_cut()  # the DEM the path was cut from (runout.paths.DemCut)
+    dem = read_grid(cut.dem, "DEM")
+    fig, ax = plt.subplots(figsize=(8, 8))
+    extent = draw_terrain(ax, dem)
+    im = None
+    if cut.release:
+        rel = np.nan_to_num(read_grid(cut.release, "release raster").values)
+        im = ax.imshow(np.ma.masked_less_equal(rel, 0.0), cmap="Oranges", alpha=release_alpha, extent=extent, origin="upper")
+    E, N = np.array(cut.E), np.array(cut.N)
+    ax.plot(E, N, "k-", lw=1.5, label=path_label)
+    return fig, ax, im, dem, (E, N)
 
 
 def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
@@ -275,19 +300,7 @@ def plot_map(results: Sequence, scenario, path: FsPath, title: str) -> FsPath:
     pathlib.Path
         The file written.
     """
-    import numpy as np
-
-    from ..terrain import read_grid
-
-    cut = scenario.path.dem_cut()  # the DEM the path was cut from (runout.paths.DemCut)
-    dem = read_grid(cut.dem, "DEM")
-    fig, ax = plt.subplots(figsize=(8, 8))
-    extent = draw_terrain(ax, dem)
-    if cut.release:
-        rel = read_grid(cut.release, "release raster").values
-        ax.imshow(np.ma.masked_less_equal(np.nan_to_num(rel), 0.0), cmap="Oranges", alpha=0.6, extent=extent, origin="upper")
-    E, N = np.array(cut.E), np.array(cut.N)
-    ax.plot(E, N, "k-", lw=1.5, label="path")
+    fig, ax, _, _, (E, N) = _dem_figure(scenario, 0.6, "path")
     prof = scenario.profile()
     for k, r in enumerate(results):
         hx = np.array([r.x[-1] - 0.5 * r.params.l, r.x[-1] + 0.5 * r.params.l])
@@ -320,17 +333,8 @@ def plot_site(scenario, volume: float, path: FsPath, title: str) -> FsPath:
     pathlib.Path
         The file written.
     """
-    from ..terrain import read_grid
-
-    cut = scenario.path.dem_cut()
-    dem = read_grid(cut.dem, "DEM")
-    fig, ax = plt.subplots(figsize=(8, 8))
-    extent = draw_terrain(ax, dem)
-    rel = np.nan_to_num(read_grid(cut.release, "release raster").values)
-    im = ax.imshow(np.ma.masked_less_equal(rel, 0.0), cmap="Oranges", alpha=0.8, extent=extent, origin="upper")
+    fig, ax, im, dem, (E, N) = _dem_figure(scenario, 0.8, "the path of runout run")
     fig.colorbar(im, ax=ax, shrink=0.6, label="release thickness [m]")
-    E, N = np.array(cut.E), np.array(cut.N)
-    ax.plot(E, N, "k-", lw=1.5, label="the path of runout run")
     prof = scenario.profile()
     h0 = prof.point(np.array([prof.start]))[0][0]
     ax.plot(np.interp(h0, prof.h, E), np.interp(h0, prof.h, N), "o", color="C3", mec="k", label="the block's centroid at the start")
