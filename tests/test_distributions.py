@@ -205,3 +205,19 @@ def test_the_draws_names_and_log_priors_of_the_code_before_the_merge(tmp_path):
         for key in golden[section]:
             assert now[section][key] == golden[section][key], f"{section}/{key} changed"
     assert math.isfinite(float(golden["priors"]["nu=gamma(2, 0.1)"]["logpdf"][-1]))
+
+
+def test_a_log_family_declares_the_family_of_its_log10():
+    """Kind.log10 is the family of log10(x): its quantiles are the log10 of the family's
+    (log-uniform: uniform, log-normal: normal), so a hierarchical population on a log scale
+    (runout.inference.backanalysis.population_log) needs no kind's name."""
+    u = np.linspace(0.01, 0.99, 41)
+    logs = {name for name, k in KINDS.items() if k.log10 is not None}
+    assert logs == {"loguniform", "lognormal"}
+    for name, args, _ in FAMILIES:
+        if name not in logs:
+            continue
+        d = Distribution("x", name, args)
+        kind, log_args = d.family.log10(d.args)
+        assert kind in KINDS and KINDS[kind].log10 is None
+        assert np.allclose(Distribution("log10 x", kind, log_args).ppf(u), np.log10(d.ppf(u)), rtol=0, atol=1e-12)

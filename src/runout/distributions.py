@@ -74,6 +74,10 @@ class Kind:
         The quantile function of a family without ``scipy``: ``quantile(args, u)``.
     spelled : bool
         Whether a user may write it (False: made by the code, the posterior's index).
+    log10 : callable or None
+        For a family of a positive quantity whose log10 is of another family (log-uniform:
+        uniform; log-normal: normal), that family's name and arguments from these arguments:
+        ``log10(args) -> (name, args)``; None for the others.
     """
 
     name: str
@@ -83,6 +87,7 @@ class Kind:
     bounded: bool = False
     quantile: Callable[[tuple[float, ...], Any], np.ndarray] | None = None
     spelled: bool = True
+    log10: Callable[[tuple[float, ...]], tuple[str, tuple[float, ...]]] | None = None
 
     @property
     def form(self) -> str:
@@ -94,10 +99,12 @@ KINDS: dict[str, Kind] = {k.name: k for k in (
     Kind("fixed", ("value",), None, quantile=_fixed_quantile),
     Kind("uniform", ("low", "high"), lambda low, high: stats.uniform(low, high - low), bounded=True),
     # uniform in log(x): a scale known to a few decades
-    Kind("loguniform", ("low", "high"), lambda low, high: stats.loguniform(low, high), positive=("low",), bounded=True),
+    Kind("loguniform", ("low", "high"), lambda low, high: stats.loguniform(low, high), positive=("low",), bounded=True,
+         log10=lambda a: ("uniform", (math.log10(a[0]), math.log10(a[1])))),
     Kind("normal", ("mean", "sd"), lambda mean, sd: stats.norm(mean, sd), positive=("sd",)),
     # log(x) normal with median ``median`` and natural-log standard deviation ``sigma_log``
-    Kind("lognormal", ("median", "sigma_log"), lambda median, sigma_log: stats.lognorm(sigma_log, scale=median), positive=("sigma_log", "median")),
+    Kind("lognormal", ("median", "sigma_log"), lambda median, sigma_log: stats.lognorm(sigma_log, scale=median), positive=("sigma_log", "median"),
+         log10=lambda a: ("normal", (math.log10(a[0]), a[1] / math.log(10)))),  # log10 x normal: median's log10, sigma_log / ln 10
     Kind("triangular", ("low", "mode", "high"),
          lambda low, mode, high: stats.triang((mode - low) / (high - low), loc=low, scale=high - low), bounded=True),
     # mean shape / rate; gamma(2, 0.1) is the usual prior of a Student-t's degrees of freedom (Juarez & Steel 2010)

@@ -630,9 +630,10 @@ def population_log(prior: Distribution) -> bool:
     Returns
     -------
     bool
-        True for a log-uniform or log-normal prior.
+        True for a prior whose family declares the family of its log10
+        (:attr:`runout.distributions.Kind.log10`: log-uniform, log-normal).
     """
-    return prior.kind in ("loguniform", "lognormal")
+    return prior.family.log10 is not None
 
 
 def hierarchical_priors(pri: dict[str, Distribution], fit, n_units: int, error_names) -> dict[str, Distribution]:
@@ -664,8 +665,8 @@ def hierarchical_priors(pri: dict[str, Distribution], fit, n_units: int, error_n
         q = pri[p]
         if population_log(q):
             lo, hi = math.log10(max(q.lo, 1e-300)), math.log10(q.hi)
-            a, b = (math.log10(q.args[0]), math.log10(q.args[1])) if q.kind == "loguniform" else (math.log10(q.args[0]), q.args[1] / math.log(10))
-            mu = Distribution(f"mu_{p}", "uniform" if q.kind == "loguniform" else "normal", (a, b), lo, hi)
+            kind, args = q.family.log10(q.args)
+            mu = Distribution(f"mu_{p}", kind, args, lo, hi)
         else:
             mu = Distribution(f"mu_{p}", q.kind, q.args, q.lo, q.hi)
         width = mu.hi - mu.lo if math.isfinite(mu.hi - mu.lo) else 4.0 * abs(mu.args[1])
