@@ -59,12 +59,6 @@ def write_posterior(out: FsPath, post: Posterior, summary: dict, events: list[di
     return [out / SAMPLES, out / SETTINGS, out / "predictions.csv"]
 
 
-def _json_default(x):
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(type(x).__name__)
-
-
 def load_posterior(folder) -> Posterior:
     """A :class:`~runout.inference.backanalysis.Posterior` from a back-analysis folder.
 

@@ -1100,7 +1100,7 @@ def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="ru
     x = np.linspace(fin.min(), fin.max(), 200) if fin.size else np.zeros(1)
     p = (front[None, :] > x[:, None]).mean(axis=1)
     q = np.percentile(Lp, (10, 50, 90), method="inverted_cdf")
-    _warn_materials(post, sc)
+    warn_materials(post, sc)
     result = {"case": case, "model": MODELS[model].label, "n": n, "posterior": str(posterior_dir), "ensemble": str(root),
               "L_p10_m": _finite(q[0]), "L_p50_m": _finite(q[1]), "L_p90_m": _finite(q[2]), "unstopped_fraction": float(np.mean(~stopped)),
               "between_site": None if between_site is None else between_site.text(),
@@ -1112,8 +1112,21 @@ def predict_case(case: str, posterior_dir, n: int = 2000, seed: int = 0, out="ru
     return result
 
 
-def _warn_materials(post: Posterior, scenario) -> None:
-    """Say which materials of the case differ from those the posterior was calibrated with."""
+def warn_materials(post: Posterior, scenario) -> None:
+    """Say (on stderr) which materials of a case differ from those a posterior was calibrated with.
+
+    ``runout predict`` and ``runout map --posterior`` say it before they run.  The fitted
+    parameters, those the event rule sets per event and those a fitted one unsets are not
+    compared; nor is a parameter the posterior's model does not read.  A case whose
+    ``d_w / H`` differs from the event rule's ``d_w_ratio`` is said too.
+
+    Parameters
+    ----------
+    post : Posterior
+        The posterior (its settings: ``base``, the shared materials, and ``model``).
+    scenario : runout.scenario.Scenario
+        The case it predicts.
+    """
     base = post.settings["base"]
     from ..params import PARAMETERS
 

@@ -294,9 +294,9 @@ class MapRun:
             raise ParameterError(f"the posterior was fitted with --model {self.spec.posterior.settings['model']}; "
                                  f"this map runs --model {model}: give --model {self.spec.posterior.settings['model']}")
         if self.spec.posterior is not None:
-            from ..inference.workflow import _warn_materials
+            from ..inference.workflow import warn_materials
 
-            _warn_materials(self.spec.posterior, self.scenario)  # as predict does: the case's materials against the calibration's
+            warn_materials(self.spec.posterior, self.scenario)  # as predict does: the case's materials against the calibration's
         self.spec_raw = data
 
     def draw(self, c: int) -> tuple[np.ndarray, dict, np.ndarray | None]:
