@@ -84,6 +84,8 @@ def test_a_map_folder_opens_styled(tmp_path):
     assert re.findall(r'(?:src|href)="([^"]*)"', page) and all(u.startswith("data:image/png;base64,") for u in re.findall(r'(?:src|href)="([^"]*)"', page))
     info = json.loads((out / "map.json").read_text())
     assert f"<th>members_run</th><td>{info['members_run']}</td>" in page and "<h2>Provenance</h2>" in page
+    # the routed map's settings, as the flow map's (one report builder: runout.maps.outputs.styled_outputs)
+    assert "<h2>Settings</h2>" in page and all(f"<th>{k}</th>" in page for k in info["settings"])
 
 
 def test_the_plugin_zip_holds_the_plugin_folder(tmp_path):
