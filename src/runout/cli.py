@@ -944,7 +944,6 @@ def build_parser():
         The parser of ``runout`` and its subcommands.
     """
     from . import __version__
-    from .flow.case import T_END
     from .rheology import load_plugins
 
     load_plugins()  # rheologies of installed plugins: --model sees them
@@ -1037,6 +1036,15 @@ def build_parser():
     mp.add_argument("--json", action="store_true", help="print map.json")
     _between_site_options((cv, "score the leave-one-group-out's held-out groups"), (pr, "predict"), (mp, "with --posterior: map"))
     mp.set_defaults(func=cmd_map)
+    _gis_parsers(sub)
+    return ap
+
+
+def _gis_parsers(sub) -> None:
+    """The subcommands of a site on a DEM: ``runout site`` (a case folder from a DEM and release
+    polygons) and ``runout flow`` (a depth-averaged flow on the DEM's grid)."""
+    from .flow.case import T_END
+
     st = sub.add_parser("site", help="a case folder from a DEM and release polygons (docs/gis.md)")
     st.add_argument("dir", metavar="DIR", help="the case folder to write (new, empty, or one runout site wrote)")
     st.add_argument("--dem", required=True, metavar="DEM.tif", help="the DEM: a raster in a projected CRS (metres)")
@@ -1061,7 +1069,6 @@ def build_parser():
     fl.add_argument("--quiet", action="store_true", help="no progress bar")
     fl.add_argument("--json", action="store_true", help="print the summary as JSON")
     fl.set_defaults(func=cmd_flow)
-    return ap
 
 
 VALUE_OPTIONS_THAT_MAY_START_WITH_A_MINUS = ("--bounds",)
