@@ -5,7 +5,7 @@ cell with the same parameters (``E_s``, ``D_s``, ``theta_dep``; one declaration 
 :mod:`runout.params`).  The lumped block's volume changes with its centroid's travel ``s``
 along the path, ``dV/ds = E_s V`` (McDougall and Hungr 2005) and
 ``dV/ds = -D_s f(S) V`` (Carretier et al. 2016; Keck et al. 2024).  Per unit horizontal
-area, with ``|u_t|`` the speed along the bed, the local forms are
+area, with ``|u_t|`` the speed along the bed, the local forms are::
 
     dV/dt = E_s V |u_t|              on a cell with erodible material left,
     dV/dt = -D_s f(S) V |u_t|        on a cell without erodible ground,
