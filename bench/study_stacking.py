@@ -11,7 +11,7 @@ predictive is its posterior predictive reweighted by ArviZ's Pareto-smoothed imp
 least-squares line ``log(H/L) ~ log V`` is scored beside them.
 
 Usage: ``nice -n 10 python bench/study_stacking.py OUT.json [--steps 800 --burn 300]``
-(about 30 minutes on a shared 2-core machine). ``--columns`` and ``--models`` restrict it.
+(36 minutes on a shared 2-core machine, 2026-12-20). ``--columns`` and ``--models`` restrict it.
 """
 
 from __future__ import annotations
