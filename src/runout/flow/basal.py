@@ -36,6 +36,7 @@ References
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numba
@@ -48,8 +49,11 @@ from .. import rheology as rheo
 
 _jit.enable_numba()
 
-from ..stepper import call_kernel  # noqa: E402  (the kernel by its dispatch id, chosen at compile time)
 from . import core  # noqa: E402
+
+# Inlining the rheology's kernel at the IR level trips a pedantic internal check of Numba's ("variable ... is
+# not in scope"), harmless by its own message (runout.stepper filters it too)
+warnings.filterwarnings("ignore", category=numba.core.errors.NumbaIRAssumptionWarning)
 
 #: inputs that are extensive in the block: scaled with the column's height or basal area
 EXTENSIVE = {"d_w": "H", "Mbar": "Omega"}
@@ -118,41 +122,9 @@ def column_exponents(rh, values, curvature: bool = True) -> tuple[np.ndarray, np
     return c0, a, b
 
 
-@numba.njit(cache=True, error_model="numpy")
-def column_law(kid, s, h, cb, kb, rc, scratch):
-    """Resistance per unit mass [m/s^2] of a cell's column under the rheology of dispatch id ``kid``.
-
-    The column is a block of its own (module docstring): ``scratch`` (zeros at first) gets
-    the member's constants, and those that scale are set for the column's ``H = h`` and
-    ``Omega = dx dy / c`` whenever ``h`` or ``c`` change (not while its speed is solved
-    for); then ``(F_fr + F_coll) / m0`` of the rheology's kernel.  ``kid`` is a compile-time
-    constant (``numba.literally``), so Numba compiles and caches one specialisation per
-    rheology on disk, as the batch stepper does (:attr:`runout.rheology.Rheology.dispatch_id`:
-    a changed kernel has a new id).
-
-    Parameters
-    ----------
-    kid : int
-        The rheology's dispatch id.
-    s : float
-        Tangential speed [m/s].
-    h : float
-        Thickness normal to the bed [m].
-    cb : float
-        ``cos(zeta)`` of the bed [-].
-    kb : float
-        The bed's curvature along the motion [1/m].
-    rc : numpy.ndarray
-        The law's constants (:func:`basal_law`).
-    scratch : numpy.ndarray
-        Work space of ``len(rc)`` floats, zeros at the start of each row.
-
-    Returns
-    -------
-    float
-        The resistance per unit mass [m/s^2].
-    """
-    numba.literally(kid)
+@numba.njit(inline="always", error_model="numpy")
+def _column_constants(h, cb, rc, scratch):
+    """Fill ``scratch`` with the column's constants (:func:`column_impl`)."""
     n = int(rc[0])
     m = int(rc[5])
     if scratch[n] == 0.0:  # a fresh work array (zeros): the constants that do not scale, once
@@ -169,18 +141,52 @@ def column_law(kid, s, h, cb, kb, rc, scratch):
             v = rc[_HEAD + k]
             a = rc[_HEAD + n + m + q]
             b = rc[_HEAD + n + 2 * m + q]
-            v *= fh if a == 1.0 else fh ** a
-            v *= fo if b == 1.0 else fo ** b
+            if a != 0.0:  # (a power of 0 or 1 is the value itself: no pow)
+                v *= fh if a == 1.0 else fh ** a
+            if b != 0.0:
+                v *= fo if b == 1.0 else fo ** b
             scratch[k] = v
-    out = call_kernel(kid, s, 0.0, 0.0, cb, 0.0, kb, scratch)
-    return (out[2] + out[3]) / scratch[int(rc[4])]
+
+
+def column_impl(kid: int):
+    """The column law of the rheology of dispatch id ``kid``, for compiled code (:func:`runout.flow.core.law_call`).
+
+    The column is a block of its own (module docstring): ``scratch`` (zeros at first) gets
+    the member's constants, and those that scale are set for the column's ``H = h`` and
+    ``Omega = dx dy / c`` whenever ``h`` or ``c`` change (not while its speed is solved
+    for); then ``(F_fr + F_coll) / m0`` of the rheology's kernel.  ``kid`` is a compile-time
+    constant, so Numba compiles and caches one specialisation per rheology on disk, as the
+    batch stepper does (:attr:`runout.rheology.Rheology.dispatch_id`: a changed kernel has
+    a new id).
+
+    Parameters
+    ----------
+    kid : int
+        The rheology's dispatch id.
+
+    Returns
+    -------
+    callable
+        ``impl(kid, s, h, cb, kb, rc, scratch)``, the resistance per unit mass [m/s^2] at the
+        tangential speed ``s`` [m/s] of a column ``h`` [m] thick on a bed of ``cos(zeta) = cb``
+        [-] and curvature ``kb`` [1/m] along the motion; ``rc`` the constants of
+        :func:`basal_law`, ``scratch`` a work array of ``len(rc)`` floats.
+    """
+    kernel = rheo.kernel_by_id(kid)
+
+    def impl(key, s, h, cb, kb, rc, scratch):
+        _column_constants(h, cb, rc, scratch)
+        out = kernel(s, 0.0, 0.0, cb, 0.0, kb, scratch)
+        return (out[2] + out[3]) / scratch[int(rc[4])]
+
+    return impl
 
 
 @numba.njit(parallel=True, cache=True, error_model="numpy")
 def _column_stage(kid, V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated):
-    """:func:`runout.flow.core.friction_stage` with :func:`column_law` of rheology ``kid`` (cached)."""
+    """:func:`runout.flow.core.friction_stage` with the column law of rheology ``kid`` (:func:`column_impl`; cached)."""
     numba.literally(kid)
-    core.friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, column_law, kid, rc, dissipated)
+    core.friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, kid, rc, dissipated)
 
 
 _ENTRY: dict = {}
@@ -191,7 +197,7 @@ class ColumnLaw:
     """A registered rheology as the flow's basal law: what :func:`basal_law` returns as ``resist``.
 
     Its friction stage is compiled once per rheology and machine, and cached on disk
-    (:func:`column_law`); a law given as a Numba function instead runs through
+    (:func:`column_impl`); a law given as a Numba function instead runs through
     :func:`runout.flow.core.friction_stage`, compiled in each process.
 
     Parameters
@@ -241,7 +247,7 @@ def basal_law(model: str, params: prm.Params, cell_area: float, curvature: bool 
     Returns
     -------
     resist : ColumnLaw
-        The rheology's law (:func:`column_law`), for :func:`runout.flow.solver.run`.
+        The rheology's law (:func:`column_impl`), for :func:`runout.flow.solver.run`.
     rc : array
         Its constants: a header, the member's constants, the scaled ones' indices and exponents
         (at least one more float than the constants: the work array's flag).

@@ -50,6 +50,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 from numba import prange
+from numba.core import types
+from numba.extending import overload
 
 _NJ = dict(cache=True, error_model="numpy", fastmath=False)
 
@@ -225,6 +227,37 @@ def _sides(wc, Bm, Bc, Bp, em, ep, bW, bE, order):
     return wW, wE
 
 
+#: face rows per block of :func:`y_faces` (a block reconstructs the row south of its first face once more)
+Y_BLOCK = 16
+
+
+@numba.njit(inline="always", **_NJ)
+def _cell(vm, vc, vp, c2m, c2c, c2p, Bm, Bc, Bp, bLo, bHi, unm, unc, unp, utm, utc, utp, order):
+    """A cell's states at its two faces along one direction, ``(w_lo, w_hi, un_lo, un_hi, ut_lo,
+    ut_hi)`` (``lo`` the face on the lower index: west or south), from the cell's and its two
+    neighbours' ``V`` [m], ``c^2`` [-], bed [m] and normal and tangential velocities [m/s]
+    (:func:`_sides`, :func:`_recon`); ``bLo``, ``bHi`` the face beds [m].  A dry cell
+    (``V <= V_DRY``) gives zeros: :func:`_face` takes no velocity from a dry side."""
+    if vc <= V_DRY:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    wLo, wHi = _sides(c2c * vc, Bm, Bc, Bp, c2m * _wet(vm) + Bm, c2p * _wet(vp) + Bp, bLo, bHi, order)
+    dn = _recon(unm, unc, unp, order)
+    dt = _recon(utm, utc, utp, order)
+    return wLo, wHi, unc - dn, unc + dn, utc - dt, utc + dt
+
+
+@numba.njit(inline="always", **_NJ)
+def _face_into(F, a, b, dry, wL, unL, utL, wR, unR, utR, kL, kR, c2L, c2R, bf, g):
+    """Face ``F[a, b]``: the HLL flux (:func:`_face`) of the two sides' states, or zero where
+    both cells are dry (``dry``), the face's bed ``bf`` [m] and the two sides' ``w`` [m]."""
+    if dry:
+        F[a, b, 0], F[a, b, 1], F[a, b, 2] = 0.0, 0.0, 0.0
+    else:
+        f0, f1, f2 = _face(wL, unL, utL, wR, unR, utR, 0.5 * (kL + kR), 0.5 * (c2L + c2R), g)
+        F[a, b, 0], F[a, b, 1], F[a, b, 2] = f0, f1, f2
+    F[a, b, 3], F[a, b, 4], F[a, b, 5] = bf, wL, wR
+
+
 @numba.njit(parallel=True, **_NJ)
 def x_faces(V, Ux, Uy, B, bfx, c2, kcell, g, order, F):
     """HLL fluxes across the faces normal to ``x``, into ``F`` in place.
@@ -264,38 +297,23 @@ def x_faces(V, Ux, Uy, B, bfx, c2, kcell, g, order, F):
     """
     ny, nx = V.shape
     for j in prange(ny):
-        for f in range(nx + 1):
-            iL = max(f - 1, 0)
-            iR = min(f, nx - 1)
-            if V[j, iL] <= V_DRY and V[j, iR] <= V_DRY:  # dry on both sides: no flux (what _sides and _face give)
-                F[j, f, 0], F[j, f, 1], F[j, f, 2] = 0.0, 0.0, 0.0
-                F[j, f, 3], F[j, f, 4], F[j, f, 5] = bfx[j, f], 0.0, 0.0
-                continue
-            kf = 0.5 * (kcell[j, iL] + kcell[j, iR])
-            c2f = 0.5 * (c2[j, iL] + c2[j, iR])
-            i = iL
-            im, ip = max(i - 1, 0), min(i + 1, nx - 1)
-            _, wL = _sides(c2[j, i] * _wet(V[j, i]), B[j, im], B[j, i], B[j, ip], c2[j, im] * _wet(V[j, im]) + B[j, im],
-                           c2[j, ip] * _wet(V[j, ip]) + B[j, ip], bfx[j, i], bfx[j, i + 1], order)
-            unL = Ux[j, i] + _recon(Ux[j, im], Ux[j, i], Ux[j, ip], order)
-            utL = Uy[j, i] + _recon(Uy[j, im], Uy[j, i], Uy[j, ip], order)
-            i = iR
-            im, ip = max(i - 1, 0), min(i + 1, nx - 1)
-            wR, _ = _sides(c2[j, i] * _wet(V[j, i]), B[j, im], B[j, i], B[j, ip], c2[j, im] * _wet(V[j, im]) + B[j, im],
-                           c2[j, ip] * _wet(V[j, ip]) + B[j, ip], bfx[j, i], bfx[j, i + 1], order)
-            unR = Ux[j, i] - _recon(Ux[j, im], Ux[j, i], Ux[j, ip], order)
-            utR = Uy[j, i] - _recon(Uy[j, im], Uy[j, i], Uy[j, ip], order)
+        wW, wE, unW, unE, utW, utE = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        pw, pun, put = 0.0, 0.0, 0.0  # the east side of the cell west of the face
+        for f in range(nx + 1):  # the face west of cell f: each cell's sides are reconstructed once
+            if f < nx:
+                im, ip = max(f - 1, 0), min(f + 1, nx - 1)
+                wW, wE, unW, unE, utW, utE = _cell(V[j, im], V[j, f], V[j, ip], c2[j, im], c2[j, f], c2[j, ip], B[j, im], B[j, f], B[j, ip],
+                                                   bfx[j, f], bfx[j, f + 1], Ux[j, im], Ux[j, f], Ux[j, ip], Uy[j, im], Uy[j, f], Uy[j, ip], order)
+            iL, iR = max(f - 1, 0), min(f, nx - 1)
             if f == 0:  # open west edge: outer state = the edge cell's, no inflow
-                wL, unL, utL = wR, min(unR, 0.0), utR
+                wL, unL, utL, wR, unR, utR = wW, min(unW, 0.0), utW, wW, unW, utW
             elif f == nx:
-                wR, unR, utR = wL, max(unL, 0.0), utL
-            f0, f1, f2 = _face(wL, unL, utL, wR, unR, utR, kf, c2f, g)
-            F[j, f, 0] = f0
-            F[j, f, 1] = f1
-            F[j, f, 2] = f2
-            F[j, f, 3] = bfx[j, f]
-            F[j, f, 4] = wL
-            F[j, f, 5] = wR
+                wL, unL, utL, wR, unR, utR = pw, pun, put, pw, max(pun, 0.0), put
+            else:
+                wL, unL, utL, wR, unR, utR = pw, pun, put, wW, unW, utW
+            _face_into(F, j, f, V[j, iL] <= V_DRY and V[j, iR] <= V_DRY, wL, unL, utL, wR, unR, utR, kcell[j, iL], kcell[j, iR],
+                       c2[j, iL], c2[j, iR], bfx[j, f], g)
+            pw, pun, put = wE, unE, utE
 
 
 @numba.njit(parallel=True, **_NJ)
@@ -328,40 +346,32 @@ def y_faces(V, Ux, Uy, B, bfy, c2, kcell, g, order, G):
         fluxes, the face's bed [m], the south and north cells' ``w`` at the face [m].
     """
     ny, nx = V.shape
-    for fu in prange(ny + 1):
-        f = np.int64(fu)  # prange's index may be unsigned: f - 1 would turn float
-        jL = max(f - 1, 0)
-        jR = min(f, ny - 1)
-        for i in range(nx):
-            if V[jL, i] <= V_DRY and V[jR, i] <= V_DRY:  # dry on both sides: no flux (what _sides and _face give)
-                G[f, i, 0], G[f, i, 1], G[f, i, 2] = 0.0, 0.0, 0.0
-                G[f, i, 3], G[f, i, 4], G[f, i, 5] = bfy[f, i], 0.0, 0.0
-                continue
-            kf = 0.5 * (kcell[jL, i] + kcell[jR, i])
-            c2f = 0.5 * (c2[jL, i] + c2[jR, i])
-            j = jL
+    for bu in prange((ny + Y_BLOCK) // Y_BLOCK):  # blocks of face rows; each cell's sides are reconstructed once a block
+        fa = np.int64(bu) * Y_BLOCK  # prange's index may be unsigned: f - 1 would turn float
+        pw, pun, put = np.zeros(nx), np.zeros(nx), np.zeros(nx)  # the north sides of the row south of the face
+        if fa > 0:
+            j = fa - 1
             jm, jp = max(j - 1, 0), min(j + 1, ny - 1)
-            _, wL = _sides(c2[j, i] * _wet(V[j, i]), B[jm, i], B[j, i], B[jp, i], c2[jm, i] * _wet(V[jm, i]) + B[jm, i],
-                           c2[jp, i] * _wet(V[jp, i]) + B[jp, i], bfy[j, i], bfy[j + 1, i], order)
-            unL = Uy[j, i] + _recon(Uy[jm, i], Uy[j, i], Uy[jp, i], order)
-            utL = Ux[j, i] + _recon(Ux[jm, i], Ux[j, i], Ux[jp, i], order)
-            j = jR
-            jm, jp = max(j - 1, 0), min(j + 1, ny - 1)
-            wR, _ = _sides(c2[j, i] * _wet(V[j, i]), B[jm, i], B[j, i], B[jp, i], c2[jm, i] * _wet(V[jm, i]) + B[jm, i],
-                           c2[jp, i] * _wet(V[jp, i]) + B[jp, i], bfy[j, i], bfy[j + 1, i], order)
-            unR = Uy[j, i] - _recon(Uy[jm, i], Uy[j, i], Uy[jp, i], order)
-            utR = Ux[j, i] - _recon(Ux[jm, i], Ux[j, i], Ux[jp, i], order)
-            if f == 0:
-                wL, unL, utL = wR, min(unR, 0.0), utR
-            elif f == ny:
-                wR, unR, utR = wL, max(unL, 0.0), utL
-            f0, f1, f2 = _face(wL, unL, utL, wR, unR, utR, kf, c2f, g)
-            G[f, i, 0] = f0
-            G[f, i, 1] = f1
-            G[f, i, 2] = f2
-            G[f, i, 3] = bfy[f, i]
-            G[f, i, 4] = wL
-            G[f, i, 5] = wR
+            for i in range(nx):
+                _, pw[i], _, pun[i], _, put[i] = _cell(V[jm, i], V[j, i], V[jp, i], c2[jm, i], c2[j, i], c2[jp, i], B[jm, i], B[j, i], B[jp, i],
+                                                       bfy[j, i], bfy[j + 1, i], Uy[jm, i], Uy[j, i], Uy[jp, i], Ux[jm, i], Ux[j, i], Ux[jp, i], order)
+        for f in range(fa, min(fa + Y_BLOCK, ny + 1)):
+            jL, jR = max(f - 1, 0), min(f, ny - 1)
+            jm, jp = max(f - 1, 0), min(f + 1, ny - 1)
+            wS, wN, unS, unN, utS, utN = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+            for i in range(nx):
+                if f < ny:
+                    wS, wN, unS, unN, utS, utN = _cell(V[jm, i], V[f, i], V[jp, i], c2[jm, i], c2[f, i], c2[jp, i], B[jm, i], B[f, i], B[jp, i],
+                                                       bfy[f, i], bfy[f + 1, i], Uy[jm, i], Uy[f, i], Uy[jp, i], Ux[jm, i], Ux[f, i], Ux[jp, i], order)
+                if f == 0:
+                    wL, unL, utL, wR, unR, utR = wS, min(unS, 0.0), utS, wS, unS, utS
+                elif f == ny:
+                    wL, unL, utL, wR, unR, utR = pw[i], pun[i], put[i], pw[i], max(pun[i], 0.0), put[i]
+                else:
+                    wL, unL, utL, wR, unR, utR = pw[i], pun[i], put[i], wS, unS, utS
+                _face_into(G, f, i, V[jL, i] <= V_DRY and V[jR, i] <= V_DRY, wL, unL, utL, wR, unR, utR, kcell[jL, i], kcell[jR, i],
+                           c2[jL, i], c2[jR, i], bfy[f, i], g)
+                pw[i], pun[i], put[i] = wN, unN, utN
 
 
 @numba.njit(parallel=True, **_NJ)
@@ -468,16 +478,14 @@ def euler_update(V0, qx0, qy0, Ux, Uy, F, G, bx, by, hxx, hxy, hyy, c2, dx, dy, 
     ny, nx = V0.shape
     for j in prange(ny):
         for i in range(nx):
-            fw, fe = F[j, i], F[j, i + 1]
-            gs, gn = G[j, i], G[j + 1, i]
-            dV = -(fe[0] - fw[0]) / dx - (gn[0] - gs[0]) / dy
+            dV = -(F[j, i + 1, 0] - F[j, i, 0]) / dx - (G[j + 1, i, 0] - G[j, i, 0]) / dy
             # x-momentum: x-fluxes' normal component, y-fluxes' tangential one
-            dqx = -(fe[1] - fw[1]) / dx - (gn[2] - gs[2]) / dy
-            dqy = -(gn[1] - gs[1]) / dy - (fe[2] - fw[2]) / dx
+            dqx = -(F[j, i + 1, 1] - F[j, i, 1]) / dx - (G[j + 1, i, 2] - G[j, i, 2]) / dy
+            dqy = -(G[j + 1, i, 1] - G[j, i, 1]) / dy - (F[j, i + 1, 2] - F[j, i, 2]) / dx
             # bed-slope source between the cell's two face beds, with the cell's face states
             # (Kurganov & Petrova 2007): exactly balances the fluxes of a lake at rest
-            dqx -= g * 0.5 * (fw[5] + fe[4]) * (fe[3] - fw[3]) / dx
-            dqy -= g * 0.5 * (gs[5] + gn[4]) * (gn[3] - gs[3]) / dy
+            dqx -= g * 0.5 * (F[j, i, 5] + F[j, i + 1, 4]) * (F[j, i + 1, 3] - F[j, i, 3]) / dx
+            dqy -= g * 0.5 * (G[j, i, 5] + G[j + 1, i, 4]) * (G[j + 1, i, 3] - G[j, i, 3]) / dy
             v = V0[j, i]
             if v > V_DRY:
                 ux, uy = Ux[j, i], Uy[j, i]
@@ -599,22 +607,22 @@ def max_rate(V, Ux, Uy, c2, kcell, g, dx, dy):
 
 
 @numba.njit(inline="always", **_NJ)
-def _implicit_speed(s0, dt, h, cb, kb, law, key, rc, scratch):
+def _implicit_speed(s0, dt, h, cb, kb, key, rc, scratch):
     """The tangential speed ``s`` [m/s] after a step ``dt`` [s] of the basal resistance alone,
     implicit: ``s = s0 - dt f(s)``, or 0 where ``s0 <= dt f(0)`` (the mass stops and stays:
-    no creep; Mangeney-Castelnau et al. 2003).  ``f(s) = law(key, s, h, cb, kb, rc, scratch)`` [m/s^2] is
+    no creep; Mangeney-Castelnau et al. 2003).  ``f(s) = law_call(key, s, h, cb, kb, rc, scratch)`` [m/s^2] is
     the resistance per unit mass, non-decreasing in ``s`` for a unique root: exact at once for
     a speed-independent ``f``; else the root of the quadratic through ``f(0)``, ``f(s0/2)``,
     ``f(s0)`` (exact for Coulomb with the centripetal load, and for Voellmy's drag) is kept if
     it solves the equation to 1e-12, and otherwise narrows the bracket of the Illinois variant
     of regula falsi."""
-    f0 = law(key, 0.0, h, cb, kb, rc, scratch)
+    f0 = law_call(key, 0.0, h, cb, kb, rc, scratch)
     phi0 = dt * f0 - s0
     if phi0 >= 0.0:
         return 0.0
     lo, flo = 0.0, phi0
     hi = s0
-    f1 = law(key, s0, h, cb, kb, rc, scratch)
+    f1 = law_call(key, s0, h, cb, kb, rc, scratch)
     fhi = dt * f1
     if fhi <= 0.0:
         return s0
@@ -622,14 +630,14 @@ def _implicit_speed(s0, dt, h, cb, kb, law, key, rc, scratch):
         return -phi0
     # a quadratic through f(0), f(s0/2), f(s0) (exact for Coulomb with the centripetal load and
     # for Voellmy's drag): its root, kept if it solves the equation; else it narrows the bracket
-    fm = law(key, 0.5 * s0, h, cb, kb, rc, scratch)
+    fm = law_call(key, 0.5 * s0, h, cb, kb, rc, scratch)
     qa = dt * (2.0 * f1 + 2.0 * f0 - 4.0 * fm) / (s0 * s0)
     qb = 1.0 + dt * ((f1 - f0) / s0 - (2.0 * f1 + 2.0 * f0 - 4.0 * fm) / s0)
     disc = qb * qb - 4.0 * qa * phi0
     if disc >= 0.0 and qb + np.sqrt(disc) > 0.0:
         s = -2.0 * phi0 / (qb + np.sqrt(disc))
         if 0.0 < s < s0:
-            fs = s + dt * law(key, s, h, cb, kb, rc, scratch) - s0
+            fs = s + dt * law_call(key, s, h, cb, kb, rc, scratch) - s0
             if abs(fs) <= 1e-12 * s0:
                 return s
             if fs > 0.0:
@@ -640,7 +648,7 @@ def _implicit_speed(s0, dt, h, cb, kb, law, key, rc, scratch):
     s = s0
     for _ in range(60):
         s = (lo * fhi - hi * flo) / (fhi - flo)
-        fs = s + dt * law(key, s, h, cb, kb, rc, scratch) - s0
+        fs = s + dt * law_call(key, s, h, cb, kb, rc, scratch) - s0
         if abs(fs) <= 1e-12 * s0 or hi - lo <= 1e-12 * s0:
             break
         if fs > 0.0:
@@ -656,16 +664,57 @@ def _implicit_speed(s0, dt, h, cb, kb, law, key, rc, scratch):
     return s
 
 
-@numba.njit(inline="always", **_NJ)
-def _call_raw(resist, s, h, cb, kb, rc, scratch):
-    """``resist(s, h, cb, kb, rc, scratch)``: a basal law given as a function, in the ``law(key, ...)`` form of
-    :func:`friction_rows`."""
-    return resist(s, h, cb, kb, rc, scratch)
+def law_call(key, s, h, cb, kb, rc, scratch):
+    """The basal law ``key`` at speed ``s``: ``key(s, h, cb, kb, rc, scratch)`` [m/s^2].
+
+    In compiled code (inlined) ``key`` is either a law given as a Numba function, called so,
+    or a registered rheology's dispatch id as a compile-time constant, whose column law
+    :func:`runout.flow.basal.column_impl` gives (cached on disk, as :mod:`runout.stepper`
+    selects its kernels).
+
+    Parameters
+    ----------
+    key : callable or int
+        The law: a Numba function, or a rheology's dispatch id.
+    s : float
+        Tangential speed [m/s].
+    h : float
+        Thickness normal to the bed [m].
+    cb : float
+        ``cos(zeta)`` of the bed [-].
+    kb : float
+        The bed's curvature along the motion [1/m].
+    rc : numpy.ndarray
+        The law's constants.
+    scratch : numpy.ndarray
+        The law's work space (zeros at the start of each row).
+
+    Returns
+    -------
+    float
+        The resistance per unit mass [m/s^2].
+    """
+    return key(s, h, cb, kb, rc, scratch)
+
+
+@overload(law_call, inline="always", jit_options={"error_model": "numpy"})
+def _law_call_overload(key, s, h, cb, kb, rc, scratch):
+    if isinstance(key, types.IntegerLiteral):
+        from . import basal
+
+        return basal.column_impl(key.literal_value)
+    if isinstance(key, types.Integer):  # a dispatch id not yet a constant: the caller asks numba.literally
+        return None
+
+    def impl(key, s, h, cb, kb, rc, scratch):
+        return key(s, h, cb, kb, rc, scratch)
+
+    return impl
 
 
 @numba.njit(inline="always", **_NJ)
-def friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, law, key, rc, dissipated):
-    """:func:`friction_stage`'s loop, with the law called as ``law(key, s, h, c, kbar, rc, scratch)``.
+def friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, key, rc, dissipated):
+    """:func:`friction_stage`'s loop, with the law called as ``law_call(key, s, h, c, kbar, rc, scratch)``.
 
     Inlined into each caller (``prange`` over rows): :func:`friction_stage` for a law given as
     a function, and the cached kernel of :mod:`runout.flow.basal` for a registered rheology
@@ -676,7 +725,7 @@ def friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, law, key, rc, dissip
     V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated :
         As :func:`friction_stage`'s ([m], [m^2/s], [-], [1/m], [-], [s]).
     law : callable
-        A Numba function ``law(key, s, h, c, kbar, rc, scratch)``, the resistance per unit
+        A Numba function ``law_call(key, s, h, c, kbar, rc, scratch)``, the resistance per unit
         mass [m/s^2].
     key : object
         Its first argument (a law function, or a rheology's dispatch id).
@@ -706,7 +755,7 @@ def friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, law, key, rc, dissip
             s0 = qn / (v * dirf)
             c = np.sqrt(c2[j, i])
             kb = c * dirf * dirf * (hxx[j, i] * ex * ex + 2.0 * hxy[j, i] * ex * ey + hyy[j, i] * ey * ey)
-            s = _implicit_speed(s0, dt, c * v, c, kb, law, key, rc, scratch)
+            s = _implicit_speed(s0, dt, c * v, c, kb, key, rc, scratch)
             acc += 0.5 * v * (s0 * s0 - s * s)
             r = s / s0
             qx[j, i] = px * r
@@ -756,7 +805,7 @@ def friction_stage(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, dissipa
     .. [1] A. Mangeney-Castelnau et al. (2003), J. Geophys. Res. 108(B11), 2527 (the implicit
        friction that stops without creep).
     """
-    friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, _call_raw, resist, rc, dissipated)
+    friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, resist, rc, dissipated)
 
 
 @numba.njit(inline="always", **_NJ)

@@ -318,7 +318,7 @@ class _Work:
 MARGIN = 4
 
 
-def window(V, margin: int = MARGIN) -> tuple[slice, slice]:
+def window(V, margin: int = MARGIN, within: tuple[slice, slice] | None = None) -> tuple[slice, slice]:
     """Rows and columns of the wet cells' bounding box grown by ``margin`` cells.
 
     Outside it every cell is dry and stays dry for a step, so no flux can cross its edges.
@@ -329,19 +329,24 @@ def window(V, margin: int = MARGIN) -> tuple[slice, slice]:
         Volume per unit horizontal area [m]; a cell with any nonzero volume counts as wet.
     margin : int, optional
         Cells added on every side [-] (:data:`MARGIN`).
+    within : tuple of (slice, slice), optional
+        A window known to hold every wet cell (the last step's: a step wets no cell outside
+        it), searched instead of the whole grid.
 
     Returns
     -------
     tuple of (slice, slice)
         The rows and the columns, clipped to the grid; two empty slices when no cell is wet.
     """
-    rows = np.flatnonzero(V.any(axis=1))
-    cols = np.flatnonzero(V.any(axis=0))
+    J, I = within if within is not None else (slice(0, V.shape[0]), slice(0, V.shape[1]))
+    sub = V[J, I]
+    rows = np.flatnonzero(sub.any(axis=1))
+    cols = np.flatnonzero(sub.any(axis=0))
     if rows.size == 0:
         return slice(0, 0), slice(0, 0)
     ny, nx = V.shape
-    return (slice(max(rows[0] - margin, 0), min(rows[-1] + margin + 1, ny)),
-            slice(max(cols[0] - margin, 0), min(cols[-1] + margin + 1, nx)))
+    return (slice(max(J.start + rows[0] - margin, 0), min(J.start + rows[-1] + margin + 1, ny)),
+            slice(max(I.start + cols[0] - margin, 0), min(I.start + cols[-1] + margin + 1, nx)))
 
 
 def _stage(V, qx, qy, geo, w, out, win, dx, dy, g, dt, order, k_act, k_pass, friction, rc):
@@ -507,8 +512,9 @@ def _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h
     record()
     next_rec = dt_series
     moving = int(bool(qx.any() or qy.any()))
+    win = None
     while t < t_end:
-        win = window(V)
+        win = window(V, within=win)
         J, I = win
         Vw, Uxw, Uyw, kw, c2w = V[J, I], w.Ux[J, I], w.Uy[J, I], w.k[J, I], geo.c2[J, I]
         core.velocities(Vw, qx[J, I], qy[J, I], Uxw, Uyw)
