@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 from numba.core import types
+from numba.extending import overload
 
 from .. import _jit
 from .. import params as prm
@@ -180,6 +181,14 @@ def column_impl(kid: int):
         return (out[2] + out[3]) / scratch[int(rc[4])]
 
     return impl
+
+
+@overload(core.law_call, inline="always", jit_options={"error_model": "numpy"})
+def _column_law_overload(key, s, h, cb, kb, rc, scratch):
+    """:func:`runout.flow.core.law_call` for a dispatch id that is a compile-time constant: :func:`column_impl`."""
+    if isinstance(key, types.IntegerLiteral):
+        return column_impl(key.literal_value)
+    return None
 
 
 @numba.njit(parallel=True, cache=True, error_model="numpy")

@@ -669,8 +669,8 @@ def law_call(key, s, h, cb, kb, rc, scratch):
 
     In compiled code (inlined) ``key`` is either a law given as a Numba function, called so,
     or a registered rheology's dispatch id as a compile-time constant, whose column law
-    :func:`runout.flow.basal.column_impl` gives (cached on disk, as :mod:`runout.stepper`
-    selects its kernels).
+    :func:`runout.flow.basal.column_impl` gives (that module's overload; cached on disk, as
+    :mod:`runout.stepper` selects its kernels).
 
     Parameters
     ----------
@@ -699,11 +699,7 @@ def law_call(key, s, h, cb, kb, rc, scratch):
 
 @overload(law_call, inline="always", jit_options={"error_model": "numpy"})
 def _law_call_overload(key, s, h, cb, kb, rc, scratch):
-    if isinstance(key, types.IntegerLiteral):
-        from . import basal
-
-        return basal.column_impl(key.literal_value)
-    if isinstance(key, types.Integer):  # a dispatch id not yet a constant: the caller asks numba.literally
+    if isinstance(key, types.Integer):  # a dispatch id: runout.flow.basal's overload (a constant), or numba.literally
         return None
 
     def impl(key, s, h, cb, kb, rc, scratch):
