@@ -222,7 +222,7 @@ class ColumnLaw:
 
         Parameters
         ----------
-        V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated :
+        V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated : numpy.ndarray or float
             As :func:`runout.flow.core.friction_stage`'s ([m], [m^2/s], [-], [1/m], [-], [s]).
         """
         args = (V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated)

@@ -718,13 +718,10 @@ def friction_rows(V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, key, rc, dissipated)
 
     Parameters
     ----------
-    V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated :
+    V, qx, qy, bx, by, hxx, hxy, hyy, c2, dt, rc, dissipated : numpy.ndarray or float
         As :func:`friction_stage`'s ([m], [m^2/s], [-], [1/m], [-], [s]).
-    law : callable
-        A Numba function ``law_call(key, s, h, c, kbar, rc, scratch)``, the resistance per unit
-        mass [m/s^2].
-    key : object
-        Its first argument (a law function, or a rheology's dispatch id).
+    key : callable or int
+        The law (:func:`law_call`): a Numba function, or a rheology's dispatch id.
     """
     ny, nx = V.shape
     for j in prange(ny):
