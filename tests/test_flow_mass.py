@@ -260,3 +260,35 @@ def test_a_flow_map_entrains_and_maps_the_deposit(tmp_path):
         p = ds.read(1)
     r = one.result
     assert np.array_equal(p == 1.0, (r.h + one.cos * r.deposited)[::-1] >= 1.0)
+
+
+def test_a_signed_release_and_a_dem_of_difference_give_the_same_flow(tmp_path):
+    """A case given as the S-1000 case is (``release_sign = -1``, a failure depth negative
+    down, and ``erodible_dod``, a DEM of difference whose erosion outside the release is the
+    erodible depth) runs the flow of the same case given as a thickness and a depth raster, bit
+    for bit; a flow map takes it (a routed map still refuses it, with one line)."""
+    from runout.maps.flowmap import FlowMapRun
+    from runout.maps import MapRun
+    from runout.params import ParameterError
+
+    plain = pathlib.Path(erodible_case(tmp_path))
+    ero = np.loadtxt(tmp_path / "ero.asc", skiprows=6)
+    rel = np.loadtxt(tmp_path / "rel.asc", skiprows=6)
+    signed = tmp_path / "signed"
+    signed.mkdir()
+    for f in ("dem.asc",):
+        (signed / f).write_text((tmp_path / f).read_text())
+    _asc(signed / "rel.asc", -rel, 10.0)
+    _asc(signed / "dod.asc", np.where(rel > 0, -rel, -ero) + 0.3 * (ero == 0), 10.0)  # the source's own loss and a deposit elsewhere
+    case = signed / "case.toml"
+    case.write_text('case = "paper-fig8"\n[path]\nkind = "dem"\ndem = "dem.asc"\nrelease = "rel.asc"\nrelease_sign = -1\n'
+                    'erodible_dod = "dod.asc"\n')
+    over = {"E_s": 0.005, "D_s": 0.01, "d_w": "dry"}
+    a = flowcase.flow_case(str(plain), "coulomb", over, t_end=30.0, threads=1)
+    b = flowcase.flow_case(str(case), "coulomb", over, t_end=30.0, threads=1)
+    assert a.summary["entrained_m3"] > 0
+    for f in ("V", "qx", "qy", "eroded", "deposited"):
+        assert np.array_equal(getattr(a.result, f), getattr(b.result, f)), f
+    FlowMapRun(str(case), "coulomb", n=1, overrides=over)
+    with pytest.raises(ParameterError, match="does not take release_sign = -1 or erodible_dod"):
+        MapRun(str(case), "coulomb", n=1, overrides=over)
