@@ -12,8 +12,8 @@ area, with ``|u_t|`` the speed along the bed, the local forms are::
 
 ``f(S) = 1 - (S / S_c)^2`` for ``0 < S < S_c = tan(theta_dep)`` and 1 for ``S <= 0``, ``S``
 the bed's descending slope along the flow's direction.  The first is DAN3D's erosion rate
-``dh/dt = E_s h |u|`` (McDougall and Hungr 2005).  Summed over a layer moving as one (every cell at the speed ``u``) both
-give ``dV_total/dt = E V_total u``, the lumped law.  :func:`exchange` applies them between
+``dh/dt = E_s h |u|`` (McDougall and Hungr 2005).  Summed over a layer moving as one
+(every cell at the speed ``u``) both give ``dV_total/dt = E V_total u``, the lumped law.  :func:`exchange` applies them between
 the transport steps (Strang splitting: half a step before the transport and half after, the
 halves of consecutive steps in one call), each integrated exactly over its time ``dt``: an
 entrained cell keeps its momentum, so ``V |u_t| = |q_t|`` stays and ``dV = E_s |q_t| dt``; a
