@@ -17,7 +17,9 @@ the same in a subprocess on another checkout, and the ratios.
 For "off, before and after" (issue 17: unchanged within 5 %), run `bench/bench_batch.py`'s
 figure on two checkouts in one process is not possible; instead `--compare-with DIR` times
 `run_columns` off here and in a worktree of another commit (its `src` first on the path, in a
-subprocess), alternately, and reports the ratio.
+subprocess), alternately, and reports the ratio.  With `--compare-on` it times the members
+"on" (the zone above; D_s at its default 0, no deposition) the same way: the entrainment path
+before and after a change to the mass law (issue 30: the deposition law).
 """
 
 from __future__ import annotations
@@ -106,12 +108,19 @@ def off_rate(model, n, repeat):
     return best_rate(lambda: run_columns(cols, model), n, repeat)
 
 
+def on_rate(model, n, repeat):
+    cols = columns(n, 1)
+    run_columns({k: (v[:10] if hasattr(v, "__len__") and not isinstance(v, str) else v) for k, v in cols.items()}, model, entrainment=zone())
+    return best_rate(lambda: run_columns(cols, model, entrainment=zone()), n, repeat)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--members", type=int, default=20000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--compare-with", default=None, help="a worktree of another commit: time 'off' there too")
     ap.add_argument("--off-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--compare-on", action="store_true", help="with --compare-with, time 'on' (one zone, D_s = 0) there and here instead of 'off'")
     ap.add_argument("--zones", default=None, help="zone counts, e.g. 1,10,100,1000: time the engine and the batch over that many zones")
     ap.add_argument("--zone-members", type=int, default=2000, help="members of the batch in --zones")
     ap.add_argument("--zones-only", action="store_true", help=argparse.SUPPRESS)
@@ -124,11 +133,12 @@ def main():
             zone_report(args)
         return
     if args.off_only:
-        print(json.dumps({m: off_rate(m, args.members, args.repeat) for m in MODELS}))
+        rate = on_rate if args.compare_on else off_rate
+        print(json.dumps({m: rate(m, args.members, args.repeat) for m in MODELS}))
         return
     cols = columns(args.members, 1)
-    report = {}
-    for model in MODELS:
+    report = {m: {} for m in MODELS}
+    for model in () if args.compare_on else MODELS:
         small = {k: (v[:10] if hasattr(v, "__len__") and not isinstance(v, str) else v) for k, v in cols.items()}
         run_columns(small, model)
         run_columns(small, model, entrainment=zone())
@@ -142,14 +152,16 @@ def main():
         for _ in range(2):
             for name, src in (("here", os.path.join(here, "..", "src")), ("there", os.path.join(args.compare_with, "src"))):
                 env = {**os.environ, "PYTHONPATH": os.path.abspath(src)}
-                out = subprocess.run([sys.executable, __file__, "--off-only", "--members", str(args.members), "--repeat", str(args.repeat)],
+                out = subprocess.run([sys.executable, __file__, "--off-only", "--members", str(args.members), "--repeat", str(args.repeat)]
+                                     + (["--compare-on"] if args.compare_on else []),
                                      env=env, capture_output=True, text=True, check=True, cwd=here)
                 rounds[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
+        what = "on" if args.compare_on else "off"
         for model in MODELS:
             h = max(r[model] for r in rounds["here"])
             t = max(r[model] for r in rounds["there"])
-            report[model].update({"off_here": round(h), "off_there": round(t), "off_here_over_there": round(h / t, 3)})
-            print(f"{model:8s} off here {h:8.0f}/s  there {t:8.0f}/s  ratio {h / t:5.3f}", flush=True)
+            report[model].update({f"{what}_here": round(h), f"{what}_there": round(t), f"{what}_here_over_there": round(h / t, 3)})
+            print(f"{model:8s} {what} here {h:8.0f}/s  there {t:8.0f}/s  ratio {h / t:5.3f}", flush=True)
     print(json.dumps(report, indent=1))
 
 

@@ -134,3 +134,36 @@ def test_the_example_catalogue_holds_the_case_observations():
     assert e.V_eroded == obs["entrained_m3"][0] and e.V_deposited == obs["deposited_m3"][0]
     sc = get_case("s1000-2021").scenario()
     assert e.V == pytest.approx(sc.params.Omega * sc.params.H, rel=1e-12)
+
+
+def test_the_g_m_held_at_its_start_says_why_in_one_line(capsys):
+    """With the paper's grains the G-M's collisional resistance at v -> 0+ holds the 7 m thin
+    block on its 25 deg source: friction alone would not (a C-M moves from the same place)."""
+    from runout import cli
+    from runout.outcome import NOT_STARTED, START_HELD_COLL
+    from runout.solver import start_forces
+
+    r = simulate("s1000-2021", "general")
+    assert r.summary["end_code"] == START_HELD_COLL and r.summary["travel_m"] == 0.0
+    drive, fr, coll = start_forces(r)
+    assert fr < drive < fr + coll  # the start rule (runout.plan.start_rule): held by the collisional term
+    assert simulate("s1000-2021", "coulomb").summary["end_code"] not in NOT_STARTED  # same drive and friction: it moves
+    assert cli.main(["run", "s1000-2021", "--model", "general"]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "did not move" in ln]
+    assert len(lines) == 1 and lines[0].startswith("G-M: did not move: ") and f"{drive:.3g} N/m" in lines[0] and f"{coll:.3g}" in lines[0]
+
+
+def test_a_map_of_the_case_takes_its_release_sign_and_its_dod(tmp_path, grids):
+    """runout map reads the release as the case does (release_sign = -1: the thickness is minus
+    the failure depth) and the erodible raster from the DoD (its erosion outside the source),
+    which is what the case's own path samples; its routed members entrain."""
+    from runout.maps import MapRun, run_map
+
+    dem, dod, depth = grids
+    m = MapRun("s1000-2021", "voellmy", n=6, seed=1)
+    assert np.array_equal(np.nan_to_num(m.release.values, nan=0.0), np.nan_to_num(-depth.values, nan=0.0))
+    sc = get_case("s1000-2021").scenario()
+    assert np.allclose(m.erodible.sample(sc.path.E, sc.path.N, "the path"), sc.path.depth, rtol=0, atol=1e-12)
+    res = run_map(m, tmp_path / "map", progress=False, workers=1)
+    assert res["entrainment"]["members_that_entrained"] >= 1
+    assert (tmp_path / "map" / "p_reach.tif").is_file()

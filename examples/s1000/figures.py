@@ -1,10 +1,16 @@
 """The figures of docs/entrainment.md's S-1000 case: the along-path balance and the deposit map.
 
-    python examples/s1000/figures.py OUTDIR
+    python examples/s1000/figures.py OUTDIR [LABEL=POSTERIOR_DIR ...]
 
 Runs the built-in case s1000-2021 (V-M, its fitted parameters) and writes
 ``s1000-balance.png`` (eroded and deposited per 50 m of path, modelled against the DEM of
 difference) and ``s1000-deposit.png`` (the modelled deposit beside the observed DoD).
+
+Given back-analysis folders (``runout backanalyze examples/s1000/catalogue.toml ... --out DIR``),
+each as ``LABEL=DIR``, it also prints, per folder, the P10/P50/P90 of the fitted parameters and
+of the runout, the eroded and the deposited volume over 200 posterior draws (the batch, as the
+likelihood ran them), and writes ``s1000-balance-fits.png``: the balance of each folder's
+sample of highest posterior density (the engine), against the observed.
 """
 
 from __future__ import annotations
@@ -20,8 +26,43 @@ from runout.builtin_cases import DATA
 from runout.cases import get_case
 from runout.plots.balance import plot_balance, plot_deposit_maps
 
+CATALOGUE = Path(__file__).resolve().parent / "catalogue.toml"
+SHOWN = ("crown_to_front_horizontal_m", "entrained_m3", "deposited_m3")
 
-def main(out: Path) -> None:
+
+def fits(folders: dict, obs: dict, out: Path) -> None:
+    """Print each posterior's intervals and draw the balance of its best sample."""
+    from runout.events import read_catalogue
+    from runout.inference.outputs import load_posterior
+    from runout.inference.workflow import problem_of
+
+    runs, labels = [], []
+    for label, folder in folders.items():
+        post = load_posterior(folder)
+        prob = problem_of(post, read_catalogue(CATALOGUE))
+        S = post.samples
+        idx = np.linspace(0, S.shape[0] - 1, 200).round().astype(int)
+        values = np.stack([S[idx, post.names.index(p)] for p in post.fit], axis=1)
+        r = prob.run(values)
+        print(f"{label}: likelihood {'+'.join(post.settings.get('likelihood', []))}, acceptance {post.diagnostics.get('acceptance', float('nan')):.2f}")
+        for p in post.fit:
+            q = np.percentile(post.column(p), (10, 50, 90))
+            print(f"    {p:12s} P10 {q[0]:10.4g}  P50 {q[1]:10.4g}  P90 {q[2]:10.4g}")
+        for k in SHOWN:
+            v = r[k][:, 0][r["stopped"][:, 0].astype(bool)]
+            q = np.percentile(v, (10, 50, 90)) if v.size else [np.nan] * 3
+            print(f"    {k:28s} P10 {q[0]:10.1f}  P50 {q[1]:10.1f}  P90 {q[2]:10.1f}   observed {obs[k][0]:10.1f}")
+        best = np.unravel_index(np.argmax(post.log_prob), post.log_prob.shape)
+        point = {p: float(post.chain[best][post.names.index(p)]) for p in post.fit}
+        run = simulate("s1000-2021", post.settings["model"], **point)
+        print(f"    highest posterior sample {point}: " + ", ".join(f"{k} {run.summary[k]:.1f}" for k in SHOWN))
+        runs.append(run)
+        labels.append(f"{label} (best sample)")
+    plot_balance(runs, obs["along_path_edges_m"][0], obs["along_path_eroded_m3"][0], obs["along_path_deposited_m3"][0],
+                 out / "s1000-balance-fits.png", "S-1000 (2021): the balance of each likelihood's best sample (V-M) against the DoD", labels)
+
+
+def main(out: Path, folders: dict) -> None:
     warnings.simplefilter("ignore")
     out.mkdir(parents=True, exist_ok=True)
     case = get_case("s1000-2021")
@@ -36,7 +77,9 @@ def main(out: Path) -> None:
     plot_deposit_maps(r, dem, dod, source, out / "s1000-deposit.png", "S-1000 (2021): V-M deposit (left) and the observed DoD (right)")
     S = r.summary
     print({k: S[k] for k in ("crown_to_front_horizontal_m", "entrained_m3", "deposited_m3", "volume_final_m3", "duration_s", "vmax_ms")})
+    if folders:
+        fits(folders, obs, out)
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1] if len(sys.argv) > 1 else "."))
+    main(Path(sys.argv[1] if len(sys.argv) > 1 else "."), dict(a.split("=", 1) for a in sys.argv[2:]))

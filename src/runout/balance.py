@@ -50,10 +50,72 @@ def modelled_along(result, edges) -> tuple[np.ndarray, np.ndarray]:
     cum_d = np.interp(edges, ends, Vdep[first], left=0.0, right=Vdep[-1])
     eroded, deposited = np.diff(cum_e), np.diff(cum_d)
     if result.summary.get("stopped"):
-        l = float(result.scenario.si().l)
-        lo, hi = x[-1] - 0.5 * l, x[-1] + 0.5 * l
-        overlap = np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None)
-        deposited = deposited + V[-1] * overlap / l
+        deposited = deposited + at_rest(edges, x[-1], float(result.scenario.si().l), V[-1])
+    return eroded, deposited
+
+
+def at_rest(edges, x_end: float, l: float, V_end: float) -> np.ndarray:
+    """The block at rest as the last deposit: its volume spread evenly over its length.
+
+    Parameters
+    ----------
+    edges : array_like
+        The bins' edges, path coordinates [m], increasing.
+    x_end : float
+        The centroid at rest [m].
+    l : float
+        The block's length [m].
+    V_end : float
+        Its volume at rest [m^3].
+
+    Returns
+    -------
+    numpy.ndarray
+        Per bin [m^3]: ``V_end`` times the share of ``[x_end - l/2, x_end + l/2]`` in the bin.
+    """
+    edges = np.asarray(edges, dtype=float)
+    lo, hi = x_end - 0.5 * l, x_end + 0.5 * l
+    overlap = np.clip(np.minimum(edges[1:], hi) - np.maximum(edges[:-1], lo), 0.0, None)
+    return V_end * overlap / l
+
+
+def along_from_table(Z, V0: float, x_f: float, x_end: float, V_end: float, l: float, stopped: bool, edges) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`modelled_along` from a member's zone table instead of its time series (the batch).
+
+    The volumes eroded and deposited up to a position are those of the zone table at that
+    end of the eroded ground (:func:`runout.entrainment.exchanged_along`), read at the bins'
+    edges up to the furthest position reached ``x_f``; the block at rest is added by
+    :func:`at_rest`.
+
+    Parameters
+    ----------
+    Z : numpy.ndarray
+        The member's zone table (:func:`runout.entrainment.zone_table`; no columns: a constant mass).
+    V0 : float
+        The initial volume [m^3].
+    x_f, x_end : float
+        The furthest centroid position reached and the centroid at the end [m].
+    V_end : float
+        The volume at the end [m^3].
+    l : float
+        The block's length [m].
+    stopped : bool
+        Whether it came to rest (the block is then the last deposit).
+    edges : array_like
+        The bins' edges [m], increasing.
+
+    Returns
+    -------
+    eroded, deposited : numpy.ndarray
+        Per bin [m^3].
+    """
+    from .entrainment import exchanged_along
+
+    edges = np.asarray(edges, dtype=float)
+    cum_e, cum_d = exchanged_along(Z, np.minimum(edges, x_f))
+    eroded, deposited = float(V0) * np.diff(cum_e), float(V0) * np.diff(cum_d)
+    if stopped:
+        deposited = deposited + at_rest(edges, x_end, l, V_end)
     return eroded, deposited
 
 
@@ -225,4 +287,84 @@ def observed_event(dem, dod, release, path, profile, bin_m: float = BIN_M) -> di
     ero, dep = observed_along(dod, source, path.E, path.N, s, edges)
     return {"crown_to_front_horizontal_m": float(dist.flat[toe]), "fall_height_m": float(z.flat[crown] - z.flat[toe]),
             "entrained_m3": float(np.sum(np.maximum(-v, 0.0)[~source]) * area), "deposited_m3": float(np.sum(np.maximum(v, 0.0)[~source]) * area),
-            "along_path_edges_m": edges.tolist(), "along_path_eroded_m3": ero.tolist(), "along_path_deposited_m3": dep.tolist()}
+            **dict(zip(BALANCE_KEYS, (edges.tolist(), ero.tolist(), dep.tolist())))}
+
+
+# The along-path balance as an observation (a case's [observed] table, a catalogue event's keys):
+# the bins' edges [m], the eroded and the deposited volume per bin [m^3], in this order.
+BALANCE_KEYS = ("along_path_edges_m", "along_path_eroded_m3", "along_path_deposited_m3")
+# The default error scale of one bin's volume [m^3] (--balance-sigma): 0.1 m of thickness, the
+# order of a lidar DEM of difference's vertical error, over 5,000 m^2 (50 m of path by a 100 m
+# wide flow).  A stated judgement, not fitted (docs/entrainment.md, the balance's likelihood).
+BALANCE_SIGMA = 500.0
+
+
+def check_balance(edges, eroded, deposited, where: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """An observed along-path balance, checked.
+
+    Parameters
+    ----------
+    edges, eroded, deposited : sequence of float
+        The bins' edges [m] (increasing, finite) and the volumes per bin [m^3] (finite, >= 0),
+        one fewer than the edges.
+    where : str
+        What holds them (named in a message).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(edges, eroded, deposited)``.
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A list that is not of numbers, edges that do not increase, lengths that do not match or
+        a negative volume; the message names the key.
+    """
+    from .params import ParameterError
+
+    out = []
+    for key, v in zip(BALANCE_KEYS, (edges, eroded, deposited)):
+        ok = isinstance(v, (list, tuple, np.ndarray)) and len(v) > 0 and all(isinstance(x, (int, float, np.floating, np.integer)) and not isinstance(x, bool) for x in v)
+        a = np.asarray(v, dtype=float) if ok else np.zeros(0)
+        if not ok or not np.all(np.isfinite(a)):
+            raise ParameterError(f"{where}: {key} must be a list of finite numbers; got {v!r:.80}")
+        out.append(a)
+    e, ero, dep = out
+    if e.size < 2 or np.any(np.diff(e) <= 0.0):
+        raise ParameterError(f"{where}: {BALANCE_KEYS[0]} must be at least two increasing path coordinates [m]")
+    for key, a in zip(BALANCE_KEYS[1:], (ero, dep)):
+        if a.size != e.size - 1:
+            raise ParameterError(f"{where}: {key} has {a.size} values for {e.size - 1} bins (one fewer than {BALANCE_KEYS[0]})")
+        if np.any(a < 0.0):
+            raise ParameterError(f"{where}: {key} must be volumes >= 0 m3; got {a.min():g}")
+    return e, ero, dep
+
+
+def balance_loglik(obs_eroded, obs_deposited, eroded, deposited, sigma: float) -> np.ndarray:
+    """The log likelihood of an observed along-path balance given a modelled one.
+
+    Each bin's eroded and deposited volume is observed with an independent normal error of
+    scale ``sigma`` about the model's,
+
+        log L = sum_j [ log N(e_j^obs; e_j, sigma) + log N(d_j^obs; d_j, sigma) ],
+
+    over the ``n`` bins (``2 n`` terms): ``-n log(2 pi sigma^2) - sum (r^2) / (2 sigma^2)``.
+
+    Parameters
+    ----------
+    obs_eroded, obs_deposited : array_like
+        The observed volumes per bin, ``(bins,)`` [m^3].
+    eroded, deposited : array_like
+        The modelled ones, ``(..., bins)`` [m^3] (NaN: no likelihood).
+    sigma : float
+        The error scale of one bin's volume [m^3], > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        The log likelihood, of the leading shape of ``eroded`` [-].
+    """
+    r2 = (np.asarray(eroded, float) - np.asarray(obs_eroded, float)) ** 2 + (np.asarray(deposited, float) - np.asarray(obs_deposited, float)) ** 2
+    n = np.shape(obs_eroded)[-1]
+    return -n * np.log(2.0 * np.pi * sigma * sigma) - 0.5 * np.sum(r2, axis=-1) / (sigma * sigma)

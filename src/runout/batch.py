@@ -128,7 +128,7 @@ def simulate_batch(members: Sequence, model: str = "general", rtol: float | None
 
 
 def run_columns(values, model: str = "general", rtol: float | None = None, step_budget: int | None = None, path=None,
-                path_index=None, passages=None, entrainment=None) -> dict[str, np.ndarray]:
+                path_index=None, passages=None, entrainment=None, along=None) -> dict[str, np.ndarray]:
     """Run ``model`` on many parameter sets given as columns; return the summaries as columns.
 
     Every member is validated before anything runs.  A member that needs more than
@@ -162,6 +162,9 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
         Erodible zones (:class:`runout.entrainment.Zone`, docs/entrainment.md): one tuple
         for every member, or a list of tuples, one per path.  Each member's zone table
         follows from its own volume and width.
+    along : list of (array_like or None), optional
+        One entry per path (one for a single ``path``): the bins' edges [m] of an along-path
+        balance to report for its members (None: none; :func:`runout.balance.along_from_table`).
 
     Returns
     -------
@@ -169,7 +172,9 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
         One array over members per summary key (those of ``runout run --json`` except the
         time-series ones; units as in :data:`runout.outcome.OUTPUTS`), ``end_code`` and
         ``handed_off`` (bool); with ``passages`` also ``out["passages"] = (times, speeds)``,
-        lists of arrays of the first passage times [s] and greatest passage speeds [m/s].
+        lists of arrays of the first passage times [s] and greatest passage speeds [m/s];
+        with ``along`` also ``out["along"]``, per member ``(eroded, deposited)`` per bin [m^3]
+        (None where its path has no bins).
     """
     from . import stepper
 
@@ -201,6 +206,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
     rf[:, stepper.F_GEO + 5] += np.array([pr.z_datum for pr in profiles], dtype=float)[index]  # front elevation in the profile's datum
     out = rheology_summary(rh, x0, rf, ri, Mbar if source is not None else None, source, np.broadcast_to(p_all.V, x0.shape), tables)
     out["handed_off"] = ri[:, stepper.I_HANDOFF] == 1
+    finished = {}  # the members the engine finished: their results
     if out["handed_off"].any():
         from .solver import integrate
 
@@ -208,7 +214,7 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
             params, planes = check_member(member_values(cols, i))
             sc = Scenario(parametric_kind()(**planes) if path is None else Given(profiles[index[i]]), params,
                           () if zone_sets is None else zone_sets[index[i]])
-            res = integrate(rh, sc, {"Mbar": float(Mbar[i]), "Mbar_source": source if source is None or np.ndim(source) == 0 else source[i]})
+            res = finished[i] = integrate(rh, sc, {"Mbar": float(Mbar[i]), "Mbar_source": source if source is None or np.ndim(source) == 0 else source[i]})
             for k in out:
                 if k in res.summary:
                     out[k][i] = res.summary[k]
@@ -216,7 +222,36 @@ def run_columns(values, model: str = "general", rtol: float | None = None, step_
                 rec[2][0][i][:], rec[2][1][i][:] = passages_of(res.t, res.x, res.v, passages[i])
     if passages is not None:
         out["passages"] = rec[2]
+    if along is not None:
+        out["along"] = _along(along, len(profiles), index, tables, p_all, rf, out, finished)
     return out
+
+
+def _along(along, n_paths, index, tables, p_all, rf, out, finished):
+    """The along-path balance of each member (:func:`run_columns`' ``along``): from its zone
+    table (:func:`runout.balance.along_from_table`), or, for a member the engine finished
+    (``finished``: member -> its result), from its time series (:func:`runout.balance.modelled_along`)."""
+    from . import stepper
+    from .balance import along_from_table, modelled_along
+    from .entrainment import N_ZROWS
+
+    edges = list(along)
+    if len(edges) != n_paths:
+        raise ValueError(f"along: {len(edges)} sets of bins for {n_paths} paths")
+    n = index.size
+    V0, l = (np.broadcast_to(np.asarray(a, dtype=float), (n,)) for a in (p_all.V, p_all.l))
+    res = [None] * n
+    for i in range(n):
+        e = edges[index[i]]
+        if e is None:
+            continue
+        if i in finished:
+            res[i] = modelled_along(finished[i], e)
+            continue
+        Z = np.zeros((N_ZROWS, 0)) if tables is None else tables[0][tables[1][i]]
+        res[i] = along_from_table(Z, V0[i], rf[i, stepper.F_XMAX], rf[i, stepper.F_X], V0[i] * np.exp(rf[i, stepper.F_LNV]), l[i],
+                                  bool(out["stopped"][i]), e)
+    return res
 
 
 def passages_of(t, x, v, px):

@@ -169,6 +169,115 @@ def calibrate(case, observed_name: str, observed: float, fit: str, model: str = 
     return Calibration(fit, observed_name, observed, model, value, float(g(value)), True, run(value), msg, roots, grid_pairs)
 
 
+CALIBRATE_TERMS = ("runout", "balance")  # the terms of calibrate's likelihood (--likelihood): backanalyze's without the volumes
+RUNOUT_KEY = "crown_to_front_horizontal_m"  # the runout a case observes (its [observed] table)
+
+
+def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bounds=None, sigma: float = 0.05,
+                         balance_sigma: float | None = None, n_grid: int = 13, announce=None) -> Calibration:
+    """The value of one parameter of greatest likelihood of a built-in case's observations.
+
+    The likelihood is that of ``runout backanalyze`` (docs/backanalysis.md, docs/entrainment.md)
+    for one event, one parameter and flat prior: the terms ``runout`` (``log10 L_obs`` normal
+    about ``log10 L`` with sd ``sigma``) and ``balance`` (:func:`runout.balance.balance_loglik`
+    on the along-path balance, scale ``balance_sigma``), each from the case's ``[observed]``
+    table.  Its log is evaluated on a grid over the bounds (geometric for a log-scale
+    parameter) and its greatest value refined by Brent's bounded method between the grid's
+    neighbours.  Runs that do not come to rest have no likelihood.
+
+    Parameters
+    ----------
+    case : str
+        A built-in case with observations (``runout cases``).
+    terms : str or iterable of str
+        The likelihood's terms (:data:`CALIBRATE_TERMS`), a comma-separated string or a list.
+    fit : str
+        The parameter to fit.
+    model : str, optional
+        The rheology.
+    bounds : tuple of (float, float), optional
+        ``(LO, HI)`` in the parameter's user unit (default as :func:`calibrate`).
+    sigma : float, optional
+        The runout's error [log10 units].
+    balance_sigma : float, optional
+        The error scale of one bin's volume [m^3] (None: :data:`runout.balance.BALANCE_SIGMA`).
+    n_grid : int, optional
+        Points of the scan.
+    announce : callable, optional
+        Called once the request is valid, before the first run.
+
+    Returns
+    -------
+    Calibration
+        ``value`` the maximum-likelihood value, ``residual`` the log likelihood there [-],
+        ``grid`` the scan as ``(value, log likelihood)``.
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A case that is not built in or does not observe a term, an unknown term, a bad
+        ``sigma`` or ``balance_sigma``, or a request :func:`calibrate` refuses.
+    """
+    from scipy.optimize import minimize_scalar
+
+    from .balance import BALANCE_KEYS, BALANCE_SIGMA, balance_loglik, check_balance, modelled_along
+    from .builtin_cases import CASES, get_case
+
+    terms = [t.strip() for t in terms.split(",")] if isinstance(terms, str) else list(terms)
+    if not terms or any(t not in CALIBRATE_TERMS for t in terms):
+        raise ParameterError(f"--likelihood {','.join(terms)!r}: give one or both of {', '.join(CALIBRATE_TERMS)}, comma-separated")
+    if not isinstance(case, str) or case not in CASES:
+        raise ParameterError(f"--likelihood takes the observations of a built-in case's [observed] table; {case!r} is not one "
+                             "(for an event of your own, give them in a catalogue and run runout backanalyze)")
+    obs = get_case(case).observed
+    need = ([RUNOUT_KEY] if "runout" in terms else []) + (list(BALANCE_KEYS) if "balance" in terms else [])
+    missing = [k for k in need if k not in obs]
+    if missing:
+        raise ParameterError(f"--likelihood {','.join(terms)}: case {case!r} does not observe {', '.join(missing)}")
+    if not (isinstance(sigma, (int, float)) and 0.0 < sigma <= 2.0):
+        raise ParameterError(f"--sigma {sigma!r} is outside the allowed range (0, 2] (log10 units)")
+    balance_sigma = BALANCE_SIGMA if balance_sigma is None else balance_sigma
+    if not (isinstance(balance_sigma, (int, float)) and 0.0 < balance_sigma <= 1e9):
+        raise ParameterError(f"--balance-sigma {balance_sigma!r} is outside the allowed range (0, 1e+09] (m3)")
+    edges, obs_e, obs_d = check_balance(*(obs[k][0] for k in BALANCE_KEYS), f"case {case!r}") if "balance" in terms else (None,) * 3
+    L_obs = obs[RUNOUT_KEY][0] if "runout" in terms else 1.0
+    base, lo, hi = _checked_request(case, RUNOUT_KEY, L_obs, fit, model, bounds)
+    if announce is not None:
+        announce()
+    cache: dict[float, tuple] = {}
+
+    def loglik(value):
+        if value not in cache:
+            r = simulate(base.replace(**{fit: value}), model)
+            ll = -math.inf
+            if r.summary["stopped"]:
+                ll = 0.0
+                if "runout" in terms:
+                    z = (math.log10(L_obs) - math.log10(r.summary[RUNOUT_KEY])) / sigma
+                    ll += -0.5 * z * z - math.log(sigma * math.sqrt(2.0 * math.pi))
+                if "balance" in terms:
+                    ll += float(balance_loglik(obs_e, obs_d, *modelled_along(r, edges), balance_sigma))
+            cache[value] = (ll, r.summary)
+        return cache[value][0]
+
+    log = ALL_PARAMETERS[fit].log_scale and lo > 0
+    grid = np.geomspace(lo, hi, n_grid) if log else np.linspace(lo, hi, n_grid)
+    lls = np.array([loglik(float(p)) for p in grid])
+    if not np.isfinite(lls).any():
+        return Calibration(fit, "likelihood " + "+".join(terms), math.nan, model, None, None, False, None,
+                           f"no value of {fit} in [{lo:g}, {hi:g}] brings the mass to rest", [], [(float(p), -math.inf) for p in grid])
+    k = int(np.argmax(lls))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, n_grid - 1)]
+    to, back = (math.log, math.exp) if log else (float, float)
+    res = minimize_scalar(lambda u: -loglik(back(u)), bounds=(to(a), to(b)), method="bounded", options={"xatol": 1e-6 * max(1.0, abs(to(b)))})
+    value = float(back(res.x)) if -res.fun >= lls[k] else float(grid[k])
+    ll = loglik(value)
+    msg = (f"{fit} = {value:.6g} has the greatest likelihood ({'+'.join(terms)}: log L = {ll:.6g}) of case {case!r}'s observations "
+           f"in [{lo:g}, {hi:g}]")
+    return Calibration(fit, "likelihood " + "+".join(terms), math.nan, model, value, ll, True, cache[value][1], msg, [value],
+                       [(float(p), float(v)) for p, v in zip(grid, lls)])
+
+
 def _checked_request(case, observed_name, observed, fit, model, bounds):
     """Check a calibration request and settle its bounds.
 

@@ -181,6 +181,8 @@ def prepare_out(out) -> FsPath | None:
 
 
 def _table(results, case_label):
+    from .outcome import NOT_STARTED
+
     head = f"{'':32s}" + "".join(f"{r.label:>14s}" for r in results)
     lines = [f"case: {case_label}", head]
     for o in _table_outputs([r.model for r in results]):
@@ -192,7 +194,30 @@ def _table(results, case_label):
     for r in results:
         if r.summary["message"] and not r.summary["stopped"]:
             lines.append(f"{r.label}: {r.summary['message']}")
+        elif r.summary["end_code"] in NOT_STARTED:
+            lines.append(_not_started(r))
     return "\n".join(lines)
+
+
+def _not_started(r) -> str:
+    """The line that says why a run held at its start did not move: its end's message and the
+    forces the start rule weighed (:func:`runout.solver.start_forces`).
+
+    Parameters
+    ----------
+    r : runout.solver.Result
+        A run whose end code is one of :data:`runout.outcome.NOT_STARTED`.
+
+    Returns
+    -------
+    str
+        One line.
+    """
+    from .solver import start_forces
+
+    drive, fr, coll = start_forces(r)
+    held = f"friction {fr:.3g} N/m" + (f" and collisional resistance at v -> 0+ {coll:.3g} N/m" if coll > 0.0 else "")
+    return f"{r.label}: did not move: {r.summary['message']} (at the start: driving force {drive:.3g} N/m against {held})"
 
 
 def cmd_run(args):
@@ -384,9 +409,15 @@ def cmd_calibrate(args):
     runout.params.ParameterError
         A bad ``--observed``, ``--bounds`` or ``--set`` (one line; :func:`main` exits 2).
     """
-    from .calibrate import calibrate
+    from .calibrate import calibrate, calibrate_likelihood
 
-    ((name, value),) = _pairs(args.observed, "--observed", form="NAME=VALUE, e.g. front_beyond_toe_m=1620", number=True).items()
+    if (args.observed is None) == (args.likelihood is None):
+        raise ParameterError("give --observed NAME=VALUE (a value that reproduces it) or --likelihood TERMS (the greatest likelihood "
+                             "of the case's observations), one of them")
+    if args.likelihood is None and (args.sigma is not None or args.balance_sigma is not None):
+        raise ParameterError("--sigma and --balance-sigma are error scales of --likelihood; --observed finds the value that reproduces one observation")
+    if args.observed is not None:
+        ((name, value),) = _pairs(args.observed, "--observed", form="NAME=VALUE, e.g. front_beyond_toe_m=1620", number=True).items()
     bounds = None
     if args.bounds:
         try:
@@ -401,12 +432,19 @@ def cmd_calibrate(args):
     def announce():
         print(f"runout: calibrating {args.fit} of {MODELS[args.model].label} on {args.case} ...", file=sys.stderr, flush=True)
 
-    c = calibrate(case, name.strip(), value, args.fit, args.model, bounds, announce=announce)
+    if args.likelihood is not None:
+        if overrides:
+            raise ParameterError("--likelihood fits the built-in case as it is observed; --set would change the event (give the change in a "
+                                 "catalogue's case file and run runout backanalyze)")
+        c = calibrate_likelihood(args.case, args.likelihood, args.fit, args.model, bounds, 0.05 if args.sigma is None else args.sigma,
+                                 args.balance_sigma, announce=announce)
+    else:
+        c = calibrate(case, name.strip(), value, args.fit, args.model, bounds, announce=announce)
     out = {
         "parameter": c.parameter,
         "value": c.value,
         "matched": c.matched,
-        "observed": {c.observed_name: c.observed},
+        "observed": {c.observed_name: c.observed} if args.likelihood is None else {"likelihood": c.observed_name},
         "residual": c.residual,
         "message": c.message,
         "other_solutions": c.roots[1:],
@@ -554,18 +592,23 @@ def cmd_backanalyze(args):
 
     check_rule_classes(cat, args.rule_priors)
     prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
-                        rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma)
+                        rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{(' (by ' + args.group_by + ')') if args.group_by else ' (hierarchical)' if prob.hierarchical else ''}; "
           f"{args.walkers} walkers x {args.steps} steps (burn-in {args.burn})", file=sys.stderr, flush=True)
     from .events import VOLUME_OBSERVATIONS
 
-    for f, (column, _output) in VOLUME_OBSERVATIONS.items():
+    print(f"runout: the likelihood's terms: {', '.join(prob.likelihood)}", file=sys.stderr, flush=True)
+    for f, (column, _output) in VOLUME_OBSERVATIONS.items() if "volumes" in prob.likelihood else ():
         n_vol = sum(getattr(e, f) is not None for e in cat.events)
         if n_vol:
             print(f"runout: {n_vol} event(s) with an observed {column}: it enters their likelihood, log10-normal with sd {prob.volume_sigma:g}",
                   file=sys.stderr, flush=True)
+    n_bal = sum(e.balance is not None for e in cat.events) if "balance" in prob.likelihood else 0
+    if n_bal:
+        print(f"runout: {n_bal} event(s) with an observed along-path balance: it enters their likelihood, normal per bin with "
+              f"scale {prob.balance_sigma:g} m3", file=sys.stderr, flush=True)
     res = run_backanalysis(prob, FsPath(args.out), args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet)
     if args.json:
         print_json(res)
@@ -642,7 +685,7 @@ def cmd_crossvalidate(args):
 
     def problem(events):
         return make_problem(events, args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
-                            rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma)
+                            rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma)
 
     problem(cat)  # every event checked before anything is announced or run (each fold leaves one out)
     ndim = problem(cat.subset(range(len(cat) - 1))).ndim  # a fold's dimension: the catalogue's less one event's deviates (hierarchical)
@@ -658,7 +701,7 @@ def cmd_crossvalidate(args):
     def validate(**kw):
         return crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet,
                              hierarchical=args.hierarchical, error=args.error, nu=args.nu, rule_priors=args.rule_priors,
-                             rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, **kw)
+                             rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma, **kw)
 
     if args.groups:
         return _crossvalidate_groups(args, validate(), validate(groups=args.groups, between_site=_between_site(args)))
@@ -914,6 +957,9 @@ def _inference_options(p, steps, burn, compare: bool = False):
     p.add_argument("--nu", type=float, metavar="NU", help="the Student-t's degrees of freedom, given (default with --error student: fitted, prior gamma(2, 0.1))")
     p.add_argument("--volume-sigma", type=float, metavar="S",
                    help="observation error of log10 of a final volume (a catalogue's final_volume_m3; default 0.1)")
+    p.add_argument("--likelihood", metavar="TERMS", help="the likelihood's terms, comma-separated: runout, volumes, balance (default: a "
+                   "TOML catalogue's likelihood, else runout,volumes; balance: the along-path balance of events that give it)")
+    p.add_argument("--balance-sigma", type=float, metavar="S", help="error scale of one bin's volume of an along-path balance [m3] (default 500)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="a material parameter shared by all events (repeatable)")
     p.add_argument("--rule", action="append", metavar="NAME=VALUE",
                    help="event rule for H/L-only events: theta, alpha, length_ratio, thickness_ratio, d_w_ratio (repeatable)")
@@ -972,7 +1018,11 @@ def build_parser():
     rp.set_defaults(func=cmd_reproduce)
     cb = sub.add_parser("calibrate", help="fit one parameter to one observed quantity")
     cb.add_argument("case", help="built-in case or .toml file")
-    cb.add_argument("--observed", required=True, metavar="NAME=VALUE", help="e.g. front_beyond_toe_m=1620, reach_angle_deg=13.9")
+    cb.add_argument("--observed", metavar="NAME=VALUE", help="e.g. front_beyond_toe_m=1620, reach_angle_deg=13.9: the value that reproduces it")
+    cb.add_argument("--likelihood", metavar="TERMS", help="instead of --observed: the value of greatest likelihood of a built-in case's "
+                    "observations, terms runout and/or balance (the along-path balance), comma-separated")
+    cb.add_argument("--sigma", type=float, metavar="S", help="with --likelihood runout: the runout's error of log10 L (default 0.05)")
+    cb.add_argument("--balance-sigma", type=float, metavar="S", help="with --likelihood balance: one bin's error scale [m3] (default 500)")
     cb.add_argument("--fit", required=True, metavar="PARAM", help="the parameter to find, e.g. phi_b (user units: degrees for angles)")
     cb.add_argument("--model", default="general", choices=list(MODELS), help="the rheology (default: general)")
     cb.add_argument("--bounds", metavar="LO,HI", help="search interval (default: a stated range per parameter, else its allowed range)")

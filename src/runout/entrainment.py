@@ -785,18 +785,57 @@ def exchange(a, e, u, s, inertia, ep):
     return a, p_join, p_in, 0.0
 
 
-def _no_join(Z, a, e_s, u, s, inertia, ep):
+def _no_deposit(D, a, e, u, s, inertia, ep):
+    a, p_join, p_in = joining(a, e, u, s, inertia, ep)
+    return a, p_join, p_in, 0.0
+
+
+@jitable(absent=_no_deposit)
+def law_rates(D, a, e, u, s, inertia, ep):
+    """:func:`exchange`, or, where nothing deposits (``D`` is ``None``), :func:`joining` alone.
+
+    Compiled code without deposition (``D`` typed ``None``: no member's rate is negative) has
+    no branch on the sign of the rate; the results are those of :func:`exchange` for a rate
+    ``>= 0``, to the bit.
+
+    Parameters
+    ----------
+    D : object or None
+        ``None`` where the rate is never negative; anything else (the zone table) where it may be.
+    a : float
+        The acceleration without the mass law [m/s^2].
+    e : float
+        The rate now [1/m] (:func:`set_mass`).
+    u, s : float
+        The speed along the motion [m/s] and its direction (+1, -1).
+    inertia, ep : float
+        The moving inertia [kg/m] and the potential energy [J/m] at the current mass.
+
+    Returns
+    -------
+    tuple of float
+        ``(dv/dt [m/s^2], dE_join/dt, dE_in/dt, dE_dep/dt [W/m])``.
+    """
+    if D is None:  # in Python; compiled code with D typed None runs _no_deposit instead
+        a, p_join, p_in = joining(a, e, u, s, inertia, ep)
+        return a, p_join, p_in, 0.0
+    return exchange(a, e, u, s, inertia, ep)
+
+
+def _no_join(Z, D, a, e_s, u, s, inertia, ep):
     return a, 0.0, 0.0, 0.0
 
 
 @jitable(absent=_no_join)
-def mass_rates(Z, a, e_s, u, s, inertia, ep):
-    """The mass law's part of the rates: :func:`exchange`, or ``(a, 0, 0, 0)`` for a constant mass.
+def mass_rates(Z, D, a, e_s, u, s, inertia, ep):
+    """The mass law's part of the rates: :func:`law_rates`, or ``(a, 0, 0, 0)`` for a constant mass.
 
     Parameters
     ----------
     Z : numpy.ndarray or None
         The zone table (:func:`zone_table`).
+    D : object or None
+        ``None`` where no rate is negative (:func:`law_rates`).
     a : float
         The acceleration without the joining term [m/s^2].
     e_s : float
@@ -813,7 +852,7 @@ def mass_rates(Z, a, e_s, u, s, inertia, ep):
     """
     if Z is None:
         return a, 0.0, 0.0, 0.0
-    return exchange(a, e_s, u, s, inertia, ep)
+    return law_rates(D, a, e_s, u, s, inertia, ep)
 
 
 def _no_states(Z):

@@ -36,6 +36,7 @@ from .cases import DATA, resolve
 from .paths import Planes
 from .scenario import Scenario
 from .params import Params, ParameterError, interval_text
+from .balance import BALANCE_KEYS, check_balance
 
 BUILTIN = {"canada": DATA / "events" / "canada_calibration.csv"}
 
@@ -213,6 +214,9 @@ class Event:
         Observed eroded volume [m^3] (a catalogue's ``entrained_m3``).
     V_deposited : float, optional
         Observed volume deposited along the path [m^3] (a catalogue's ``deposited_m3``).
+    balance : tuple of numpy.ndarray, optional
+        Observed along-path balance ``(edges [m], eroded [m^3], deposited [m^3])`` per bin of
+        path coordinate (a TOML catalogue's :data:`runout.balance.BALANCE_KEYS`).
     """
 
     name: str
@@ -224,6 +228,7 @@ class Event:
     V_final: float | None = None  # observed final volume [m3] (entrainment; its case file's path must have erodible zones)
     V_eroded: float | None = None  # observed eroded volume [m3] (its case file's path must have erodible zones)
     V_deposited: float | None = None  # observed volume deposited along the path [m3] (the deposition law, D_s > 0)
+    balance: tuple | None = field(default=None, compare=False)  # observed (edges [m], eroded [m3], deposited [m3]) per bin
 
     def attr(self, column: str) -> str | None:
         """The text of one of the catalogue's other columns.
@@ -279,11 +284,15 @@ class Catalogue:
         Where the catalogue was read from.
     digest : str, optional
         The first 16 hex digits of the SHA-256 of the file's bytes (names a back-analysis).
+    likelihood : tuple of str or None, optional
+        The terms of a back-analysis's likelihood a TOML catalogue asks for (its top-level
+        ``likelihood``; :data:`runout.inference.backanalysis.LIKELIHOOD_TERMS`); None: the default.
     """
     events: tuple[Event, ...]
     rule: EventRule = field(default_factory=EventRule)
     source: str = ""
     digest: str = ""
+    likelihood: tuple | None = None
 
     def __len__(self):
         return len(self.events)
@@ -475,7 +484,8 @@ VOLUME_OBSERVATIONS = {"V_final": ("final_volume_m3", "volume_final_m3"), "V_ero
                        "V_deposited": ("deposited_m3", "deposited_m3")}
 # header names: ours, and those of the Mitchell et al. (2019) compilation (volume in 10^6 m3)
 _OURS = {"name": "name", "volume_m3": "V", "h_m": "H", "l_m": "L", "case": "case", **{c: f for f, (c, _o) in VOLUME_OBSERVATIONS.items()}}
-_TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case", **{c: f for f, (c, _o) in VOLUME_OBSERVATIONS.items()}}
+_TOML = {"name": "name", "volume_m3": "V", "H_m": "H", "L_m": "L", "case": "case", **{c: f for f, (c, _o) in VOLUME_OBSERVATIONS.items()},
+         **{k: k for k in BALANCE_KEYS}}  # a TOML catalogue's event may give its along-path balance (lists)
 _MITCHELL = {"event name": "name", "volume": "V", "h": "H", "l": "L"}
 
 
@@ -499,7 +509,13 @@ def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float, attrs: 
         raise ParameterError(f"{where}: the final volume {V_final:.6g} m3 is below the initial {V:.6g} m3; the model's mass only grows "
                              "(entrainment), nothing is deposited on the way")
     more = {f: _number(where, f"the {c}", row.get(f), volume_scale, required=False) for f, (c, _o) in VOLUME_OBSERVATIONS.items() if f != "V_final"}
-    return Event(name, V, L, H, case, attrs, V_final, **more)
+    given = [k for k in BALANCE_KEYS if row.get(k) is not None]
+    if given and len(given) != len(BALANCE_KEYS):
+        raise ParameterError(f"{where}: the along-path balance needs {', '.join(BALANCE_KEYS)} together; got only {', '.join(given)}")
+    if given and case is None:
+        raise ParameterError(f"{where}: an along-path balance is a position along a path: give the event its case file (case = ...)")
+    balance = check_balance(*(row[k] for k in BALANCE_KEYS), where) if given else None
+    return Event(name, V, L, H, case, attrs, V_final, **more, balance=balance)
 
 
 def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
@@ -534,14 +550,18 @@ def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
         raise ParameterError(f"{where0} not found (give a .csv or .toml file, or the built-in 'canada')") from None
     except OSError as exc:
         raise ParameterError(f"{where0} cannot be read: {exc.strerror}") from None
-    rule = EventRule()
+    rule, likelihood = EventRule(), None
     if path.suffix.lower() == ".toml":
         from . import io
 
         data = io.read_toml(path, "catalogue")
-        unknown = set(data) - {"event", "rule"}
+        unknown = set(data) - {"event", "rule", "likelihood"}
         if unknown:
-            raise ParameterError(f"{where0}: unknown key(s) {', '.join(sorted(unknown))}; a catalogue has [[event]] tables and a [rule] table")
+            raise ParameterError(f"{where0}: unknown key(s) {', '.join(sorted(unknown))}; a catalogue has [[event]] tables, a [rule] table "
+                                 "and a likelihood")
+        likelihood = data.get("likelihood")
+        if likelihood is not None and not (isinstance(likelihood, list) and likelihood and all(isinstance(t, str) for t in likelihood)):
+            raise ParameterError(f"{where0}: likelihood = {likelihood!r} must be a list of the likelihood's terms, e.g. [\"runout\", \"balance\"]")
         rows = data.get("event")
         if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
             raise ParameterError(f"{where0}: give the events as [[event]] tables")
@@ -591,7 +611,7 @@ def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
         if e.name in seen:
             raise ParameterError(f"{where0}: event name {e.name!r} appears twice")
         seen.add(e.name)
-    return Catalogue(tuple(events), rule, str(source), hashlib.sha256(raw).hexdigest()[:16])
+    return Catalogue(tuple(events), rule, str(source), hashlib.sha256(raw).hexdigest()[:16], likelihood=tuple(likelihood) if likelihood else None)
 
 
 def is_catalogue(source: str) -> bool:

@@ -52,6 +52,7 @@ MESSAGES = {
                  "and its numbers are no result",
 }
 REST_CODES = (START_HELD, START_HELD_COLL, REST, REST_COLL, STALLED)
+NOT_STARTED = (START_HELD, START_HELD_COLL)  # the mass held at its start: it did not move (runout run says why)
 N_GEOMETRY = 8  # values returned by end_geometry
 NEVER_STOP_GRID = 400
 DETACHED_NOTE = "the mass left the ground at a convex bend (centripetal load above its weight): no friction there"  # speeds at which the never-stop rule checks the net force

@@ -170,6 +170,27 @@ def simulate(scenario: Scenario, model: str = "general", rtol: float = ENGINE_RT
     return integrate(rh, scenario, extra, rtol)
 
 
+def start_forces(result: Result) -> tuple[float, float, float]:
+    """The forces on a run's block at rest at its start: what :func:`runout.plan.start_rule` weighed.
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+
+    Returns
+    -------
+    tuple of float
+        ``(F_drive, F_fr, F_coll)`` [N/m]: the driving force (gravity along the path, with
+        the centripetal and pore-pressure terms of the rheology), the friction and the
+        collisional resistance at ``v -> 0+`` (the G-M's; 0 for the others), at the initial
+        centroid.
+    """
+    rh = rheo.get(result.model)
+    run = _Run(rh, result.scenario, result.extra, ENGINE_RTOL, None)
+    return run.forces_at_rest(run.x0)
+
+
 def integrate(rh: rheo.Rheology, scenario: Scenario, extra: dict, rtol: float = ENGINE_RTOL, si=None) -> Result:
     """Integrate rheology ``rh`` on a scenario (the core of :func:`simulate`).
 

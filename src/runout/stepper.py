@@ -117,23 +117,24 @@ def _deriv_inline(kid, track, x, v, s, c, T):
 
 
 @numba.njit(inline="always", **_NJ)
-def _deriv_grow(kid, track, x, v, s, c, c0, T, Z, x_f):
+def _deriv_grow(kid, track, x, v, s, c, c0, T, Z, D, x_f):
     """:func:`_deriv_inline` with the mass law (:mod:`runout.entrainment`; zone table ``Z``,
     ``None``: the mass is constant, and none of this is compiled): the mass-following
     constants of ``c`` set for the eroded ground ending at ``x_f`` [m], the joining term in
-    ``dv/dt``, and ``dE_join/dt - dE_in/dt + dE_dep/dt`` [W] as a fourth rate.  Returns ``(dv/dt, F_coll u,
+    ``dv/dt``, and ``dE_join/dt - dE_in/dt + dE_dep/dt`` [W] as a fourth rate (``D``: ``None``
+    where no member of the batch deposits, and deposition is not compiled).  Returns ``(dv/dt, F_coll u,
     F_fr u, net entrainment power, Ep + E_gt, tracked term, detached)``."""
     e_s = entrainment.set_mass(Z, c, c0, x, x_f, s)
     a, pc, pf, e, tr, det, inertia, ep = _deriv_inline(kid, track, x, v, s, c, T)
-    a, p_join, p_in, p_dep = entrainment.mass_rates(Z, a, e_s, abs(v), s, inertia, ep)
+    a, p_join, p_in, p_dep = entrainment.mass_rates(Z, D, a, e_s, abs(v), s, inertia, ep)
     return a, pc, pf, p_join - p_in + p_dep, e, tr, det
 
 
 @numba.njit(**_NJ)
-def _deriv_grow_call(kid, track, x, v, s, c, c0, T, Z, x_f):
+def _deriv_grow_call(kid, track, x, v, s, c, c0, T, Z, D, x_f):
     """:func:`_deriv_grow` as a function of its own (the stepper's rarely taken paths)."""
     numba.literally(kid)
-    return _deriv_grow(kid, track, x, v, s, c, c0, T, Z, x_f)
+    return _deriv_grow(kid, track, x, v, s, c, c0, T, Z, D, x_f)
 
 
 @numba.njit(**_NJ)
@@ -239,7 +240,7 @@ def _start(kid, track, c, T, PL, rtol, y, atol):
 
 
 @numba.njit(inline="always", **_NJ)
-def _stages(kid, track, y, K, y_new, hh, s, c, c0, T, Z, x_f, ns, b_aims, x_clamp, b_side):
+def _stages(kid, track, y, K, y_new, hh, s, c, c0, T, Z, D, x_f, ns, b_aims, x_clamp, b_side):
     """Stages 2-7 of a Dormand-Prince step of size ``hh`` from ``y`` (slopes in ``K``), the
     fifth-order ``y_new``; returns ``(v at stage 6, Ep + E_gt, tracked term, detached)`` at the new point."""
     vs, e_new, tr_new, det_new = 0.0, 0.0, 0.0, 0.0
@@ -257,7 +258,7 @@ def _stages(kid, track, y, K, y_new, hh, s, c, c0, T, Z, x_f, ns, b_aims, x_clam
             # block), and the stages at t + h may fall a hair beyond it
             xs = min(xs, x_clamp) if b_side > 0 else max(xs, x_clamp)
         K[st, 0] = vst
-        K[st, 1], K[st, 2], K[st, 3], K[st, 4], e_new, tr_new, det_new = _deriv_grow(kid, track, xs, vst, s, c, c0, T, Z, x_f)
+        K[st, 1], K[st, 2], K[st, 3], K[st, 4], e_new, tr_new, det_new = _deriv_grow(kid, track, xs, vst, s, c, c0, T, Z, D, x_f)
     for cc in range(ns):
         acc = 0.0
         for j in range(6):
@@ -402,12 +403,14 @@ def _finish(kid, c0, T, PL, Z, y, out_f, out_i, t, vmax, trmax, max_dev, E0, Ep0
 
 
 @numba.njit(**_NJ)
-def _member(kid, track, c0, T, B, PL, Z, rtol, step_budget, PX, PT, PV, out_f, out_i):
+def _member(kid, track, c0, T, B, PL, Z, D, rtol, step_budget, PX, PT, PV, out_f, out_i):
     """Dormand-Prince 5(4) for one member with the batch rules (module docstring), between the
     events of its plan (``PL``, :data:`PL_XLO` ...; ``B`` the landing points, :mod:`runout.plan`).
 
     ``Z``: the member's zone table (:func:`runout.entrainment.zone_table`; ``None``: a constant
     mass); the mass law adds ``E_join - E_in`` as a fifth state, outside the error norm.
+    ``D``: ``None`` where no member of the batch deposits (a specialisation without the
+    deposition's branch, :func:`runout.entrainment.law_rates`), else any array.
     ``PX``: centroid positions [m], ascending, where the member's passages are recorded: the
     time of the first passage goes to ``PT`` (NaN: never) and the greatest speed of any
     passage to ``PV`` [m/s], both on the step's Hermite interpolant (empty: none).  The outputs
@@ -424,13 +427,13 @@ def _member(kid, track, c0, T, B, PL, Z, rtol, step_budget, PX, PT, PV, out_f, o
     ph, have_prev, rising, px_f = 0.0, False, True, x0
     if code == outcome.RUNNING:
         K[0, 0] = y[1]
-        K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, y[0], y[1], s, c, c0, T, Z, x_f)
+        K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, y[0], y[1], s, c, c0, T, Z, D, x_f)
     while code == outcome.RUNNING:
         if steps >= step_budget:
             handoff = 1
             break
         hh = min(h, t_max - t)
-        vs, e_new, tr_new, det_new = _stages(kid, track, y, K, y_new, hh, s, c, c0, T, Z, x_f, ns, b_aims, x_clamp, b_side)
+        vs, e_new, tr_new, det_new = _stages(kid, track, y, K, y_new, hh, s, c, c0, T, Z, D, x_f, ns, b_aims, x_clamp, b_side)
         err, h_stiff = _error(y, y_new, K, hh, vs, atol, rt)
         steps += 1
         factor = min(5.0, max(0.2, 0.9 * max(err, 1e-10) ** -0.2))
@@ -487,7 +490,7 @@ def _member(kid, track, c0, T, B, PL, Z, rtol, step_budget, PX, PT, PV, out_f, o
                 code = outcome.OFF_PATH
                 break
             # on the boundary: the forces of the far side start the next step
-            K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, b_target + b_side * tol_b, y[1], s, c, c0, T, Z, x_f)
+            K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, b_target + b_side * tol_b, y[1], s, c, c0, T, Z, D, x_f)
         if landed:
             aiming = False
             code, s_new, max_dev = _landed(kid, y, c, c0, T, Z, x_f, s, max_dev, E0)
@@ -500,7 +503,7 @@ def _member(kid, track, c0, T, B, PL, Z, rtol, step_budget, PX, PT, PV, out_f, o
                 for cc in range(4):
                     atol[cc] *= RESTART_TIGHTEN
             K[0, 0] = y[1]
-            K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, y[0], y[1], s, c, c0, T, Z, x_f)
+            K[0, 1], K[0, 2], K[0, 3], K[0, 4], _e, _tr, _dt = _deriv_grow_call(kid, track, y[0], y[1], s, c, c0, T, Z, D, x_f)
             continue
         if t >= t_max * (1 - 1e-12):
             code = outcome.T_MAX
@@ -514,16 +517,18 @@ def _member(kid, track, c0, T, B, PL, Z, rtol, step_budget, PX, PT, PV, out_f, o
 
 
 @numba.njit(parallel=True, **_NJ)
-def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, PLAN, rtol, step_budget, res_f, res_i, PXS, PTS, PVS, POFF, PNN, ZM):
+def _members(kid, track, P, TAB, TOFF, TNV, BND, BOFF, BNB, PLAN, rtol, step_budget, res_f, res_i, PXS, PTS, PVS, POFF, PNN, ZM, DEP):
     numba.literally(kid)
     for i in numba.prange(P.shape[0]):
         T = TAB[:, TOFF[i]:TOFF[i] + TNV[i]]
         B = BND[BOFF[i]:BOFF[i] + BNB[i]]
         a, b = POFF[i], POFF[i] + PNN[i]
         if ZM is None:  # a constant mass: a specialisation of its own (the branch is pruned at compile time)
-            _member(kid, track, P[i], T, B, PLAN[i], None, rtol, step_budget, PXS[a:b], PTS[a:b], PVS[a:b], res_f[i], res_i[i])
+            _member(kid, track, P[i], T, B, PLAN[i], None, None, rtol, step_budget, PXS[a:b], PTS[a:b], PVS[a:b], res_f[i], res_i[i])
+        elif DEP is None:  # no member deposits: the law without deposition's branch (pruned as above)
+            _member(kid, track, P[i], T, B, PLAN[i], ZM[i], None, rtol, step_budget, PXS[a:b], PTS[a:b], PVS[a:b], res_f[i], res_i[i])
         else:
-            _member(kid, track, P[i], T, B, PLAN[i], ZM[i], rtol, step_budget, PXS[a:b], PTS[a:b], PVS[a:b], res_f[i], res_i[i])
+            _member(kid, track, P[i], T, B, PLAN[i], ZM[i], DEP[i], rtol, step_budget, PXS[a:b], PTS[a:b], PVS[a:b], res_f[i], res_i[i])
 
 
 _ENTRY: dict = {}
@@ -531,19 +536,20 @@ _ENTRY: dict = {}
 
 def _run_members(kid, *args):
     """:func:`_members` for dispatch id ``kid``.  Numba compiles (or loads from its cache) one
-    specialisation per id and per kind of its last argument (the zone tables, or ``None``: no
-    entrainment); a call from Python first types ``kid`` as a plain integer, which the
-    dispatcher must reject before it retries with the literal, so the specialisation found
-    is kept, under both keys, and called directly from then on."""
-    key = (kid, args[-1] is None)
+    specialisation per id and per kind of its last two arguments (the zone tables, or ``None``:
+    no entrainment; the same tables where a member deposits, or ``None``); a call from Python
+    first types ``kid`` as a plain integer, which the dispatcher must reject before it retries
+    with the literal, so the specialisation found is kept, under both keys, and called
+    directly from then on."""
+    key = (kid, args[-2] is None, args[-1] is None)
     fn = _ENTRY.get(key)
     if fn is not None:
         return fn(kid, *args)
     _members(kid, *args)
     if not numba.config.DISABLE_JIT:
-        want = numba.typeof(args[-1])
+        want = (numba.typeof(args[-2]), numba.typeof(args[-1]))
         for sig, cres in _members.overloads.items():
-            if isinstance(sig[0], types.IntegerLiteral) and sig[0].literal_value == kid and sig[-1] == want:
+            if isinstance(sig[0], types.IntegerLiteral) and sig[0].literal_value == kid and tuple(sig[-2:]) == want:
                 _ENTRY[key] = cres.entry_point
     return None
 
@@ -610,7 +616,8 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     track = next(iter(rh.maxima.values())).term if rh.maxima else -1  # at most one (runout.rheology.register)
     _run_members(rh.dispatch_id, track, np.ascontiguousarray(P, dtype=float), TAB, np.ascontiguousarray(toff[index]), np.ascontiguousarray(nv[index]),
                  np.ascontiguousarray(BND, dtype=float), np.ascontiguousarray(offs[inverse]), np.ascontiguousarray(sizes[inverse]),
-                 PLAN, float(rtol), int(step_budget), res_f, res_i, PXS, PTS, PVS, POFF, PNN, ZM)
+                 PLAN, float(rtol), int(step_budget), res_f, res_i, PXS, PTS, PVS, POFF, PNN, ZM,
+                 ZM if ZM is not None and np.any(ZM[:, entrainment.Z_E] < 0.0) else None)  # deposition compiled only where a rate is negative
     if passages is None:
         return res_f, res_i
     cuts = np.concatenate([[0], np.cumsum(PNN)])

@@ -33,6 +33,7 @@ import numpy as np
 
 from .. import outcome, rheology
 from ..batch import run_columns
+from ..balance import BALANCE_SIGMA, balance_loglik
 from ..events import VOLUME_OBSERVATIONS, Catalogue, EventRule, ShapedEvent, rule_key
 from ..params import PARAMETERS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
@@ -41,6 +42,11 @@ from ..distributions import Distribution, Samples
 from .priors import allowed_range, check_given, default_prior, parse_prior, priors_for
 
 OBSERVABLES = ("L", "reach")
+# The terms a back-analysis's likelihood may have (--likelihood, a catalogue's likelihood): the runout
+# (the error model on log10 L), the observed volumes (runout.events.VOLUME_OBSERVATIONS, log10-normal)
+# and the along-path balance (runout.balance.balance_loglik); the default, the first two.
+LIKELIHOOD_TERMS = ("runout", "volumes", "balance")
+DEFAULT_LIKELIHOOD = ("runout", "volumes")
 DEFAULT_WALKERS = 16
 DEFAULT_STEPS = 1500
 DEFAULT_BURN = 500
@@ -91,6 +97,10 @@ class Problem:
         Variants per rule-built event (a Latin hypercube in ``rule_priors``).
     volume_sigma : float, optional
         Standard deviation of log10 of an observed final volume [log10].
+    likelihood : tuple of str, optional
+        The likelihood's terms (:data:`LIKELIHOOD_TERMS`).
+    balance_sigma : float, optional
+        The error scale of one bin's volume of an observed along-path balance [m^3].
     variants : list, optional
         What is run: the events, or each rule-built event's variants (default: the events).
     owner : ndarray of int, optional
@@ -117,6 +127,8 @@ class Problem:
     rule_priors: dict = field(default_factory=dict)  # the rule's unknowns: {field: Distribution} (empty: the fixed rule)
     rule_draws: int = 1  # variants per rule-built event (Latin hypercube in rule_priors)
     volume_sigma: float = errors.VOLUME_SIGMA  # sd of log10 of an observed final volume (a catalogue's final_volume_m3)
+    likelihood: tuple = DEFAULT_LIKELIHOOD  # the likelihood's terms (LIKELIHOOD_TERMS)
+    balance_sigma: float = BALANCE_SIGMA  # the error scale of one bin of an observed along-path balance [m3]
     variants: list = field(default_factory=list)  # what is run: the events, or each rule-built one's variants
     owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # the event of each variant
     _cache: dict = field(default_factory=dict, repr=False)
@@ -301,7 +313,9 @@ class Problem:
             Summary columns of shape ``(rows, variants)``: ``crown_to_front_horizontal_m`` [m],
             ``crown_to_front_drop_m`` [m], ``end_code``, ``stopped``, the volumes the events may
             observe (:data:`runout.events.VOLUME_OBSERVATIONS`: ``volume_final_m3``,
-            ``entrained_m3``, ``deposited_m3`` [m^3]) and ``valid`` (bool).
+            ``entrained_m3``, ``deposited_m3`` [m^3]) and ``valid`` (bool); where the likelihood
+            has the balance's term also ``along``, per row a list over variants of ``(eroded,
+            deposited)`` per bin [m^3] (None: no balance observed, or not run).
         """
         base, profiles = self._columns()
         m, ne = values.shape[0], len(self.variants)
@@ -320,21 +334,34 @@ class Problem:
             valid &= np.repeat(~out_of_range, ne)
         keys = ("crown_to_front_horizontal_m", "crown_to_front_drop_m", "end_code", "stopped") + tuple(o for _c, o in VOLUME_OBSERVATIONS.values())
         out = {k: np.full(m * ne, np.nan) for k in keys}
+        along = [None] * (m * ne)
         while valid.any():
             sel = np.flatnonzero(valid)
             try:
                 res = run_columns({k: v[sel] for k, v in cols.items()}, self.model, rtol=self.rtol, path=profiles, path_index=index[sel],
-                                  entrainment=self._cache["zones"])
+                                  entrainment=self._cache["zones"], along=self._along_bins())
             except MemberParameterError as exc:  # a draw breaks a rule for one event: drop that draw everywhere
                 row = sel[exc.member] // ne
                 valid[row * ne:(row + 1) * ne] = False
                 continue
             for k in keys:
                 out[k][sel] = res[k]
+            if "along" in res:
+                for i, b in zip(sel, res["along"]):
+                    along[i] = b
             break
         out = {k: v.reshape(m, ne) for k, v in out.items()}
         out["valid"] = valid.reshape(m, ne)
+        if self._along_bins() is not None:
+            out["along"] = [along[r * ne:(r + 1) * ne] for r in range(m)]
         return out
+
+    def _along_bins(self):
+        """Per variant, the bins' edges of its event's observed along-path balance (None: none),
+        where the likelihood has the balance's term; else None."""
+        if "balance" not in self.likelihood:
+            return None
+        return [None if s.event.balance is None else s.event.balance[0] for s in self.variants]
 
     def runout(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The modelled observable and whether each member came to rest after moving.
@@ -405,10 +432,13 @@ class Problem:
     def pointwise(self, theta: np.ndarray) -> np.ndarray:
         """The log likelihood of each event under each row of ``theta``.
 
-        The error model's log density of ``y_obs - y(theta)``, plus, for an event with an
-        observed volume (final, eroded or deposited: :data:`runout.events.VOLUME_OBSERVATIONS`),
-        a log10-normal term about the model's (sd ``volume_sigma``);
-        ``-inf`` where the member did not move and come to rest.  The ``log_likelihood`` group
+        The sum of the terms :attr:`likelihood` names: ``runout``, the error model's log density
+        of ``y_obs - y(theta)``; ``volumes``, for an event with an observed volume (final,
+        eroded or deposited: :data:`runout.events.VOLUME_OBSERVATIONS`), a log10-normal term
+        about the model's (sd ``volume_sigma``); ``balance``, for an event with an observed
+        along-path balance, a normal term per bin about the model's (scale ``balance_sigma``,
+        :func:`runout.balance.balance_loglik`); ``-inf`` where the member did not move and come
+        to rest.  The ``log_likelihood`` group
         of PSIS-LOO.
 
         Parameters
@@ -428,22 +458,84 @@ class Problem:
         r = self.run(self.event_values(theta))
         y, ok = self._observable(r)
         ev = self.error_values(theta)
-        with np.errstate(invalid="ignore"):
-            ll = errors.get(self.error).logpdf(self._cache["y_obs"][self.owner][None, :] - y, ev["sigma"], ev["nu"])
-        for f, (_column, output) in VOLUME_OBSERVATIONS.items():  # the observed volumes: log10-normal about the model's, sd volume_sigma
+        ll = np.zeros(y.shape)
+        if "runout" in self.likelihood:
+            with np.errstate(invalid="ignore"):
+                ll = errors.get(self.error).logpdf(self._cache["y_obs"][self.owner][None, :] - y, ev["sigma"], ev["nu"])
+        for f, (_column, output) in VOLUME_OBSERVATIONS.items() if "volumes" in self.likelihood else ():  # log10-normal, sd volume_sigma
             v_obs = self._cache["v_obs"][f][self.owner]
             if np.isfinite(v_obs).any():
                 seen = np.isfinite(v_obs)
                 with np.errstate(invalid="ignore", divide="ignore"):
                     lv = errors.get("normal").logpdf(v_obs[None, :] - np.log10(r[output]), np.full(y.shape[0], self.volume_sigma))
                 ll = ll + np.where(seen[None, :], lv, 0.0)
+        if "along" in r:
+            ll = ll + self._balance_ll(r["along"], ok)
         return self.per_event(np.where(ok, ll, -np.inf))
+
+    def _balance_ll(self, along: list, ok: np.ndarray) -> np.ndarray:
+        """The balance's term (:func:`runout.balance.balance_loglik`, scale ``balance_sigma``) of
+        each row and variant, ``(rows, variants)``; 0 for a variant without an observed balance."""
+        out = np.zeros(ok.shape)
+        for j, sv in enumerate(self.variants):
+            if sv.event.balance is None:
+                continue
+            _edges, obs_e, obs_d = sv.event.balance
+            for i in np.flatnonzero(ok[:, j]):
+                mod_e, mod_d = along[i][j]
+                out[i, j] = balance_loglik(obs_e, obs_d, mod_e, mod_d, self.balance_sigma)
+        return out
+
+
+def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> tuple:
+    """The terms of a back-analysis's likelihood, checked.
+
+    Parameters
+    ----------
+    catalogue : runout.events.Catalogue
+        The events (and the terms their file asks for).
+    likelihood : iterable of str or str or None
+        The terms (``--likelihood``: a comma-separated string or a list); None: the
+        catalogue's, else :data:`DEFAULT_LIKELIHOOD`.
+    sigma : float or None
+        The runout's observation error [log10], given; None: fitted.
+
+    Returns
+    -------
+    tuple of str
+        The terms, in the order of :data:`LIKELIHOOD_TERMS`.
+
+    Raises
+    ------
+    runout.params.ParameterError
+        An unknown or empty term list; the balance without any event observing it; the
+        balance with the volumes (the bins hold the volumes: counted twice); no runout term
+        with ``sigma`` fitted (nothing to fit it to).
+    """
+    if likelihood is None:
+        likelihood = catalogue.likelihood or DEFAULT_LIKELIHOOD
+    if isinstance(likelihood, str):
+        likelihood = [t.strip() for t in likelihood.split(",") if t.strip()]
+    terms = tuple(likelihood)
+    bad = [t for t in terms if t not in LIKELIHOOD_TERMS]
+    if bad or not terms:
+        raise ParameterError(f"--likelihood {','.join(terms)!r}: give one or more of {', '.join(LIKELIHOOD_TERMS)}, comma-separated")
+    if "balance" in terms and not any(e.balance is not None for e in catalogue.events):
+        raise ParameterError("--likelihood balance: no event of the catalogue has an observed along-path balance "
+                             "(a TOML catalogue's along_path_edges_m, along_path_eroded_m3, along_path_deposited_m3)")
+    if "balance" in terms and "volumes" in terms:
+        raise ParameterError("--likelihood: balance and volumes together count the eroded and deposited volumes twice "
+                             "(the bins sum to them); give one of them")
+    if "runout" not in terms and sigma is None:
+        raise ParameterError("--likelihood without runout leaves the runout's sigma nothing to be fitted to: give --sigma "
+                             "(the runout's error of the posterior predictive) [log10 units]")
+    return tuple(t for t in LIKELIHOOD_TERMS if t in terms)
 
 
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
                  base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False,
                  error: str = "normal", nu: float | None = None, rule_priors: dict[str, str] | None = None, rule_draws: int = 4,
-                 group_by: str | None = None, volume_sigma: float | None = None) -> Problem:
+                 group_by: str | None = None, volume_sigma: float | None = None, likelihood=None, balance_sigma: float | None = None) -> Problem:
     """Check a back-analysis request and build its :class:`Problem`.
 
     Parameters
@@ -478,6 +570,12 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         Hierarchical over the classes of this catalogue column.
     volume_sigma : float, optional
         Standard deviation of log10 of an observed final volume [log10].
+    likelihood : iterable of str, optional
+        The likelihood's terms (:data:`LIKELIHOOD_TERMS`); None: the catalogue's, else
+        :data:`DEFAULT_LIKELIHOOD`.
+    balance_sigma : float, optional
+        The error scale of one bin's volume of an observed along-path balance [m^3] (None:
+        :data:`runout.balance.BALANCE_SIGMA`).
 
     Returns
     -------
@@ -549,10 +647,12 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         raise ParameterError(f"--fit {RATE!r}: no event's path has erodible zones that take the parameter {RATE} (a case file's "
                              "[[entrainment]] zones without their own E_s or final_volume, or an erodible depth; docs/entrainment.md), "
                              f"so it changes none of their runouts; {offer}")
+    terms = check_likelihood(catalogue, likelihood, sigma)
+    balance_sigma = check_given("balance_sigma", BALANCE_SIGMA if balance_sigma is None else balance_sigma, "balance-sigma", "m3")
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
                    rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int), group_by=group_by,
-                   volume_sigma=volume_sigma)
+                   volume_sigma=volume_sigma, likelihood=terms, balance_sigma=balance_sigma)
     pri = priors_for(list(fit) + prob.error_names, dict(priors or {}))
     prob.priors = prob.base_priors = pri
     if hierarchical:
@@ -995,6 +1095,7 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
         "model": problem.model, "fit": list(problem.fit), "priors": {n: p.text for n, p in problem.base_priors.items()},
         "sampled_priors": {n: p.text for n, p in problem.priors.items() if not n.startswith("z_")},
         "sigma": problem.sigma, "error": problem.error, "nu": problem.nu, "volume_sigma": problem.volume_sigma,
+        "likelihood": list(problem.likelihood), "balance_sigma": problem.balance_sigma,
         "rule_priors": {n: p.text for n, p in problem.rule_priors.items()}, "rule_draws": problem.rule_draws, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
         "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
         "rule": problem.rule, "hierarchical": problem.hierarchical, "group_by": problem.group_by,

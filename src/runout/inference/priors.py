@@ -22,7 +22,9 @@ from ..params import PARAMETERS, ParameterError, interval_text
 # volume_sigma [log10] is never fitted: given, or runout.inference.errors.VOLUME_SIGMA.
 # tau_site [log10] is never fitted: the between-site term of a prediction for a new site,
 # given (--tau) or drawn from TAU_SITE.
-ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False), "volume_sigma": (0.0, 2.0, True), "tau_site": (0.0, 2.0, False)}
+# balance_sigma [m3] is never fitted: given, or runout.balance.BALANCE_SIGMA (one bin's volume).
+ERROR_RANGES = {"sigma": (0.0, 2.0, True), "nu": (1.0, 1000.0, False), "volume_sigma": (0.0, 2.0, True), "tau_site": (0.0, 2.0, False),
+                "balance_sigma": (0.0, 1e9, True)}
 # sigma [log10]: the residual scales of the 13 regressions of Corominas (1996), Table 1
 # (geometric mean 0.159, log-sd 0.42; runout.inference.errors.published_sigma recomputes them).
 # Until 2026-12-18 it was loguniform(0.01, 1); give that with --prior to reproduce older results.

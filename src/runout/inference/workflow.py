@@ -139,6 +139,7 @@ def _write_provenance(problem: Problem, out: FsPath, walkers: int, steps: int, b
                 "sigma": "fitted" if problem.sigma is None else problem.sigma, "error": problem.error,
                 **({} if problem.nu is None else {"nu": problem.nu}), **({"group_by": problem.group_by} if problem.group_by else {}),
                 **({"volume_sigma": problem.volume_sigma} if any(getattr(s.event, f) is not None for s in problem.events for f in VOLUME_OBSERVATIONS) else {}),
+                "likelihood": list(problem.likelihood), **({"balance_sigma": problem.balance_sigma} if "balance" in problem.likelihood else {}),
                 "walkers": walkers, "steps": steps, "burn": burn, "seed": seed},
         "priors": {k: p.text for k, p in problem.priors.items() if not k.startswith("z_")},
         **({"rule_priors": {k: p.text for k, p in problem.rule_priors.items()}, "rule_draws": {"draws": problem.rule_draws}} if problem.rule_priors else {}),
@@ -535,7 +536,8 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
                   folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None,
-                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE) -> dict:
+                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE,
+                  likelihood=None, balance_sigma: float | None = None) -> dict:
     """``runout crossvalidate``: back-analyse each fold's complement, predict the fold; the same for the empirical relations.
 
     Besides the point metrics (:func:`skill`), the model's held-out predictive is scored by
@@ -596,6 +598,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         Default :data:`~runout.inference.backanalysis.NEW_SITE` (``tau`` from its prior, as
         ``runout crossvalidate --groups``); None: sigma only.  Not used by leave-one-out or K
         folds (the catalogue's own sample).
+    likelihood, balance_sigma : optional
+        A fold's likelihood terms and a bin's error scale [m^3] (:func:`make_problem`); held out: the runout.
 
     Returns
     -------
@@ -628,10 +632,10 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     for k in range(folds):
         test_i = np.flatnonzero(fold == k)
         train, test = catalogue.subset(np.flatnonzero(fold != k)), catalogue.subset(test_i)
-        kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws, volume_sigma=volume_sigma)
-        prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, **kw)
+        kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws, volume_sigma=volume_sigma, balance_sigma=balance_sigma)
+        prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, likelihood=likelihood, **kw)
         post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
-        held = make_problem(test, model, fit, priors, sigma, base, **kw)
+        held = make_problem(test, model, fit, priors, sigma, base, likelihood=("runout",), **kw)  # scored on the held-out runout
         for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, [between_site, None][: len(scored)])):
             pred[key][:, test_i], pit[key][test_i], fold_inside, lpds[key][test_i], count = sc
             counts[key].append(count)
@@ -969,9 +973,12 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
     s = post.settings
     rule = s.get("rule") or {}
     cat = catalogue.with_rule(**rule) if rule else catalogue
+    terms = s.get("likelihood")
+    if terms and "balance" in terms and not any(e.balance is not None for e in cat.events):  # events without a balance: their runouts
+        terms = [t for t in terms if t != "balance"] or ["runout"]
     return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"),
                         error=s.get("error", "normal"), nu=s.get("nu"), rule_priors=s.get("rule_priors") or None, rule_draws=int(s.get("rule_draws", 1)),
-                        volume_sigma=s.get("volume_sigma"))
+                        volume_sigma=s.get("volume_sigma"), likelihood=terms, balance_sigma=s.get("balance_sigma"))
 
 
 def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0, between_site: BetweenSite | None = NEW_SITE) -> list[dict]:

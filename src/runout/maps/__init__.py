@@ -186,7 +186,6 @@ class MapRun:
     """
 
     SOLVER = "routed"  # runout map --solver
-    SIGNED_RASTERS = False  # whether its members read release_sign = -1 and erodible_dod (a flow does: runout.flow.case)
     QUANTITIES = (SPEED, ARRIVAL)  # the histograms of each cell (runout.maps.bins) and their percentile rasters
     MEANINGS = {"p_reach": "fraction of members whose block covered the cell", "p_deposit": "fraction of members whose block at rest covers the cell",
                 "speed": "the block's speed when its front reached it", "arrival": "the time its front first reached it"}
@@ -235,26 +234,19 @@ class MapRun:
         self.cut = cut = dem_cut_of(path)  # the DEM the case's path was cut from, and how
         if cut is None:
             raise ParameterError(f"runout map needs a DEM case (a case file with kind = \"dem\", or frank-1903-dem); {self.case!r} is a {path.kind!r} path")
-        made = dict(cut.built_from)
-        if not self.SIGNED_RASTERS and (made.get("release_sign", 1) != 1 or "erodible_dod" in made):
-            raise ParameterError(f"{case}: runout map reads the release and erodible-depth rasters as they are: it does not take "
-                                 "release_sign = -1 or erodible_dod yet; give a thickness raster and an erodible_depth raster")
-        if self.scenario.entrainment and not (cut.erodible_depth or made.get("erodible_dod")):  # zones not from a raster
+        made = dict(cut.built_from)  # the [path] table, files absolute: the release's sign and a DEM of difference as the case read them
+        if self.scenario.entrainment and not (cut.erodible_depth or made.get("erodible_dod")):
             raise ParameterError(f"{case}: its [[entrainment]] zones are positions along its own path; the routed paths of a map "
                                  "have others, so give the erodible ground as an erodible_depth raster in [path] instead (docs/entrainment.md)")
         table = _case_table(self.case)
         self.settings = MapSettings.from_table({**self.DEFAULTS, **(table or {})}, repr(self.case))
         self.dem = terrain.read_grid(cut.dem, "DEM")
-        from ..paths.dem import erodible_from_dod, release_of
+        from ..paths.dem import erodible_from_dod, erodible_grid, release_of
 
-        self.release = release_of(made, repr(self.case), cut.release, self.dem) if cut.release else None  # its release_sign applied
-        if made.get("erodible_dod"):
-            self.erodible = erodible_from_dod(made["erodible_dod"], self.dem, self.release)
-            self.erodible_saturated = cut.erodible_saturated
-        elif cut.erodible_depth:  # each routed path samples it (the case's own path has its zones already)
-            from ..paths.dem import erodible_grid
-
-            self.erodible = erodible_grid(cut.erodible_depth, self.dem)
+        self.release = release_of(made, repr(self.case), cut.release or None, self.dem)  # release_sign = -1: a depth negative down
+        if cut.erodible_depth or made.get("erodible_dod"):  # each routed path samples it (the case's own path has its zones already)
+            self.erodible = (erodible_grid(cut.erodible_depth, self.dem) if cut.erodible_depth
+                             else erodible_from_dod(made["erodible_dod"], self.dem, self.release))  # the DoD's erosion outside the release
             self.erodible_saturated = cut.erodible_saturated
         else:
             self.erodible = None

@@ -62,7 +62,6 @@ class FlowMapRun(MapRun):
     """
 
     SOLVER = "flow"
-    SIGNED_RASTERS = True  # each member's flow reads release_sign and erodible_dod itself (runout.flow.case)
     QUANTITIES = (SPEED, PRESSURE, ARRIVAL)
     MEANINGS = {"p_reach": "fraction of members whose flow had h_max >= h_min in the cell",
                 "p_deposit": "fraction of members whose deposit (the flow at rest, and what its deposition law left along the path) is at least h_min thick in the cell",

@@ -7,7 +7,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 
-def plot_balance(results, edges, eroded_obs, deposited_obs, path: FsPath, title: str) -> FsPath:
+def plot_balance(results, edges, eroded_obs, deposited_obs, path: FsPath, title: str, labels=None) -> FsPath:
     """Eroded and deposited volume per bin of path, the runs' against the observed.
 
     Parameters
@@ -22,6 +22,9 @@ def plot_balance(results, edges, eroded_obs, deposited_obs, path: FsPath, title:
         The PNG file.
     title : str
         The figure's title.
+    labels : sequence of str, optional
+        One label per run, each then in a colour of its own (default: the runs' model labels
+        and colours).
 
     Returns
     -------
@@ -40,11 +43,11 @@ def plot_balance(results, edges, eroded_obs, deposited_obs, path: FsPath, title:
     ax_z.set_title(title)
     ax.bar(mid, np.asarray(deposited_obs), width * 0.9, color="0.75", label="observed deposit (DoD > 0)")
     ax.bar(mid, -np.asarray(eroded_obs), width * 0.9, color="0.45", label="observed erosion (DoD < 0)")
-    for r in results:
+    for k, r in enumerate(results):
         ero, dep = modelled_along(r, edges)
-        c = COLORS.get(r.model, "k")
-        ax.step(edges, np.concatenate([dep, dep[-1:]]), where="post", color=c, lw=1.8, label=f"{r.label}: deposited (at rest included)")
-        ax.step(edges, -np.concatenate([ero, ero[-1:]]), where="post", color=c, lw=1.8, ls="--", label=f"{r.label}: eroded")
+        c, name = (COLORS.get(r.model, "k"), r.label) if labels is None else (f"C{k}", labels[k])
+        ax.step(edges, np.concatenate([dep, dep[-1:]]), where="post", color=c, lw=1.8, label=f"{name}: deposited (at rest included)")
+        ax.step(edges, -np.concatenate([ero, ero[-1:]]), where="post", color=c, lw=1.8, ls="--", label=f"{name}: eroded")
         ax_z.axvline(r.x[-1], color=c, lw=1, ls=":")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_xlabel("path coordinate of the centroid (observed: of the nearest path vertex) [m]")
@@ -68,6 +71,9 @@ def plot_deposit_maps(result, dem, dod, source, path: FsPath, title: str) -> FsP
         The PNG file.
     title : str
         The figure's title.
+    labels : sequence of str, optional
+        One label per run, each then in a colour of its own (default: the runs' model labels
+        and colours).
 
     Returns
     -------
