@@ -979,6 +979,15 @@ def _inference_options(p, steps, burn, compare: bool = False):
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
+def _calibrate_observed(cb):
+    """``runout calibrate``'s options of what it fits to: ``--observed`` or ``--likelihood``."""
+    cb.add_argument("--observed", metavar="NAME=VALUE", help="e.g. front_beyond_toe_m=1620, reach_angle_deg=13.9: the value that reproduces it")
+    cb.add_argument("--likelihood", metavar="TERMS", help="instead of --observed: the value of greatest likelihood of a built-in case's "
+                    "observations, terms runout and/or balance (the along-path balance), comma-separated")
+    cb.add_argument("--sigma", type=float, metavar="S", help="with --likelihood runout: the runout's error of log10 L (default 0.05)")
+    cb.add_argument("--balance-sigma", type=float, metavar="S", help="with --likelihood balance: one bin's error scale [m3] (default 500)")
+
+
 def build_parser():
     """The ``runout`` argument parser: every command, its options and its function (``func``).
 
@@ -1018,11 +1027,7 @@ def build_parser():
     rp.set_defaults(func=cmd_reproduce)
     cb = sub.add_parser("calibrate", help="fit one parameter to one observed quantity")
     cb.add_argument("case", help="built-in case or .toml file")
-    cb.add_argument("--observed", metavar="NAME=VALUE", help="e.g. front_beyond_toe_m=1620, reach_angle_deg=13.9: the value that reproduces it")
-    cb.add_argument("--likelihood", metavar="TERMS", help="instead of --observed: the value of greatest likelihood of a built-in case's "
-                    "observations, terms runout and/or balance (the along-path balance), comma-separated")
-    cb.add_argument("--sigma", type=float, metavar="S", help="with --likelihood runout: the runout's error of log10 L (default 0.05)")
-    cb.add_argument("--balance-sigma", type=float, metavar="S", help="with --likelihood balance: one bin's error scale [m3] (default 500)")
+    _calibrate_observed(cb)
     cb.add_argument("--fit", required=True, metavar="PARAM", help="the parameter to find, e.g. phi_b (user units: degrees for angles)")
     cb.add_argument("--model", default="general", choices=list(MODELS), help="the rheology (default: general)")
     cb.add_argument("--bounds", metavar="LO,HI", help="search interval (default: a stated range per parameter, else its allowed range)")

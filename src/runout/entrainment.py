@@ -802,19 +802,13 @@ def law_rates(D, a, e, u, s, inertia, ep):
     ----------
     D : object or None
         ``None`` where the rate is never negative; anything else (the zone table) where it may be.
-    a : float
-        The acceleration without the mass law [m/s^2].
-    e : float
-        The rate now [1/m] (:func:`set_mass`).
-    u, s : float
-        The speed along the motion [m/s] and its direction (+1, -1).
-    inertia, ep : float
-        The moving inertia [kg/m] and the potential energy [J/m] at the current mass.
+    a, e, u, s, inertia, ep : float
+        As :func:`exchange` takes them ([m/s^2], [1/m], [m/s], [-], [kg/m], [J/m]).
 
     Returns
     -------
     tuple of float
-        ``(dv/dt [m/s^2], dE_join/dt, dE_in/dt, dE_dep/dt [W/m])``.
+        :func:`exchange`'s ``(dv/dt [m/s^2], dE_join/dt, dE_in/dt, dE_dep/dt [W/m])``.
     """
     if D is None:  # in Python; compiled code with D typed None runs _no_deposit instead
         a, p_join, p_in = joining(a, e, u, s, inertia, ep)

@@ -487,6 +487,22 @@ class Problem:
         return out
 
 
+def _check_erodible(nominal: list, fit: tuple, offer: str) -> None:
+    """A final volume on a path that cannot grow, or ``--fit E_s`` where no path takes the
+    parameter, refused in one line (:func:`make_problem`; ``offer``: what can be fitted)."""
+    for ev in nominal:
+        if ev.event.V_final is not None and not ev.scenario.entrainment:
+            raise ParameterError(f"event {ev.event.name!r} has a final volume ({ev.event.V_final:.6g} m3) but its path has no erodible zones, "
+                                 "so its volume cannot grow: give it a case file with [[entrainment]] zones or an erodible depth "
+                                 "(docs/entrainment.md), or leave final_volume_m3 blank")
+    from ..entrainment import RATE, takes_rate
+
+    if RATE in fit and not any(takes_rate(ev.scenario.entrainment) for ev in nominal):  # as a parameter the model does not read
+        raise ParameterError(f"--fit {RATE!r}: no event's path has erodible zones that take the parameter {RATE} (a case file's "
+                             "[[entrainment]] zones without their own E_s or final_volume, or an erodible depth; docs/entrainment.md), "
+                             f"so it changes none of their runouts; {offer}")
+
+
 def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> tuple:
     """The terms of a back-analysis's likelihood, checked.
 
@@ -636,17 +652,7 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         hierarchical = True
     variants, owner = catalogue.variants(base, rp, rule_draws)
     nominal = catalogue.shaped(base)
-    for ev in nominal:
-        if ev.event.V_final is not None and not ev.scenario.entrainment:
-            raise ParameterError(f"event {ev.event.name!r} has a final volume ({ev.event.V_final:.6g} m3) but its path has no erodible zones, "
-                                 "so its volume cannot grow: give it a case file with [[entrainment]] zones or an erodible depth "
-                                 "(docs/entrainment.md), or leave final_volume_m3 blank")
-    from ..entrainment import RATE, takes_rate
-
-    if RATE in fit and not any(takes_rate(ev.scenario.entrainment) for ev in nominal):  # as a parameter the model does not read
-        raise ParameterError(f"--fit {RATE!r}: no event's path has erodible zones that take the parameter {RATE} (a case file's "
-                             "[[entrainment]] zones without their own E_s or final_volume, or an erodible depth; docs/entrainment.md), "
-                             f"so it changes none of their runouts; {offer}")
+    _check_erodible(nominal, fit, offer)
     terms = check_likelihood(catalogue, likelihood, sigma)
     balance_sigma = check_given("balance_sigma", BALANCE_SIGMA if balance_sigma is None else balance_sigma, "balance-sigma", "m3")
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},

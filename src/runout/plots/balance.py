@@ -71,9 +71,6 @@ def plot_deposit_maps(result, dem, dod, source, path: FsPath, title: str) -> FsP
         The PNG file.
     title : str
         The figure's title.
-    labels : sequence of str, optional
-        One label per run, each then in a colour of its own (default: the runs' model labels
-        and colours).
 
     Returns
     -------
