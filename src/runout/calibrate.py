@@ -272,8 +272,8 @@ def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bou
     res = minimize_scalar(lambda u: -loglik(back(u)), bounds=(to(a), to(b)), method="bounded", options={"xatol": 1e-6 * max(1.0, abs(to(b)))})
     value = float(back(res.x)) if -res.fun >= lls[k] else float(grid[k])
     ll = loglik(value)
-    msg = (f"{fit} = {value:.6g} has the greatest likelihood ({'+'.join(terms)}: log L = {ll:.6g}) of case {case!r}'s observations "
-           f"in [{lo:g}, {hi:g}]")
+    msg = (f"{fit} = {value:.6g} has the greatest likelihood ({'+'.join(terms)}: log L = {ll:.6g}) of the observations of case "
+           f"{case!r} in [{lo:g}, {hi:g}]")
     return Calibration(fit, "likelihood " + "+".join(terms), math.nan, model, value, ll, True, cache[value][1], msg, [value],
                        [(float(p), float(v)) for p, v in zip(grid, lls)])
 

@@ -535,9 +535,8 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
-                  folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None,
-                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE,
-                  likelihood=None, balance_sigma: float | None = None) -> dict:
+                  folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None, likelihood=None,
+                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE, balance_sigma=None) -> dict:
     """``runout crossvalidate``: back-analyse each fold's complement, predict the fold; the same for the empirical relations.
 
     Besides the point metrics (:func:`skill`), the model's held-out predictive is scored by
@@ -599,7 +598,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         ``runout crossvalidate --groups``); None: sigma only.  Not used by leave-one-out or K
         folds (the catalogue's own sample).
     likelihood, balance_sigma : optional
-        A fold's likelihood terms and a bin's error scale [m^3] (:func:`make_problem`); held out: the runout.
+        A fold's likelihood terms, a bin's error scale [m^3] (:func:`make_problem`); held out: the runout.
 
     Returns
     -------
@@ -620,21 +619,19 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     if any(e.L is None or e.H is None for e in catalogue.events):
         raise ParameterError("cross-validation needs the observed runout L and the fall height H of every event")
     check_rule_classes(catalogue, rule_priors)
-    bar = Progress(folds, unit="folds", enabled=progress)
-    obs = np.array([e.L for e in catalogue.events])
+    bar, obs = Progress(folds, unit="folds", enabled=progress), np.array([e.L for e in catalogue.events])
     between_site = between_site if groups else None
     scored = ["model"] + ([SIGMA_ONLY] if between_site is not None else [])  # the predictives scored: with tau first
     pred, lpds = {k: np.full((3, ne), np.nan) for k in scored}, {k: np.full(ne, np.nan) for k in scored}
-    pit = {**{k: np.full(ne, np.nan) for k in scored}, "ls": np.full(ne, np.nan)}
-    inside = {k: {lv: np.zeros(ne, bool) for lv in LEVELS} for k in [*scored, "ls"]}
+    pit, inside = {**{k: np.full(ne, np.nan) for k in scored}, "ls": np.full(ne, np.nan)}, {k: {lv: np.zeros(ne, bool) for lv in LEVELS} for k in [*scored, "ls"]}
     counts: dict[str, list] = {k: [] for k in scored}  # each fold's count distribution inside the 80% intervals
     emp, lpd_ls, fold_info = {}, np.full(ne, np.nan), [{} for _ in range(ne)]  # emp: each relation's percentiles
     for k in range(folds):
         test_i = np.flatnonzero(fold == k)
         train, test = catalogue.subset(np.flatnonzero(fold != k)), catalogue.subset(test_i)
         kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws, volume_sigma=volume_sigma, balance_sigma=balance_sigma)
-        prob = make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, likelihood=likelihood, **kw)
-        post = backanalyze(prob, walkers, steps, burn, seed, progress=False)
+        post = backanalyze(make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, likelihood=likelihood, **kw),
+                           walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, likelihood=("runout",), **kw)  # scored on the held-out runout
         for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, [between_site, None][: len(scored)])):
             pred[key][:, test_i], pit[key][test_i], fold_inside, lpds[key][test_i], count = sc
