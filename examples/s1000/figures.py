@@ -10,7 +10,7 @@ Given back-analysis folders (``runout backanalyze examples/s1000/catalogue.toml 
 each as ``LABEL=DIR``, it also prints, per folder, the P10/P50/P90 of the fitted parameters and
 of the runout, the eroded and the deposited volume over 200 posterior draws (the batch, as the
 likelihood ran them), and writes ``s1000-balance-fits.png``: the balance of each folder's
-sample of highest posterior density (the engine), against the observed.
+sample of greatest likelihood (the engine), against the observed.
 """
 
 from __future__ import annotations
@@ -34,12 +34,12 @@ def fits(folders: dict, obs: dict, out: Path) -> None:
     """Print each posterior's intervals and draw the balance of its best sample."""
     from runout.events import read_catalogue
     from runout.inference.outputs import load_posterior
-    from runout.inference.workflow import problem_of
+    from runout.inference.workflow import problem_from_posterior
 
     runs, labels = [], []
     for label, folder in folders.items():
         post = load_posterior(folder)
-        prob = problem_of(post, read_catalogue(CATALOGUE))
+        prob = problem_from_posterior(post, read_catalogue(CATALOGUE))
         S = post.samples
         idx = np.linspace(0, S.shape[0] - 1, 200).round().astype(int)
         values = np.stack([S[idx, post.names.index(p)] for p in post.fit], axis=1)
@@ -52,14 +52,14 @@ def fits(folders: dict, obs: dict, out: Path) -> None:
             v = r[k][:, 0][r["stopped"][:, 0].astype(bool)]
             q = np.percentile(v, (10, 50, 90)) if v.size else [np.nan] * 3
             print(f"    {k:28s} P10 {q[0]:10.1f}  P50 {q[1]:10.1f}  P90 {q[2]:10.1f}   observed {obs[k][0]:10.1f}")
-        best = np.unravel_index(np.argmax(post.log_prob), post.log_prob.shape)
-        point = {p: float(post.chain[best][post.names.index(p)]) for p in post.fit}
-        run = simulate("s1000-2021", post.settings["model"], **point)
-        print(f"    highest posterior sample {point}: " + ", ".join(f"{k} {run.summary[k]:.1f}" for k in SHOWN))
+        ll = post.log_prob.reshape(-1) - prob.log_prior(S)  # the likelihood: the log-uniform priors' 1/x would pick the least rates
+        point = {p: float(S[int(np.argmax(ll)), post.names.index(p)]) for p in post.fit}
+        run = simulate(prob.events[0].scenario.replace(**point), post.settings["model"])  # the event as the back-analysis ran it
+        print(f"    sample of greatest likelihood {point}: " + ", ".join(f"{k} {run.summary[k]:.1f}" for k in SHOWN))
         runs.append(run)
-        labels.append(f"{label} (best sample)")
+        labels.append(f"{label} (greatest likelihood)")
     plot_balance(runs, obs["along_path_edges_m"][0], obs["along_path_eroded_m3"][0], obs["along_path_deposited_m3"][0],
-                 out / "s1000-balance-fits.png", "S-1000 (2021): the balance of each likelihood's best sample (V-M) against the DoD", labels)
+                 out / "s1000-balance-fits.png", "S-1000 (2021): each likelihood's sample of greatest likelihood (V-M) against the DoD", labels)
 
 
 def main(out: Path, folders: dict) -> None:
