@@ -266,10 +266,9 @@ def test_a_signed_release_and_a_dem_of_difference_give_the_same_flow(tmp_path):
     """A case given as the S-1000 case is (``release_sign = -1``, a failure depth negative
     down, and ``erodible_dod``, a DEM of difference whose erosion outside the release is the
     erodible depth) runs the flow of the same case given as a thickness and a depth raster, bit
-    for bit; a flow map takes it (a routed map still refuses it, with one line)."""
+    for bit; a flow map takes it, and a routed map reads the same rasters from it."""
     from runout.maps.flowmap import FlowMapRun
     from runout.maps import MapRun
-    from runout.params import ParameterError
 
     plain = pathlib.Path(erodible_case(tmp_path))
     ero = np.loadtxt(tmp_path / "ero.asc", skiprows=6)
@@ -290,5 +289,8 @@ def test_a_signed_release_and_a_dem_of_difference_give_the_same_flow(tmp_path):
     for f in ("V", "qx", "qy", "eroded", "deposited"):
         assert np.array_equal(getattr(a.result, f), getattr(b.result, f)), f
     FlowMapRun(str(case), "coulomb", n=1, overrides=over)
-    with pytest.raises(ParameterError, match="does not take release_sign = -1 or erodible_dod"):
-        MapRun(str(case), "coulomb", n=1, overrides=over)
+    # the routed map takes it too (issue #30): the same release and, outside the source, the same erodible raster
+    m_plain, m_signed = MapRun(str(plain), "coulomb", n=1, overrides=over), MapRun(str(case), "coulomb", n=1, overrides=over)
+    assert np.array_equal(np.nan_to_num(m_plain.release.values, nan=0.0), np.nan_to_num(m_signed.release.values, nan=0.0))
+    out = np.nan_to_num(m_plain.release.values, nan=0.0) <= 0.0
+    assert np.array_equal(m_plain.erodible.values[out], m_signed.erodible.values[out])
