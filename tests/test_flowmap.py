@@ -150,7 +150,7 @@ def test_bad_flow_map_requests_are_refused_with_one_line(tmp_path, capsys, args,
     """An unknown solver, h_min or t_end not above 0, a routed map's --paths, a bad parameter:
     exit 2 and one line naming the setting and its range, before anything runs."""
     assert main(["map", _case(tmp_path, table), "--n", "2", "--quiet", "--out", str(tmp_path / "m"), *args]) == 2
-    err = capsys.readouterr().err.strip()
+    err = capfd.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err, err
 
 
@@ -185,3 +185,18 @@ def test_members_that_fail_are_counted_and_left_out_of_the_fractions(tmp_path, m
                  "--quiet", "--out", str(tmp_path / "all")]) == 1
     assert "no member of the map ran (0 got no path, 2 failed); the first reason: FloatingPointError: overflow in the test" in capsys.readouterr().err
     assert np.all(np.isnan(_read(tmp_path / "all" / "p_reach.tif")))
+
+
+def test_a_long_member_shows_its_own_progress(tmp_path, capfd):
+    """With the map's progress on, a member running longer than LONG_MEMBER_S (here 0 s) prints
+    its own bar of simulated time, labelled with its number; with it off, nothing."""
+    case = _case(tmp_path)
+    req = FlowMapRun(case, "coulomb", n=2, seed=0, threads=1)
+    req.LONG_MEMBER_S = 0.0
+    req.say_compiling(True)
+    req.run_chunk(1)
+    err = capfd.readouterr().err
+    assert "per mille of member 1's t_end" in err and "1000/1000" in err
+    req.say_compiling(False)
+    req.run_chunk(1)
+    assert "per mille" not in capfd.readouterr().err

@@ -111,14 +111,23 @@ class FlowMapRun(MapRun):
         """What the members are, for the figure's title and the provenance: flows, and their settings."""
         return f"as flows (h_min {self.settings.h_min:g} m, t_end {self.settings.t_end:g} s)"
 
+    #: a member that runs longer than this [s of wall time] shows its own progress (simulated time
+    #: against ``[map] t_end``) on stderr, beside the map's bar of members
+    LONG_MEMBER_S = 30.0
+    member_progress = False
+
     def say_compiling(self, enabled: bool) -> None:
-        """Nothing: the flow's kernels compile on the first member (its progress shows it).
+        """Nothing to compile (the flow's kernels are cached on disk); remembers whether progress is shown.
+
+        :func:`runout.maps.run_map` calls it before the chunks run: with ``enabled``, a member
+        longer than :attr:`LONG_MEMBER_S` shows its own progress (:meth:`member`).
 
         Parameters
         ----------
         enabled : bool
-            Unused.
+            Whether the map shows its progress.
         """
+        self.member_progress = bool(enabled)
 
     def failed(self, rows: dict) -> np.ndarray:
         """Which members failed: their flow raised or gave a non-finite ``h_max`` (end code FAILED).
@@ -157,7 +166,11 @@ class FlowMapRun(MapRun):
 
         params = member_params({k: np.atleast_1d(v[i] if np.ndim(v) else v) for k, v in cols.items()}, 0)
         scenario = dataclasses.replace(self.scenario, params=params)
-        return flow_case(scenario, self.model, None, self.settings.t_end, threads=self.threads, h_arrival=self.settings.h_min)
+        ids = getattr(self, "_chunk_ids", None)  # the members' numbers of the chunk that run_chunk runs
+        label = f"member {int(ids[i])}" if ids is not None and i < len(ids) else f"member {i} of its chunk"
+        progress = _MemberProgress(label, self.LONG_MEMBER_S) if self.member_progress else None
+        return flow_case(scenario, self.model, None, self.settings.t_end, threads=self.threads, h_arrival=self.settings.h_min,
+                         progress=progress)
 
     def run_chunk(self, c: int) -> dict:
         """Chunk ``c``: its members' flows counted on the grid, and a row per member.
@@ -182,6 +195,7 @@ class FlowMapRun(MapRun):
         from .route import bins_of
 
         m_ids, cols, _ = self.draw(c)
+        self._chunk_ids = m_ids
         shape = self.dem.values.shape
         h_min = self.settings.h_min
         reach, deposit = np.zeros(shape, np.int32), np.zeros(shape, np.int32)
@@ -266,3 +280,28 @@ class FlowMapRun(MapRun):
                    "settings": {k: getattr(self.settings, k) for k in self.SETTINGS},
                    "materials": self.spec_raw}
         return [], entries, notes
+
+
+class _MemberProgress:
+    """A flow's ``progress(t, t_end)`` that shows nothing for the first ``after`` seconds of
+    wall time, then a :class:`runout.progress.Progress` bar of the simulated time (per mille
+    of ``t_end``) labelled with the member."""
+
+    def __init__(self, label: str, after: float):
+        import time
+
+        self.label, self.after, self.t0, self.bar, self.done = label, after, time.perf_counter(), None, 0
+
+    def __call__(self, t: float, t_end: float) -> None:
+        import time
+
+        from ..progress import Progress
+
+        if self.bar is None:
+            if time.perf_counter() - self.t0 < self.after:
+                return
+            self.bar = Progress(1000, unit=f"per mille of {self.label}'s t_end", min_interval=1.0)
+        done = min(int(1000 * t / t_end), 1000)
+        if done > self.done:
+            self.bar.update(done - self.done)
+            self.done = done
