@@ -150,7 +150,7 @@ def test_bad_flow_map_requests_are_refused_with_one_line(tmp_path, capsys, args,
     """An unknown solver, h_min or t_end not above 0, a routed map's --paths, a bad parameter:
     exit 2 and one line naming the setting and its range, before anything runs."""
     assert main(["map", _case(tmp_path, table), "--n", "2", "--quiet", "--out", str(tmp_path / "m"), *args]) == 2
-    err = capfd.readouterr().err.strip()
+    err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and words in err, err
 
 

@@ -293,6 +293,7 @@ class _MemberProgress:
         self.label, self.after, self.t0, self.bar, self.done = label, after, time.perf_counter(), None, 0
 
     def __call__(self, t: float, t_end: float) -> None:
+        import sys
         import time
 
         from ..progress import Progress
@@ -300,7 +301,7 @@ class _MemberProgress:
         if self.bar is None:
             if time.perf_counter() - self.t0 < self.after:
                 return
-            self.bar = Progress(1000, unit=f"per mille of {self.label}'s t_end", min_interval=1.0)
+            self.bar = Progress(1000, stream=sys.stderr, unit=f"per mille of {self.label}'s t_end", min_interval=1.0)
         done = min(int(1000 * t / t_end), 1000)
         if done > self.done:
             self.bar.update(done - self.done)
