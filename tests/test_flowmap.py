@@ -110,28 +110,29 @@ def test_a_killed_flow_map_resumes_to_the_same_map_bit_for_bit(tmp_path):
     the same command, on two worker processes, resumes from them and gives the map of one
     uninterrupted run in one process, bit for bit."""
     case = _case(tmp_path)
+    N = 8  # members, a chunk each: room for the chunks that finish between the poll and the kill
     spec = _spec(tmp_path, '[params.phi_b]\ndist = "uniform"\nlow = 18.0\nhigh = 26.0\n')
-    cmd = [sys.executable, "-m", "runout.cli", "map", case, "--solver", "flow", "--model", "coulomb", "--spec", spec, "--n", "6", "--quiet"]
-    ref = run_map(FlowMapRun(case, "coulomb", n=6, seed=0, spec=spec, threads=1), tmp_path / "ref", progress=False, workers=1)
-    assert ref["members_run"] == 6
+    cmd = [sys.executable, "-m", "runout.cli", "map", case, "--solver", "flow", "--model", "coulomb", "--spec", spec, "--n", str(N), "--quiet"]
+    ref = run_map(FlowMapRun(case, "coulomb", n=N, seed=0, spec=spec, threads=1), tmp_path / "ref", progress=False, workers=1)
+    assert ref["members_run"] == N
     env = dict(os.environ, PYTHONPATH=str(FsPath(__file__).resolve().parents[1] / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
     proc = subprocess.Popen(cmd + ["--workers", "1", "--out", str(tmp_path / "m")], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         t0 = time.time()
         while time.time() - t0 < 600 and len(list((tmp_path / "m").glob("chunks-*/chunk-*.npz"))) < 2 and proc.poll() is None:
-            time.sleep(0.1)
+            time.sleep(0.02)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
     done = len(list((tmp_path / "m").glob("chunks-*/chunk-*.npz")))
-    assert 2 <= done < 6, done
+    assert 2 <= done < N, done
     out = subprocess.run(cmd + ["--workers", "2", "--json", "--out", str(tmp_path / "m")], env=env, capture_output=True, text=True, timeout=900)
     assert out.returncode == 0, out.stderr
     res = json.loads(out.stdout)
-    assert res["timings"]["resumed_chunks"] == done and res["timings"]["chunks_run"] == 6 - done and res["members_run"] == 6
-    assert res["timings"]["workers"] == (2 if done < 5 else 1)
+    assert res["timings"]["resumed_chunks"] == done and res["timings"]["chunks_run"] == N - done and res["members_run"] == N
+    assert res["timings"]["workers"] == (2 if N - done >= 2 else 1)
     a, b = _outputs(tmp_path / "ref"), _outputs(tmp_path / "m")
     assert set(a) == set(b) and len(a) == 7
     for k in a:
