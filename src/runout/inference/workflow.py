@@ -336,14 +336,22 @@ def group_folds(catalogue: Catalogue, column: str) -> tuple[np.ndarray, list[str
     Raises
     ------
     runout.params.ParameterError
-        An unknown column (the message lists the columns), a single class (a group of all events leaves nothing to fit on), or a class so large
-        that fewer than 3 events are left to fit on.
+        An unknown column (the message lists the columns), a single class (a group of all events leaves nothing to fit on), a class so large
+        that fewer than 3 events are left to fit on, a column with a value per event (no class holds two), or a class named
+        :data:`BLANK_GROUP` (it would merge with the events of no value).
     """
     columns = catalogue_columns(catalogue)
     if column.lower() not in {c.lower() for c in columns}:
         raise ParameterError(f"--groups {column!r}: no such column in {catalogue.source or 'the catalogue'}; its columns: {', '.join(columns) or '(none)'}")
-    values = [BLANK_GROUP if e.attr(column) is None else e.attr(column) for e in catalogue.events]  # no value: a group of its own
+    given = [e.attr(column) for e in catalogue.events]
+    if BLANK_GROUP in given:
+        raise ParameterError(f"--groups {column!r}: a class named {BLANK_GROUP!r} in the catalogue would merge with the events of no value "
+                             f"(the group {BLANK_GROUP!r}); rename it")
+    values = [BLANK_GROUP if v is None else v for v in given]  # no value: a group of its own
     classes = sorted(set(values))
+    if len(classes) == len(values):
+        raise ParameterError(f"--groups {column!r}: every one of the {len(values)} events is a class of its own (a value per event, not "
+                             "a class of sites); that is the leave-one-out (drop --groups), or give a column that classes the events")
     if len(classes) < 2:
         raise ParameterError(f"--groups {column!r}: all {len(values)} events are in one group ({classes[0]!r}); leave-one-group-out needs 2 groups or more")
     fold = np.array([classes.index(v) for v in values])

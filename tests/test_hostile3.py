@@ -1,0 +1,32 @@
+"""Hostile use of the features of 2026-12-20 (leave-one-group-out's blank group): bad input refused with one line."""
+
+import dataclasses
+
+import pytest
+
+from runout.events import Catalogue, Event
+from runout.inference.workflow import BLANK_GROUP, group_folds
+from runout.params import ParameterError
+
+
+def _cat(sites):
+    """A catalogue of one event per value of ``sites`` in the column ``Site`` (None: no value)."""
+    return Catalogue(tuple(Event(f"e{i}", 1e6, 1000.0, 500.0, attrs=(() if s is None else (("Site", s),)) + (("Rock", "x"),))
+                           for i, s in enumerate(sites)), source="cat.csv")
+
+
+def test_a_class_named_like_the_blank_group_is_refused():
+    """A catalogue value '(blank)' would be merged with the events of no value: refused, naming the column."""
+    ok = _cat(["a", "a", "a", "b", "b", "b", None])
+    assert group_folds(ok, "Site")[1] == [BLANK_GROUP, "a", "b"]
+    with pytest.raises(ParameterError, match=r"--groups 'Site': a class named '\(blank\)'"):
+        group_folds(_cat(["a", "a", "a", "b", "b", BLANK_GROUP, None]), "Site")
+
+
+def test_a_column_with_a_value_per_event_is_refused():
+    """A numeric column (an event's area) makes each event its own group: that is the leave-one-out, refused in one line."""
+    with pytest.raises(ParameterError, match=r"--groups 'Site': every one of the 6 events is a class of its own") as err:
+        group_folds(_cat([str(1.5 * i) for i in range(6)]), "Site")
+    assert "\n" not in str(err.value)
+    fold, classes = group_folds(_cat(["1", "2", "3", "4", "4", "5"]), "Site")  # one class of two: still groups
+    assert len(classes) == 5
