@@ -30,3 +30,21 @@ def test_a_column_with_a_value_per_event_is_refused():
     assert "\n" not in str(err.value)
     fold, classes = group_folds(_cat(["1", "2", "3", "4", "4", "5"]), "Site")  # one class of two: still groups
     assert len(classes) == 5
+
+
+def test_a_flow_map_with_an_erodible_raster_and_no_rate_is_refused_before_it_runs(tmp_path, capsys):
+    """``runout map --solver flow`` on a case with an erodible_depth raster but no E_s: refused in one
+    line naming E_s and its range, exit 2, before any member runs (it was: every member failed, exit 1)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_flow_mass import erodible_case
+
+    from runout.cli import main
+
+    case = erodible_case(tmp_path, extra="\n[map]\nt_end = 2.0\n")
+    assert main(["map", case, "--solver", "flow", "--model", "coulomb", "--n", "2", "--workers", "1", "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "entrainment rate E_s" in err[0] and "[0, 1]" in err[0], err
+    assert not (tmp_path / "m" / "map.json").exists()

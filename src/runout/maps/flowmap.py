@@ -87,6 +87,10 @@ class FlowMapRun(MapRun):
             raise ParameterError(f"runout map --solver flow needs the case's release raster ([path] release = a thickness raster); {self.case!r} has none")
         # an erodible_depth raster: every member's flow entrains from it at the member's E_s (runout.flow.mass)
         basal.basal_law(model, self.scenario.params, self.dem.dx * self.dem.dy)  # a rheology the flow cannot take: refused here, not per member
+        if self.erodible is not None:  # a raster without a rate: refused here in one line (exit 2), not as every member failing
+            from ..flow.case import mass_law
+
+            mass_law(self._params(self.draw(0)[1], 0).si(), self.erodible.values, self.dem.values.shape)
 
     @property
     def name(self) -> str:
@@ -162,15 +166,20 @@ class FlowMapRun(MapRun):
             The flow, with ``arrival`` at ``[map] h_min``.
         """
         from ..flow.case import flow_case
-        from ..params import member_params
 
-        params = member_params({k: np.atleast_1d(v[i] if np.ndim(v) else v) for k, v in cols.items()}, 0)
-        scenario = dataclasses.replace(self.scenario, params=params)
+        scenario = dataclasses.replace(self.scenario, params=self._params(cols, i))
         ids = getattr(self, "_chunk_ids", None)  # the members' numbers of the chunk that run_chunk runs
         label = f"member {int(ids[i])}" if ids is not None and i < len(ids) else f"member {i} of its chunk"
         progress = _MemberProgress(label, self.LONG_MEMBER_S) if self.member_progress else None
         return flow_case(scenario, self.model, None, self.settings.t_end, threads=self.threads, h_arrival=self.settings.h_min,
                          progress=progress)
+
+    @staticmethod
+    def _params(cols: dict, i: int):
+        """The parameters (:class:`runout.params.Params`) of member ``i`` of a chunk's columns (:meth:`draw`)."""
+        from ..params import member_params
+
+        return member_params({k: np.atleast_1d(v[i] if np.ndim(v) else v) for k, v in cols.items()}, 0)
 
     def run_chunk(self, c: int) -> dict:
         """Chunk ``c``: its members' flows counted on the grid, and a row per member.
