@@ -542,13 +542,16 @@ def test_an_observed_final_volume_adds_its_log_normal_term_and_narrows_the_rate(
     assert widths[0] < 0.8 * widths[1]
 
 
-def test_a_final_volume_is_refused_below_the_initial_or_without_erodible_zones(tmp_path):
+def test_a_final_volume_is_refused_on_a_path_whose_mass_cannot_change(tmp_path):
     from runout.events import Catalogue, Event, read_catalogue
     from runout.inference.backanalysis import make_problem
 
     (tmp_path / "cat.csv").write_text("name,volume_m3,H_m,L_m,final_volume_m3\na,1e6,500,1500,5e5\n")
-    with pytest.raises(ParameterError, match="the final volume 500000 m3 is below the initial 1e\\+06 m3"):
-        read_catalogue(tmp_path / "cat.csv")
+    shrunk = read_catalogue(tmp_path / "cat.csv")  # below the initial: the deposition law can leave mass behind
+    assert shrunk.events[0].V_final == 5e5
+    with pytest.raises(ParameterError, match="no erodible zones and no deposition"):
+        make_problem(shrunk, "coulomb", ["phi_b"])
+    make_problem(shrunk, "coulomb", ["phi_b", "D_s"])  # a fitted D_s can shrink it
     (tmp_path / "cat.csv").write_text("name,volume_m3,H_m,L_m,final_volume_m3\na,1e6,500,1500,2e6\nb,1e6,600,1700,\n")
     cat = read_catalogue(tmp_path / "cat.csv")
     assert cat.events[0].V_final == 2e6 and cat.events[1].V_final is None

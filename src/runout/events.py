@@ -505,9 +505,6 @@ def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float, attrs: 
     if H is None and case is None:
         raise ParameterError(f"{where}: the fall height H is missing; the event rule needs it where an event has no case file")
     V_final = _number(where, "the final volume", row.get("V_final"), volume_scale, required=False)
-    if V_final is not None and V_final < V:
-        raise ParameterError(f"{where}: the final volume {V_final:.6g} m3 is below the initial {V:.6g} m3; the model's mass only grows "
-                             "(entrainment), nothing is deposited on the way")
     more = {f: _number(where, f"the {c}", row.get(f), volume_scale, required=False) for f, (c, _o) in VOLUME_OBSERVATIONS.items() if f != "V_final"}
     given = [k for k in BALANCE_KEYS if row.get(k) is not None]
     if given and len(given) != len(BALANCE_KEYS):

@@ -488,13 +488,15 @@ class Problem:
 
 
 def _check_erodible(nominal: list, fit: tuple, offer: str) -> None:
-    """A final volume on a path that cannot grow, or ``--fit E_s`` where no path takes the
+    """A final volume on a path whose mass cannot change (no erodible zones, ``D_s = 0`` and not
+    fitted), or ``--fit E_s`` where no path takes the
     parameter, refused in one line (:func:`make_problem`; ``offer``: what can be fitted)."""
+    deposits = "D_s" in fit
     for ev in nominal:
-        if ev.event.V_final is not None and not ev.scenario.entrainment:
-            raise ParameterError(f"event {ev.event.name!r} has a final volume ({ev.event.V_final:.6g} m3) but its path has no erodible zones, "
-                                 "so its volume cannot grow: give it a case file with [[entrainment]] zones or an erodible depth "
-                                 "(docs/entrainment.md), or leave final_volume_m3 blank")
+        if ev.event.V_final is not None and not ev.scenario.entrainment and not (deposits or ev.scenario.si().D_s > 0):
+            raise ParameterError(f"event {ev.event.name!r} has a final volume ({ev.event.V_final:.6g} m3) but its path has no erodible zones "
+                                 "and no deposition (D_s = 0), so its volume cannot change: give it a case file with [[entrainment]] zones "
+                                 "or an erodible depth (docs/entrainment.md), fit or set D_s, or leave final_volume_m3 blank")
     from ..entrainment import RATE, takes_rate
 
     if RATE in fit and not any(takes_rate(ev.scenario.entrainment) for ev in nominal):  # as a parameter the model does not read
