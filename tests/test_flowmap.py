@@ -97,6 +97,7 @@ def test_a_lower_h_min_never_reaches_fewer_cells(tmp_path):
         case = _case(tmp_path, f"h_min = {h}", name=f"case{h}")
         res = run_map(FlowMapRun(case, "coulomb", n=3, seed=2, spec=spec, threads=1), tmp_path / f"m{h}", progress=False, workers=1)
         assert res["settings"]["h_min"] == h and res["members_run"] == 3
+        assert not any("no spread" in n for n in res["notes"])  # drawn phi_b: the members differ
         p[h] = _read(tmp_path / f"m{h}" / "p_reach.tif")
     assert np.all(p[0.5] >= p[1.0]) and np.any(p[0.5] > p[1.0])
 
@@ -180,6 +181,7 @@ def test_members_that_fail_are_counted_and_left_out_of_the_fractions(tmp_path, m
     res = run_map(FlowMapRun(case, "coulomb", n=3, seed=0, threads=1), tmp_path / "m", progress=False, workers=1)
     assert res["members_run"] == 2 and res["failed"] == 1 and res["failed_why"] == {"1": "FloatingPointError: overflow in the test"}
     assert any(n.startswith("1 members failed") for n in res["notes"])
+    assert any(n.startswith("the materials have no spread") and "--posterior" in n for n in res["notes"])  # the case's own materials
     p = _read(tmp_path / "m" / "p_reach.tif")
     assert set(np.unique(p)) <= {0.0, 1.0} and p.max() == 1.0  # 2 equal members over 2: no third in the denominator
     assert main(["map", _case(tmp_path, "h_min = 0.5", name="all"), "--solver", "flow", "--model", "coulomb", "--n", "2", "--workers", "1",

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import sys
+
 import numpy as np
 
 from ..flow.case import BYTES_PER_CELL, OUTPUTS
@@ -132,6 +134,26 @@ class FlowMapRun(MapRun):
             Whether the map shows its progress.
         """
         self.member_progress = bool(enabled)
+        note = self.no_spread()
+        if enabled and note:
+            print(f"note: {note}", file=sys.stderr, flush=True)
+
+    def no_spread(self) -> str | None:
+        """A note when every member would be the same flow, else None.
+
+        A flow is deterministic: with no posterior and no sampled parameter (the case's own
+        materials, or only ``--set`` values), the members differ in nothing, so ``p_reach``
+        is 0 or 1 and the map is one flow run ``n`` times.
+
+        Returns
+        -------
+        str or None
+            The note, naming the way to give the materials a spread.
+        """
+        if self.spec.posterior is not None or self.spec.sampled:
+            return None
+        return (f"the materials have no spread (no --posterior, no distribution in a --spec): the {self.n} members are one "
+                "flow run again and again, and p_reach is 0 or 1; give --posterior DIR or --spec SPEC.toml for a hazard map")
 
     def failed(self, rows: dict) -> np.ndarray:
         """Which members failed: their flow raised or gave a non-finite ``h_max`` (end code FAILED).
@@ -270,7 +292,7 @@ class FlowMapRun(MapRun):
         codes = rows["end_code"][ok]
         moving = int(np.sum(codes == outcome.T_MAX))
         left = int(np.sum(rows["outflow_m3"][ok] > 0))
-        notes = []
+        notes = [n for n in (self.no_spread(),) if n]
         if moving:
             notes.append(f"{moving} members were still moving at t_end = {self.settings.t_end:g} s: p_reach beyond their fronts "
                          "is a lower bound (raise [map] t_end)")
