@@ -482,6 +482,8 @@ class MapRun:
             from ..entrainment import zones_from_depth
 
             zones = zones_from_depth(tr.h, tr.z, self.erodible.sample(tr.E, tr.N, "the path"), self.erodible_saturated, self.erodible.source)
+            h0 = float(np.interp(start, s, tr.h))  # the block's initial centroid: it takes only fresh ground ahead of it
+            zones = tuple(z for z in zones if z.end > h0)  # a run of erodible cells wholly behind it (a walk's start): ground it never crosses
         return _Member(prof, np.asarray(tr.E), np.asarray(tr.N), int(end), zones)
 
     def _predictive_shift(self, c: int, draws: np.ndarray | None, idx: np.ndarray, L: np.ndarray) -> np.ndarray:
