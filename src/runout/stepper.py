@@ -72,7 +72,23 @@ N_I = 6
 
 
 def call_kernel(kid, u, zbar, dzdx, cbar, dcbar, kbar, c):
-    """The kernel of the rheology with dispatch id ``kid`` (compiled: chosen at compile time)."""
+    """The kernel of the rheology with dispatch id ``kid`` (compiled: chosen at compile time).
+
+    Parameters
+    ----------
+    kid : int
+        The rheology's dispatch id (:attr:`runout.rheology.Rheology.dispatch_id`) [-].
+    u, zbar, dzdx, cbar, dcbar, kbar : float
+        The kernel's state and path arguments (:data:`runout.rheology.KERNEL_DOC`): speed
+        [m/s], the path's averages over the block and their derivatives [-], [1/m].
+    c : numpy.ndarray
+        The member's packed constants (:func:`runout.rheology.pack`).
+
+    Returns
+    -------
+    tuple
+        The kernel's forces and terms, as :data:`runout.rheology.KERNEL_DOC` lists them.
+    """
     return rheo.kernel_by_id(kid)(u, zbar, dzdx, cbar, dcbar, kbar, c)
 
 
@@ -570,6 +586,30 @@ def integrate(rh, P: np.ndarray, profiles, index: np.ndarray, rtol: float, step_
     each member the index of its own; or ``None`` (no entrainment).  ``res_f[:, F_LNV]`` is
     ``ln(V / V0)`` at the end.  The steps land on the zones' edges, and the never-stop rule
     waits until the last one lies behind.
+
+    Parameters
+    ----------
+    rh : runout.rheology.Rheology
+        The rheology.
+    P : numpy.ndarray
+        The members' packed constants, one row each [SI].
+    profiles : sequence of runout.geometry.Profile
+        The paths.
+    index : numpy.ndarray
+        Each member's path, an index into ``profiles`` [-].
+    rtol : float
+        Relative tolerance of the embedded Runge-Kutta pair [-].
+    step_budget : int
+        Most steps a member may take [-].
+    passages : sequence of numpy.ndarray, optional
+        Per member, centroid positions [m] at which to record passage times and speeds.
+    zones : tuple, optional
+        ``(tables, which)``: the zone tables and each member's one; None: no entrainment.
+
+    Returns
+    -------
+    tuple
+        ``(res_f, res_i)``, or ``(res_f, res_i, (times [s], speeds [m/s]))`` with ``passages``.
     """
     n = P.shape[0]
     nz = max((z.shape[1] for z in zones[0]), default=0) if zones is not None else 0
@@ -630,7 +670,22 @@ def motion_function(rh, c, T):
     (the single-run engine's right-hand side on long paths).
 
     The compiled overload is taken directly: a Python call that goes through the literal
-    dispatch of ``kid`` costs about 25 ms."""
+    dispatch of ``kid`` costs about 25 ms.
+
+    Parameters
+    ----------
+    rh : runout.rheology.Rheology
+        The rheology.
+    c : numpy.ndarray
+        The member's packed constants (:func:`runout.rheology.pack`).
+    T : numpy.ndarray
+        The path's table (:attr:`runout.geometry.Profile.table`).
+
+    Returns
+    -------
+    callable
+        ``f(x [m], v [m/s], s [-])`` returning the derivative and the terms of :func:`_deriv`.
+    """
     kid = rh.dispatch_id
     c, T = np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(T, dtype=float)
     _deriv(kid, -1, float(T[ROW_S, 0]), 0.0, 1.0, c, T)  # compiles, or loads from the cache
