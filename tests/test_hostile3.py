@@ -48,3 +48,30 @@ def test_a_flow_map_with_an_erodible_raster_and_no_rate_is_refused_before_it_run
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "entrainment rate E_s" in err[0] and "[0, 1]" in err[0], err
     assert not (tmp_path / "m" / "map.json").exists()
+
+
+@pytest.mark.parametrize("second", ["frontal ", "frontal", " Frontal", "FRONTAL"])
+def test_two_spellings_of_one_class_are_refused_in_one_line(second):
+    """A spreadsheet with ``Frontal`` and ``frontal `` (trailing space): refused, naming the column and both spellings."""
+    cat = _cat(["Frontal", "Frontal", second, "b", "b", "b"])
+    with pytest.raises(ParameterError, match=r"column 'Site' of cat.csv: the classes 'Frontal' and .* differ only in case or surrounding") as err:
+        cat.classes("site")
+    assert repr(second) in str(err.value) and "\n" not in str(err.value)
+    with pytest.raises(ParameterError, match="differ only in case"):
+        group_folds(cat, "Site")
+    assert _cat(["Frontal"] * 3 + ["frontality"] * 3).classes("Site") == ["Frontal", "frontality"]  # not one class: kept apart
+
+
+def test_two_spellings_of_one_class_exit_2_on_every_command_that_reads_classes(tmp_path, capsys):
+    from runout.cli import main
+
+    rows = ["Event Name,H,L,Volume,Confinement,Substrate"]
+    rows += [f"e{i},{500 + 10 * i},{1500 + 40 * i},{1 + i % 3},{'Frontal' if i < 3 else 'frontal ' if i < 5 else 'Lateral'},Bedrock" for i in range(8)]
+    csv = tmp_path / "sheet.csv"
+    csv.write_text("\n".join(rows) + "\n")
+    for args in (["crossvalidate", str(csv), "--model", "coulomb", "--fit", "phi_b", "--groups", "confinement"],
+                 ["backanalyze", str(csv), "--model", "coulomb", "--fit", "phi_b", "--group-by", "Confinement"],
+                 ["backanalyze", str(csv), "--model", "coulomb", "--fit", "phi_b", "--rule-prior", "d_w_ratio=uniform(0, 1)@Confinement=Frontal"]):
+        assert main(args) == 2, args
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "'Frontal' and 'frontal '" in err[0] and "column 'Confinement'" in err[0], err

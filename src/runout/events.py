@@ -243,9 +243,25 @@ class Event:
         str or None
             The text, or None if blank or absent.
         """
+        raw = self.raw_attr(column)
+        return None if raw is None else raw.strip() or None
+
+    def raw_attr(self, column: str) -> str | None:
+        """The text of one of the catalogue's other columns as read, surrounding whitespace kept.
+
+        Parameters
+        ----------
+        column : str
+            The column's name, case-insensitive.
+
+        Returns
+        -------
+        str or None
+            The text, or None if absent.
+        """
         for k, v in self.attrs:
             if k.lower() == column.lower():
-                return v.strip() or None
+                return v
         return None
 
 
@@ -307,6 +323,45 @@ class Catalogue:
             The names.
         """
         return [e.name for e in self.events]
+
+    def classes(self, column: str) -> list[str]:
+        """The classes of one of the catalogue's other columns: its distinct values, sorted.
+
+        The one rule of a class: its text with surrounding whitespace stripped
+        (:meth:`Event.attr`), compared exactly (a column's name is case-insensitive, a class
+        is not).  Two texts of the column that differ only in case or surrounding whitespace
+        (``Frontal`` and ``frontal ``, ``a`` and ``A``, ``Frontal`` and ``Frontal ``) are
+        refused: neither merged nor kept as two classes, since which was meant is for the
+        catalogue's author to say.  Every reader of a column's classes (``--groups``,
+        ``--group-by``, a rule prior's ``@COLUMN=CLASS``, the between-site spread, a
+        hierarchical posterior's sites) checks the catalogue here.
+
+        Parameters
+        ----------
+        column : str
+            The column's name, case-insensitive.
+
+        Returns
+        -------
+        list of str
+            The classes (events with no value have none).
+
+        Raises
+        ------
+        runout.params.ParameterError
+            Two spellings of one class (the message names the column and both).
+        """
+        seen: dict[str, str] = {}
+        for e in self.events:
+            raw = e.raw_attr(column)
+            if raw is None or not raw.strip():
+                continue
+            first = seen.setdefault(raw.strip().casefold(), raw)
+            if first != raw:
+                name = next(k for k, _ in e.attrs if k.lower() == column.lower())  # as the catalogue spells it
+                raise ParameterError(f"column {name!r} of {self.source or 'the catalogue'}: the classes {first!r} and {raw!r} differ only in "
+                                     "case or surrounding whitespace; classes are compared exactly, so spell them alike")
+        return sorted(v.strip() for v in seen.values())
 
     def subset(self, keep) -> "Catalogue":
         """The catalogue of the events at some indices.

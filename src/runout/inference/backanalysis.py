@@ -645,6 +645,7 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     if rp and (isinstance(rule_draws, bool) or not isinstance(rule_draws, int) or not 1 <= rule_draws <= MAX_RULE_DRAWS):
         raise ParameterError(f"--rule-draws {rule_draws!r} is outside the allowed range [1, {MAX_RULE_DRAWS}]")
     if group_by is not None:
+        catalogue.classes(group_by)  # refuses two spellings of one class
         missing = [e.name for e in catalogue.events if e.attr(group_by) is None]
         if missing:
             have = sorted({k for e in catalogue.events for k, _ in e.attrs})
@@ -718,12 +719,13 @@ def check_rule_classes(catalogue: Catalogue, rule_priors: dict | None) -> None:
     Raises
     ------
     runout.params.ParameterError
-        No event has the class (the message lists the column's classes).
+        No event has the class (the message lists the column's classes), or the column spells
+        one class two ways (:meth:`~runout.events.Catalogue.classes`).
     """
     for key in rule_priors or {}:
         _, col, cls = rule_key(key)
-        if col is not None and not any(e.attr(col) == cls for e in catalogue.events):
-            seen = sorted({e.attr(col) for e in catalogue.events if e.attr(col)})
+        seen = [] if col is None else catalogue.classes(col)
+        if col is not None and cls not in seen:
             raise ParameterError(f"--rule-prior {key!r}: no event has {col} = {cls!r}" + (f" (its classes: {', '.join(seen)})" if seen else f" (no column {col!r})"))
 
 

@@ -139,7 +139,7 @@ def group_spread(catalogue, column: str) -> tuple[float, int]:
     y = np.log10([e.H / e.L for e in ev])
     b, a = np.polyfit(x, y, 1)
     s2 = float(np.sum((y - a - b * x) ** 2) / (y.size - 2))
-    classes = sorted(set(g))
+    classes = catalogue.classes(column)
     means, ns = [], []
     for c in classes:
         te = g == c

@@ -337,14 +337,16 @@ def group_folds(catalogue: Catalogue, column: str) -> tuple[np.ndarray, list[str
     ------
     runout.params.ParameterError
         An unknown column (the message lists the columns), a single class (a group of all events leaves nothing to fit on), a class so large
-        that fewer than 3 events are left to fit on, a column with a value per event (no class holds two), or a class named
-        :data:`BLANK_GROUP` (it would merge with the events of no value).
+        that fewer than 3 events are left to fit on, a column with a value per event (no class holds two), a class named
+        :data:`BLANK_GROUP` (it would merge with the events of no value), or two spellings of one class
+        (:meth:`~runout.events.Catalogue.classes`).
     """
     columns = catalogue_columns(catalogue)
     if column.lower() not in {c.lower() for c in columns}:
         raise ParameterError(f"--groups {column!r}: no such column in {catalogue.source or 'the catalogue'}; its columns: {', '.join(columns) or '(none)'}")
+    named = catalogue.classes(column)  # refuses two spellings of one class
     given = [e.attr(column) for e in catalogue.events]
-    if BLANK_GROUP in given:
+    if BLANK_GROUP in named:
         raise ParameterError(f"--groups {column!r}: a class named {BLANK_GROUP!r} in the catalogue would merge with the events of no value "
                              f"(the group {BLANK_GROUP!r}); rename it")
     values = [BLANK_GROUP if v is None else v for v in given]  # no value: a group of its own
@@ -976,6 +978,8 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
     from ..params import Params
 
     s = post.settings
+    if s.get("group_by"):
+        catalogue.classes(s["group_by"])  # a site's class is read as the fit read its classes: two spellings of one refused
     rule = s.get("rule") or {}
     cat = catalogue.with_rule(**rule) if rule else catalogue
     terms = s.get("likelihood")
