@@ -11,7 +11,11 @@ predictive is its posterior predictive reweighted by ArviZ's Pareto-smoothed imp
 least-squares line ``log(H/L) ~ log V`` is scored beside them.
 
 Usage: ``nice -n 10 python bench/study_stacking.py OUT.json [--steps 800 --burn 300]``
-(36 minutes on a shared 2-core machine, 2026-12-20). ``--columns`` and ``--models`` restrict it.
+(36 minutes on a shared 2-core machine, 2026-12-20). ``--columns`` and ``--models`` restrict it;
+``--n-pred 400,2000`` scores the same fold fits with each number of predictive draws (the
+first is the one of the stack). Each grouping's ``folds`` give, per fold and method, the events
+covered, ``P[all covered]`` under the joint predictive with its Monte Carlo standard error, and
+the fold posterior's ``sigma`` (P10, P50, P90).
 """
 
 from __future__ import annotations
@@ -68,13 +72,20 @@ def scores(q: np.ndarray, obs: np.ndarray) -> dict:
             "log10_ratio": r.tolist()}
 
 
-def logo(cat, column: str, models: list[str], steps: int, burn: int, seed: int = 0) -> dict:
-    """One grouping: each model with tau and sigma only, the stack and the fold least squares."""
+def fold_summary(pmf: np.ndarray, covered: int, draws: int) -> dict:
+    """One fold's events covered, and ``P[all covered]`` under its joint predictive with its Monte Carlo standard error."""
+    p = float(pmf[-1])
+    return {"covered": int(covered), "events": len(pmf) - 1, "p_all": p, "p_all_se": float(np.sqrt(p * (1 - p) / draws))}
+
+
+def logo(cat, column: str, models: list[str], steps: int, burn: int, seed: int = 0, n_preds=(N_PRED,)) -> dict:
+    """One grouping: each model with tau and sigma only (at each number of predictive draws), the stack and the fold least squares."""
     fold, classes = group_folds(cat, column)
     obs = np.array([e.L for e in cat.events])
-    q = {k: np.full((3, len(cat)), np.nan) for k in [*(f"{m}|tau" for m in models), *(f"{m}|sigma" for m in models), "stack|tau", "ls"]}
+    tags = [f"{t}@{n}" if n != n_preds[0] else t for n in n_preds for t in ("tau", "sigma")]
+    q = {k: np.full((3, len(cat)), np.nan) for k in [*(f"{m}|{t}" for t in tags for m in models), "stack|tau", "ls"]}
     counts = {k: [] for k in q if k != "ls"}
-    weights = []
+    weights, folds = [], []
     for k, cls in enumerate(classes):
         t0 = time.time()
         test_i = np.flatnonzero(fold == k)
@@ -86,13 +97,22 @@ def logo(cat, column: str, models: list[str], steps: int, burn: int, seed: int =
             post = backanalyze(prob, None, steps, burn, seed, progress=False)
             fits[m] = (post, prob)
             held[m] = make_problem(test, model, fit)
-            pr = predictive(post, held[m], N_PRED, seed=seed, between_site=NEW_SITE)
-            prs[m] = pr
-            for bs, tag, Lp in ((NEW_SITE, "tau", pr["L_pred"]),
-                                (None, "sigma", observed_runout(pr["L_model"], predictive_errors(post, pr["draws"], test_i.size, seed, None)))):
-                qq = intervals(Lp)
-                q[f"{m}|{tag}"][:, test_i] = qq
-                counts[f"{m}|{tag}"].append(fold_count_pmf(post, pr, qq[0], qq[2], bs, seed).tolist())
+            sig = post.sigma()
+            info = {"group": cls, "model": m, "sigma_p10_p50_p90": np.percentile(sig, (10, 50, 90)).tolist()}
+            for n_pred in n_preds:
+                pr = predictive(post, held[m], n_pred, seed=seed, between_site=NEW_SITE)
+                prs.setdefault(m, pr)  # the stack's: the first number of draws
+                sfx = "" if n_pred == n_preds[0] else f"@{n_pred}"
+                for bs, tag, Lp in ((NEW_SITE, "tau", pr["L_pred"]),
+                                    (None, "sigma", observed_runout(pr["L_model"], predictive_errors(post, pr["draws"], test_i.size, seed, None)))):
+                    qq = intervals(Lp)
+                    q[f"{m}|{tag}{sfx}"][:, test_i] = qq
+                    pmf = fold_count_pmf(post, pr, qq[0], qq[2], bs, seed)
+                    counts[f"{m}|{tag}{sfx}"].append(pmf.tolist())
+                    covered = np.sum((qq[0] <= obs[test_i]) & (obs[test_i] <= qq[2]))
+                    info[f"{tag}{sfx}"] = {**fold_summary(pmf, covered, pr["draws"].size),
+                                           "half_width_mean": float(np.mean(np.log10(qq[2] / qq[0])) / 2)}
+            folds.append(info)
         w = stacking_weights(fits) if len(models) > 1 else {models[0]: 1.0}
         weights.append({"group": cls, **w})
         qs = mixture({m: prs[m]["L_pred"] for m in models}, w)
@@ -101,8 +121,9 @@ def logo(cat, column: str, models: list[str], steps: int, burn: int, seed: int =
         p = empirical_predictions(train, test)[LS_NAME]
         q["ls"][:, test_i] = np.array([p["p10"], p["p50"], p["p90"]])
         print(f"{column} {cls}: {test_i.size} held out, weights {w}, {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
-    res = {k: {**scores(v, obs), **({"band_80": grouped_coverage_band(counts[k])} if k in counts else {})} for k, v in q.items()}
-    return {"column": column, "classes": classes, "sizes": np.bincount(fold).tolist(), "weights": weights, "methods": res}
+    res = {k: {**scores(v, obs), **({"band_80": grouped_coverage_band(counts[k]), "fold_counts": counts[k]} if k in counts else {})}
+           for k, v in q.items()}
+    return {"column": column, "classes": classes, "sizes": np.bincount(fold).tolist(), "weights": weights, "folds": folds, "methods": res}
 
 
 def psis_loo(cat, models: list[str], seed: int = 0) -> dict:
@@ -141,16 +162,18 @@ def main(argv=None) -> int:
     ap.add_argument("--columns", default=",".join(COLUMNS))
     ap.add_argument("--models", default=",".join(MODELS))
     ap.add_argument("--no-loo", action="store_true")
+    ap.add_argument("--n-pred", default=str(N_PRED), help="predictive draws of each fold, comma-separated (default %(default)s)")
     a = ap.parse_args(argv)
     cat = read_catalogue("canada")
     models = a.models.split(",")
-    doc = {"settings": {"steps": a.steps, "burn": a.burn, "n_pred": N_PRED, "seed": 0}, "logo": []}
+    n_preds = tuple(int(n) for n in a.n_pred.split(","))
+    doc = {"settings": {"steps": a.steps, "burn": a.burn, "n_pred": list(n_preds), "seed": 0}, "logo": []}
     if not a.no_loo:
         t0 = time.time()
         doc["psis_loo"] = psis_loo(cat, models)
         print(f"PSIS-LOO: {time.time() - t0:.0f} s, weights {doc['psis_loo']['weights']}", file=sys.stderr, flush=True)
     for col in a.columns.split(","):
-        doc["logo"].append(logo(cat, col, models, a.steps, a.burn))
+        doc["logo"].append(logo(cat, col, models, a.steps, a.burn, n_preds=n_preds))
         with open(a.out, "w") as f:
             json.dump(doc, f, indent=1)
     with open(a.out, "w") as f:

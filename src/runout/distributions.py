@@ -659,6 +659,63 @@ def coverage_band(n: int, level=0.8, prob: float = 0.9):
     return lo, hi
 
 
+def pit_bins(n: int) -> int:
+    """The number of bins of a PIT histogram of n held-out events (5 below 40 events, else 10).
+
+    Parameters
+    ----------
+    n : int
+        Events.
+
+    Returns
+    -------
+    int
+        Bins on [0, 1].
+    """
+    return 5 if n < 40 else 10
+
+
+def calibration_bands(fold_counts, levels, prob: float = 0.9) -> dict:
+    """The 90% bands of a calibration: the coverage curve's at each level and each PIT bin's count.
+
+    Each fold gives, for each interval (the central interval of each of ``levels``, then each
+    PIT bin of :func:`pit_bins`), the distribution of how many of its events fall inside under
+    the joint predictive (``runout.inference.workflow.fold_count_pmf``).  When a fold holds
+    more than one event, they share its draws (and a group's offset) and the band is
+    :func:`grouped_coverage_band` of those distributions (``kind`` "joint").  With one event
+    per fold the joint predictive of an event is its marginal, so the band is exactly the
+    binomial :func:`coverage_band` of the interval's probability (``kind`` "binomial"): the
+    same number :func:`grouped_coverage_band` gives of exact Bernoulli distributions, without
+    their Monte Carlo noise.
+
+    Parameters
+    ----------
+    fold_counts : sequence of array_like
+        For each fold, ``(intervals, n_fold + 1)``: the probabilities of 0, ..., n_fold of its
+        events inside each interval [-].
+    levels : sequence of float
+        The nominal levels of the coverage curve's central intervals, the first rows [-].
+    prob : float, optional
+        Probability of the band [-].
+
+    Returns
+    -------
+    dict
+        ``kind``; ``coverage``: ``{level: [lo, hi]}`` as fractions of all events [-]; ``pit``:
+        ``[[lo, hi], ...]``, each bin's band as a count of events [-]; ``bins``.
+    """
+    counts = [np.asarray(c, float) for c in fold_counts]
+    n = sum(c.shape[1] - 1 for c in counts)
+    bins = pit_bins(n)
+    probs = [*levels, *[1.0 / bins] * bins]
+    if any(c.shape[0] != len(probs) for c in counts):
+        raise ValueError(f"each fold needs {len(probs)} intervals ({len(levels)} levels and {bins} PIT bins)")
+    one = all(c.shape[1] == 2 for c in counts)
+    bands = [coverage_band(n, p, prob) if one else grouped_coverage_band([c[j] for c in counts], prob) for j, p in enumerate(probs)]
+    return {"kind": "binomial" if one else "joint", "coverage": {f"{lv:g}": list(b) for lv, b in zip(levels, bands)},
+            "pit": [[n * lo, n * hi] for lo, hi in bands[len(levels):]], "bins": bins}
+
+
 def grouped_coverage_band(fold_counts, prob: float = 0.9) -> tuple[float, float]:
     """The band of the observed coverage when the events of a fold share their predictive.
 

@@ -18,7 +18,7 @@ from ..rheology import REGISTRY as MODELS
 from ..progress import Progress
 from .backanalysis import (NEW_SITE, BetweenSite, Posterior, Problem, arviz_summary, backanalyze, check_rule_classes, describe, intervals,
                            make_problem, predictive)
-from ..distributions import grouped_coverage_band
+from ..distributions import calibration_bands, pit_bins
 from .loo import coverage_band  # noqa: F401  (re-exported: the band is computed in one place, runout.inference.loo)
 from .priors import parse_prior
 
@@ -616,7 +616,10 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         ``model`` (its label), ``events``, ``folds``, ``groups`` (the column, or None) and
         ``fold_groups`` (each fold's class), ``settings`` (with ``between_site``: its text or
         None), ``methods`` (each method's metrics, calibration and log predictive density
-        [ln(1/m)]), ``best_empirical`` and ``per_event`` (held-out predictions [m], PIT, fold).
+        [ln(1/m)]; a model's calibration also holds ``fold_counts``, each fold's count
+        distributions under its joint predictive, and ``band``, their 90% bands
+        (:func:`~runout.distributions.calibration_bands`), whose 80% one is ``band_80``),
+        ``best_empirical`` and ``per_event`` (held-out predictions [m], PIT, fold).
 
     Raises
     ------
@@ -634,7 +637,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     scored = ["model"] + ([SIGMA_ONLY] if between_site is not None else [])  # the predictives scored: with tau first
     pred, lpds = {k: np.full((3, ne), np.nan) for k in scored}, {k: np.full(ne, np.nan) for k in scored}
     pit, inside = {**{k: np.full(ne, np.nan) for k in scored}, "ls": np.full(ne, np.nan)}, {k: {lv: np.zeros(ne, bool) for lv in LEVELS} for k in [*scored, "ls"]}
-    counts: dict[str, list] = {k: [] for k in scored}  # each fold's count distribution inside the 80% intervals
+    counts: dict[str, list] = {k: [] for k in scored}  # each fold's count distributions inside the calibration's intervals
+    bins = pit_bins(ne)
     emp, lpd_ls, fold_info = {}, np.full(ne, np.nan), [{} for _ in range(ne)]  # emp: each relation's percentiles
     for k in range(folds):
         test_i = np.flatnonzero(fold == k)
@@ -643,7 +647,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         post = backanalyze(make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, likelihood=likelihood, **kw),
                            walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, likelihood=("runout",), **kw)  # scored on the held-out runout
-        for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, [between_site, None][: len(scored)])):
+        for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, bins, [between_site, None][: len(scored)])):
             pred[key][:, test_i], pit[key][test_i], fold_inside, lpds[key][test_i], count = sc
             counts[key].append(count)
             for lv in LEVELS:
@@ -655,8 +659,11 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         bar.update(1)
     label = describe(post.settings)  # the folds differ only in their events
     methods, per_event = _methods_table(catalogue, label, pred, emp, obs, pit, inside, lpds, lpd_ls, fold_info)
-    for key in scored:  # the band of a calibrated joint predictive: a fold's events share its draws (and a group's offset)
-        methods[model_method(label, key)]["band_80"] = grouped_coverage_band(counts[key])
+    for key in scored:  # the bands of a calibrated joint predictive: a fold's events share its draws (and a group's offset)
+        m = methods[model_method(label, key)]
+        m["calibration"]["fold_counts"] = [c.tolist() for c in counts[key]]
+        m["calibration"]["band"] = calibration_bands(counts[key], LEVELS)
+        m["band_80"] = tuple(m["calibration"]["band"]["coverage"]["0.8"])
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
     settings = dict(walkers=walkers, hierarchical=hierarchical, steps=steps, burn=burn, seed=seed, n_pred=n_pred, error=error, nu=nu,
                     rule=catalogue.rule.__dict__, rule_priors=dict(rule_priors or {}), rule_draws=rule_draws, group_by=group_by,
@@ -665,7 +672,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
             "methods": methods, "best_empirical": best_emp, "per_event": per_event}
 
 
-def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: int, between_sites=(None,)) -> list[tuple]:
+def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: int, bins: int, between_sites=(None,)) -> list[tuple]:
     """The model's predictive of one fold's held-out events, and its scores, for each between-site term.
 
     The model is run once; each predictive adds its own errors
@@ -683,13 +690,15 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
         Posterior samples of the predictive.
     seed : int
         Seed of the predictive.
+    bins : int
+        Bins of the PIT histogram (:func:`~runout.distributions.pit_bins` of all the events).
     between_sites : sequence of BetweenSite or None, optional
         The between-site terms to score (None: sigma only).
 
     Returns
     -------
     list of tuple
-        For each term, ``(q, pit, inside, lpd, count80)``:
+        For each term, ``(q, pit, inside, lpd, counts)``:
     q : ndarray
         The 10th, 50th and 90th percentiles of each event's predictive, shape (3, n) [m].
     pit : ndarray
@@ -698,17 +707,19 @@ def _score_model_fold(post, held: Problem, obs: np.ndarray, n_pred: int, seed: i
         For each level of :data:`LEVELS`, whether the observation lies in the central interval.
     lpd : ndarray
         The log predictive density of each observation, as a density of L [ln(1/m)].
-    count80 : ndarray
-        The distribution of the number of events inside their 80% intervals under the joint
-        predictive (:func:`fold_count_pmf`) [-].
+    counts : ndarray
+        ``(intervals, events + 1)``: the distribution of the number of events inside each
+        interval under the joint predictive (:func:`fold_count_pmf`) [-]; the intervals are the
+        central ones of :data:`LEVELS`, then the ``bins`` PIT bins
+        (:func:`~runout.distributions.calibration_bands`).
     """
     from .backanalysis import observed_runout, predictive_errors
 
     pr = predictive(post, held, n_pred, seed=seed, between_site=between_sites[0])
-    out = [_scores(post, pr, pr["L_pred"], obs, between_sites[0], seed)]
+    out = [_scores(post, pr, pr["L_pred"], obs, between_sites[0], seed, bins)]
     for bs in between_sites[1:]:
         eps = predictive_errors(post, pr["draws"], obs.size, seed, bs)
-        out.append(_scores(post, pr, observed_runout(pr["L_model"], eps), obs, bs, seed))
+        out.append(_scores(post, pr, observed_runout(pr["L_model"], eps), obs, bs, seed, bins))
     return out
 
 
@@ -729,7 +740,8 @@ def fold_count_pmf(post, pr: dict, lo: np.ndarray, hi: np.ndarray, between_site,
     pr : dict
         Its predictive of the held-out events (:func:`~runout.inference.backanalysis.predictive`).
     lo, hi : ndarray
-        Each event's interval [m].
+        Each event's interval [m], ``(events,)``; or ``(intervals, events)``: several intervals
+        of each event, counted on the same replicates.
     between_site : runout.inference.backanalysis.BetweenSite or None
         The site offset's term (None: no shared offset).
     seed : int
@@ -738,7 +750,8 @@ def fold_count_pmf(post, pr: dict, lo: np.ndarray, hi: np.ndarray, between_site,
     Returns
     -------
     ndarray
-        ``(events + 1,)`` probabilities of 0, 1, ..., events inside [-].
+        ``(events + 1,)`` probabilities of 0, 1, ..., events inside [-]; ``(intervals, events + 1)``
+        for stacked intervals.
     """
     idx = pr["draws"]
     ne = pr["L_model"].shape[1]
@@ -747,18 +760,24 @@ def fold_count_pmf(post, pr: dict, lo: np.ndarray, hi: np.ndarray, between_site,
         eps = eps + between_site.draws(idx.size, seed)[:, None] * np.random.default_rng([seed, 23]).standard_normal((idx.size, 1))
     with np.errstate(invalid="ignore", over="ignore"):
         L = pr["L_model"] * 10.0**eps
-    count = np.sum((lo[None, :] <= L) & (L <= hi[None, :]), axis=1)
-    return np.bincount(count, minlength=ne + 1) / idx.size
+    lo2, hi2 = np.atleast_2d(lo), np.atleast_2d(hi)
+    count = np.sum((lo2[:, None, :] <= L[None]) & (L[None] <= hi2[:, None, :]), axis=2)  # (intervals, draws)
+    pmf = np.stack([np.bincount(c, minlength=ne + 1) for c in count]) / idx.size
+    return pmf if np.ndim(lo) == 2 else pmf[0]
 
 
-def _scores(post, pr: dict, Lp: np.ndarray, obs: np.ndarray, between_site, seed: int) -> tuple:
-    """:func:`_score_model_fold`'s ``(q, pit, inside, lpd, count80)`` of one predictive ``Lp`` [m] of the runs ``pr``."""
+def _scores(post, pr: dict, Lp: np.ndarray, obs: np.ndarray, between_site, seed: int, bins: int) -> tuple:
+    """:func:`_score_model_fold`'s ``(q, pit, inside, lpd, counts)`` of one predictive ``Lp`` [m] of the runs ``pr``."""
     q = intervals(Lp)
     pit = np.mean(Lp < obs[None, :], axis=0)
-    inside = {}
+    inside, ends = {}, []
     for lv in LEVELS:
         lo, hi = intervals(Lp, (50 * (1 - lv), 50 * (1 + lv)))
         inside[lv] = (lo <= obs) & (obs <= hi)
+        ends.append((lo, hi))
+    edges = intervals(Lp, np.linspace(0, 100, bins + 1))  # the PIT bins as intervals of L: F(L) in [j / bins, (j + 1) / bins]
+    edges[0], edges[-1] = -np.inf, np.inf
+    ends += [(edges[j], edges[j + 1]) for j in range(bins)]
     # log predictive density of each held-out observation: the error model's density about each draw's model runout
     idx = pr["draws"]
     scale = post.sigma()[idx]
@@ -770,7 +789,8 @@ def _scores(post, pr: dict, Lp: np.ndarray, obs: np.ndarray, between_site, seed:
     dens = np.where(np.isfinite(pr["L_model"]), dens, -np.inf)
     with np.errstate(divide="ignore"):
         lpd = np.log(np.mean(np.exp(dens), axis=0)) - np.log(np.log(10.0) * obs)  # density of L [1/m]
-    return q, pit, inside, lpd, fold_count_pmf(post, pr, q[0], q[2], between_site, seed)
+    lo, hi = (np.array(e) for e in zip(*ends))
+    return q, pit, inside, lpd, fold_count_pmf(post, pr, lo, hi, between_site, seed)
 
 
 def _score_empirical_fold(train: Catalogue, test: Catalogue, test_i: np.ndarray, obs: np.ndarray, emp: dict, pit: dict, inside: dict,

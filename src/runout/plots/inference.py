@@ -157,12 +157,67 @@ def plot_exceedance(x, p, L_q, label: str, path: FsPath, toe_note: str = "front 
     return save_figure(fig, path, dpi=100)
 
 
+BINOMIAL = "90% band, binomial (independent events)"  # the legend of the band of independent events
+
+
+def calibration_bands_drawn(cal: dict) -> dict:
+    """The 90% bands the calibration plot draws, and their labels.
+
+    A model's calibration from ``runout crossvalidate`` carries its bands
+    (:func:`runout.distributions.calibration_bands`): those of its joint predictive when a
+    fold holds several events (leave-one-group-out, K folds), the binomial ones at one event
+    per fold.  A method without them (the least-squares line) gets the binomial bands of
+    independent events (:func:`runout.distributions.coverage_band`).
+
+    Parameters
+    ----------
+    cal : dict
+        ``{method: calibration}`` (:func:`runout.inference.workflow.calibration`, with
+        ``band`` for a model's predictive).
+
+    Returns
+    -------
+    dict
+        ``levels`` [-]; ``coverage``: ``(lo, hi, label)``, the coverage curve's band as
+        fractions [-], that of the first method with bands; ``binomial``: ``(lo, hi)``, the
+        binomial band at ``levels`` [-]; ``bins``; ``pit``: per method ``(lo, hi, label)``,
+        each PIT bin's band as a count of events [-].
+    """
+    from ..distributions import coverage_band, pit_bins
+
+    first = next(iter(cal.values()))
+    n = len(first["pit"])
+    levels = np.array([float(k) for k in first["coverage"]])
+    bins = pit_bins(n)
+    blo, bhi = coverage_band(n, levels)
+    plo, phi = (n * f for f in coverage_band(n, 1 / bins))  # a bin's count of a calibrated PIT: binomial(n, 1/bins)
+    pit = {}
+    for name, c in cal.items():
+        b = c.get("band")
+        pit[name] = (np.full(bins, plo), np.full(bins, phi), BINOMIAL) if b is None else (*np.array(b["pit"]).T, _band_label(b["kind"]))
+    owner = next((name for name, c in cal.items() if "band" in c), None)
+    if owner is None:
+        coverage = (blo, bhi, BINOMIAL)
+    else:
+        b = cal[owner]["band"]
+        lo, hi = np.array([b["coverage"][f"{lv:g}"] for lv in levels]).T
+        coverage = (lo, hi, _band_label(b["kind"]) + (f": {_short(owner, 30)}" if b["kind"] == "joint" else ""))
+    return {"levels": levels, "coverage": coverage, "binomial": (blo, bhi), "bins": bins, "pit": pit}
+
+
+def _band_label(kind: str) -> str:
+    """The legend of a calibration's band of ``kind`` (:func:`runout.distributions.calibration_bands`)."""
+    return "90% band, calibrated joint predictive (a fold's events share its draws)" if kind == "joint" else BINOMIAL
+
+
 def plot_calibration(cal: dict, path: FsPath) -> FsPath:
     """Calibration of held-out predictions: a PIT histogram per method and the coverage curve.
 
     A histogram is flat if the method is calibrated (``F(L_obs)`` uniform); the coverage
-    curve is observed against nominal coverage of the central intervals, with the binomial
-    90% band of a calibrated predictive on this many events.
+    curve is observed against nominal coverage of the central intervals.  Both carry the 90%
+    band of a calibrated predictive (:func:`calibration_bands_drawn`): of the joint
+    predictive when a fold holds several events (a grouped validation; the binomial band of
+    independent events is drawn dotted beside it), binomial at one event per fold.
 
     Parameters
     ----------
@@ -176,29 +231,32 @@ def plot_calibration(cal: dict, path: FsPath) -> FsPath:
     pathlib.Path
         The file written.
     """
-    from ..distributions import coverage_band
-
     names = list(cal)
+    drawn = calibration_bands_drawn(cal)
     fig, axes = plt.subplots(1, len(names) + 1, figsize=(4.2 * (len(names) + 1), 4))
-    n = len(cal[names[0]]["pit"])
-    bins = 5 if n < 40 else 10
+    n, bins = len(cal[names[0]]["pit"]), drawn["bins"]
+    edges = np.linspace(0, 1, bins + 1)
     for ax, name in zip(axes, names):
         ax.hist(cal[name]["pit"], bins=bins, range=(0, 1), color="tab:blue", edgecolor="white")
         ax.axhline(n / bins, color="k", lw=1, ls="--", label="calibrated")
-        lo, hi = (n * f for f in coverage_band(n, 1 / bins))  # the count in a bin of a calibrated PIT: binomial(n, 1/bins)
-        ax.axhspan(lo, hi, color="gray", alpha=0.2, label="90% band")
+        lo, hi, label = drawn["pit"][name]
+        ax.fill_between(edges, np.append(lo, lo[-1]), np.append(hi, hi[-1]), step="post", color="gray", alpha=0.2, label=label)
         ax.set_xlabel("PIT = F(L observed)"), ax.set_ylabel("events"), ax.set_title(_short(name, 45), fontsize=9)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
     ax = axes[-1]
-    nom = np.linspace(0.5, 0.95, 10)
-    lo, hi = coverage_band(n, nom)
-    ax.fill_between(nom, lo, hi, color="gray", alpha=0.2, label="90% band, calibrated")
-    ax.plot([0.5, 0.95], [0.5, 0.95], color="k", lw=1, ls="--")
+    nom = drawn["levels"]
+    lo, hi, label = drawn["coverage"]
+    ax.fill_between(nom, lo, hi, color="gray", alpha=0.2, label=label)
+    if label != BINOMIAL:
+        blo, bhi = drawn["binomial"]
+        ax.plot(nom, blo, color="gray", lw=1, ls=":", label=BINOMIAL)
+        ax.plot(nom, bhi, color="gray", lw=1, ls=":")
+    ax.plot([nom[0], nom[-1]], [nom[0], nom[-1]], color="k", lw=1, ls="--")
     for name in names:
         c = cal[name]["coverage"]
         ax.plot([float(k) for k in c], list(c.values()), marker="o", label=_short(name, 40))
     ax.set_xlabel("nominal coverage"), ax.set_ylabel("observed coverage (held out)"), ax.set_xlim(0.45, 1), ax.set_ylim(0, 1.02)
-    ax.legend(fontsize=7, loc="upper left"), ax.grid(alpha=0.3)
+    ax.legend(fontsize=6, loc="upper left"), ax.grid(alpha=0.3)
     fig.suptitle(f"calibration of the held-out predictions ({n} events)")
     return save_figure(fig, path, dpi=100)
 
