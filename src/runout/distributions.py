@@ -703,6 +703,11 @@ def calibration_bands(fold_counts, levels, prob: float = 0.9) -> dict:
     dict
         ``kind``; ``coverage``: ``{level: [lo, hi]}`` as fractions of all events [-]; ``pit``:
         ``[[lo, hi], ...]``, each bin's band as a count of events [-]; ``bins``.
+
+    Raises
+    ------
+    ValueError
+        A fold without one distribution for each level and each PIT bin.
     """
     counts = [np.asarray(c, float) for c in fold_counts]
     n = sum(c.shape[1] - 1 for c in counts)

@@ -616,9 +616,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         ``model`` (its label), ``events``, ``folds``, ``groups`` (the column, or None) and
         ``fold_groups`` (each fold's class), ``settings`` (with ``between_site``: its text or
         None), ``methods`` (each method's metrics, calibration and log predictive density
-        [ln(1/m)]; a model's calibration also holds ``fold_counts``, each fold's count
-        distributions under its joint predictive, and ``band``, their 90% bands
-        (:func:`~runout.distributions.calibration_bands`), whose 80% one is ``band_80``),
+        [ln(1/m)]; a model's bands and their fold counts: :func:`_methods_table`),
         ``best_empirical`` and ``per_event`` (held-out predictions [m], PIT, fold).
 
     Raises
@@ -635,10 +633,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     bar, obs = Progress(folds, unit="folds", enabled=progress), np.array([e.L for e in catalogue.events])
     between_site = between_site if groups else None
     scored = ["model"] + ([SIGMA_ONLY] if between_site is not None else [])  # the predictives scored: with tau first
-    pred, lpds = {k: np.full((3, ne), np.nan) for k in scored}, {k: np.full(ne, np.nan) for k in scored}
+    pred, lpds, counts = {k: np.full((3, ne), np.nan) for k in scored}, {k: np.full(ne, np.nan) for k in scored}, {k: [] for k in scored}
     pit, inside = {**{k: np.full(ne, np.nan) for k in scored}, "ls": np.full(ne, np.nan)}, {k: {lv: np.zeros(ne, bool) for lv in LEVELS} for k in [*scored, "ls"]}
-    counts: dict[str, list] = {k: [] for k in scored}  # each fold's count distributions inside the calibration's intervals
-    bins = pit_bins(ne)
     emp, lpd_ls, fold_info = {}, np.full(ne, np.nan), [{} for _ in range(ne)]  # emp: each relation's percentiles
     for k in range(folds):
         test_i = np.flatnonzero(fold == k)
@@ -647,9 +643,9 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         post = backanalyze(make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, likelihood=likelihood, **kw),
                            walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, likelihood=("runout",), **kw)  # scored on the held-out runout
-        for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, bins, [between_site, None][: len(scored)])):
+        for key, sc in zip(scored, _score_model_fold(post, held, obs[test_i], n_pred, seed, pit_bins(ne), [between_site, None][: len(scored)])):
             pred[key][:, test_i], pit[key][test_i], fold_inside, lpds[key][test_i], count = sc
-            counts[key].append(count)
+            counts[key].append(count)  # the fold's count distributions inside the calibration's intervals
             for lv in LEVELS:
                 inside[key][lv][test_i] = fold_inside[lv]
         info = {n: float(np.median(post.column(n))) for n in post.names if not n.startswith("z_")}  # the population, not a unit's deviates
@@ -658,12 +654,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         _score_empirical_fold(train, test, test_i, obs, emp, pit, inside, lpd_ls)
         bar.update(1)
     label = describe(post.settings)  # the folds differ only in their events
-    methods, per_event = _methods_table(catalogue, label, pred, emp, obs, pit, inside, lpds, lpd_ls, fold_info)
-    for key in scored:  # the bands of a calibrated joint predictive: a fold's events share its draws (and a group's offset)
-        m = methods[model_method(label, key)]
-        m["calibration"]["fold_counts"] = [c.tolist() for c in counts[key]]
-        m["calibration"]["band"] = calibration_bands(counts[key], LEVELS)
-        m["band_80"] = tuple(m["calibration"]["band"]["coverage"]["0.8"])
+    methods, per_event = _methods_table(catalogue, label, pred, emp, obs, pit, inside, lpds, lpd_ls, fold_info, counts)
     best_emp = min((m for m in methods if methods[m]["kind"] == "empirical"), key=lambda m: methods[m]["rmse"])
     settings = dict(walkers=walkers, hierarchical=hierarchical, steps=steps, burn=burn, seed=seed, n_pred=n_pred, error=error, nu=nu,
                     rule=catalogue.rule.__dict__, rule_priors=dict(rule_priors or {}), rule_draws=rule_draws, group_by=group_by,
@@ -852,7 +843,7 @@ def model_method(label: str, key: str) -> str:
 
 
 def _methods_table(catalogue: Catalogue, label: str, q_models: dict, emp: dict, obs: np.ndarray, pit: dict, inside: dict,
-                   lpds: dict, lpd_ls: np.ndarray, fold_info: list[dict]):
+                   lpds: dict, lpd_ls: np.ndarray, fold_info: list[dict], counts: dict):
     """Each method's held-out metrics and the model's per-event table.
 
     Parameters
@@ -876,12 +867,17 @@ def _methods_table(catalogue: Catalogue, label: str, q_models: dict, emp: dict, 
         That of the least-squares line [ln(1/m)].
     fold_info : list of dict
         Each event's fold and its fold's posterior medians.
+    counts : dict of str to list
+        Each fold's count distributions under the model's joint predictive
+        (:func:`_score_model_fold`), keyed as ``q_models``.
 
     Returns
     -------
     methods : dict
         Per method: ``kind``, the metrics (:func:`skill`), and for the model and the
-        least-squares line ``calibration`` and ``log_predictive_density``.
+        least-squares line ``calibration`` and ``log_predictive_density``.  A model's
+        calibration also holds ``fold_counts`` and ``band``, their 90% bands
+        (:func:`~runout.distributions.calibration_bands`), whose 80% one is its ``band_80``.
     per_event : list of dict
         The model's held-out prediction of each event.
     """
@@ -893,9 +889,11 @@ def _methods_table(catalogue: Catalogue, label: str, q_models: dict, emp: dict, 
             r = np.log10(q[1] / obs)
         ins = None if np.isnan(q[0]).all() else (q[0] <= obs) & (obs <= q[2])
         methods[name] = {"kind": kind, **skill(r, ins)}
-        if kind == "model":
-            methods[name]["calibration"] = calibration(pit[key], inside[key])
+        if kind == "model":  # the bands of a calibrated joint predictive: a fold's events share its draws (and a group's offset)
+            band = calibration_bands(counts[key], LEVELS)
+            methods[name]["calibration"] = {**calibration(pit[key], inside[key]), "fold_counts": [c.tolist() for c in counts[key]], "band": band}
             methods[name]["log_predictive_density"] = float(np.sum(lpds[key]))
+            methods[name]["band_80"] = tuple(band["coverage"]["0.8"])
         if key == "model":
             lpd = lpds[key]
             for i, e in enumerate(catalogue.events):
