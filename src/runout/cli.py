@@ -252,6 +252,12 @@ def cmd_run(args):
 
     models = paper_models() if args.model == "all" else [args.model]
     refuse_unread(models, overrides, params.params.values)  # a --set that no model run reads would change nothing
+    from .entrainment import RATE, takes_rate, unused_rate
+
+    note = unused_rate(params.params.values.get(RATE), takes_rate(params.entrainment),
+                       "the path has no erodible zone that takes it (no [[entrainment]] zone or erodible_depth, or each zone gives its own E_s or final_volume)")
+    if note:
+        print(f"runout: note: {note}", file=sys.stderr)
     results, failed = _run_models(params, models)
     if not results:
         msgs = list(dict.fromkeys(msg for _, msg in failed))  # one message said once, however many models it stopped
@@ -844,7 +850,8 @@ def cmd_map(args):
     if args.json:
         print_json({k: v for k, v in res.items() if k != "written"})
     else:
-        print(f"{res['case']} ({res['model']}): {res['members_run']} members {request.label}, {res['stopped']} stopped; "
+        held = f" ({res['not_started']} did not start)" if res.get("not_started") else ""
+        print(f"{res['case']} ({res['model']}): {res['members_run']} members {request.label}, {res['stopped']} stopped{held}; "
               f"{res['cells']['reached_any']} cells reached; outputs in {args.out}")
         for note in res["notes"]:
             print(f"note: {note}")

@@ -191,6 +191,36 @@ def takes_rate(zones: Iterable[Zone]) -> bool:
     return any(z.E_s is None and z.final_volume is None for z in zones)
 
 
+def unused_rate(E_s, taken: bool, why: str) -> str | None:
+    """The note that the rate :data:`RATE` is given but changes nothing, else None.
+
+    Not an error: a case's defaults may carry ``E_s`` (a calibrated value) for the runs that
+    have erodible ground.  The commands say it in their notes (``runout run`` on stderr, the
+    flow's summary, ``map.json``).
+
+    Parameters
+    ----------
+    E_s : float or numpy.ndarray or None
+        The run's ``E_s`` [1/m], or the members' (drawn; NaN: not given); None: not given.
+    taken : bool
+        Whether some ground takes it (:func:`takes_rate` of the zones; an erodible raster).
+    why : str
+        Why none does, for the note (what the run lacks).
+
+    Returns
+    -------
+    str or None
+        The one-line note, naming the parameter.
+    """
+    given = np.asarray([] if E_s is None else E_s, dtype=float).reshape(-1)
+    given = given[np.isfinite(given)]
+    if taken or not given.size:
+        return None
+    lo, hi = float(given.min()), float(given.max())
+    value = f"{lo:g} 1/m" if lo == hi else f"{lo:g} to {hi:g} 1/m (drawn)"
+    return f"{RATE} = {value} has no effect: {why}"
+
+
 DEPTH_COLUMN = "erodible_depth"  # the optional third column of a profile CSV [m]; a DEM case's raster key of the same name
 
 

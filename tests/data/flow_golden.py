@@ -35,7 +35,7 @@ def arrays(run):
     r = run.result
     out = {f: getattr(r, f) for f in FIELDS}
     out.update({f"series_{k}": v for k, v in r.series.items()})
-    out.update({f"summary_{k}": np.asarray(float(v)) for k, v in run.summary.items() if not isinstance(v, str)})
+    out.update({f"summary_{k}": np.asarray(float(v)) for k, v in run.summary.items() if k not in flowcase.TEXT_OUTPUTS})
     out.update(t=np.asarray(r.t), steps=np.asarray(r.steps), outflow=np.asarray(r.outflow), dissipated=np.asarray(r.dissipated))
     return out
 

@@ -35,7 +35,7 @@ OUTPUTS = {
     "area_reached_m2": ("m^2", "area of the cells reached"),
     "outflow_m3": ("m^3", "volume that left the grid"),
     "mass_residual": ("-", "(final + outflow + deposited - entrained - released) / released volume"),
-    "energy_residual": ("-", "(E_p + E_k + E_dissipated + E_join - E_in + E_dep - E_0) / energy released"),
+    "energy_residual": ("-", "(E_p + E_k + E_dissipated + E_join - E_in + E_dep - E_0) / energy released"),  # None: not measurable (energy_roundoff)
     "steps": ("", "time steps"),
     "cells": ("", "cells of the grid"),
     "nodata_filled": ("", "nodata cells of the DEM given the nearest cell's elevation"),
@@ -54,6 +54,9 @@ def _mass_outputs() -> dict:
 
 OUTPUTS.update(_mass_outputs())
 OUTPUTS["erodible_exhausted_cells"] = ("", "cells whose erodible material was used up (the erosion there stopped)")
+OUTPUTS["notes"] = ("", "notes on the run: an input with no effect, a quantity not measurable")
+#: the summary's outputs that are not numbers (a flow map's member rows take the others)
+TEXT_OUTPUTS = ("model", "notes")
 
 #: bytes per cell the solver holds (about 40 float arrays: state, stages, faces, geometry, maxima)
 BYTES_PER_CELL = 8 * 48
@@ -96,6 +99,15 @@ class FlowRun:
     summary: dict
     rho: float
     cos: np.ndarray | None = None
+
+    @property
+    def moved(self) -> bool:
+        """Whether any cell moved: a largest speed above 0 [m/s].
+
+        A flow that the basal resistance held at its start has none: the implicit friction
+        keeps a pile exactly at rest (a flow map counts it as not started).
+        """
+        return float(self.summary["v_max_m_s"]) > 0.0
 
 
 def _available_memory() -> float:
@@ -238,6 +250,7 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
         memory (one line, naming the setting).
     """
     from ..cases import resolve
+    from ..entrainment import RATE, unused_rate
     from . import basal, solver
 
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
@@ -255,12 +268,55 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     g = float(scenario.params.g)
     r = solver.run(geo, V0, dx, dy, float(t_end), resist, rc, g=g, h_arrival=h_arrival, threads=threads, progress=progress, order=order,
                    speed_cap=speed_cap, mass=law)
-    summary = _summary(model, r, geo, dem, V0, filled)
+    summary = _summary(model, r, geo, dem, V0, filled, float(scenario.params.rho_b), g)
+    note = unused_rate(scenario.params.values.get(RATE), erodible is not None, "the case has no erodible_depth or erodible_dod raster")
+    summary["notes"] += [note] if note else []
     return FlowRun(case, scenario, dem, model, r, summary, float(scenario.params.rho_b), np.sqrt(geo.c2))
 
 
-def _summary(model, r, geo, dem, V0, filled) -> dict:
-    """The summary (:data:`OUTPUTS`) of a run."""
+def energy_roundoff(states, geo, cell_area: float, g: float) -> float:
+    """The round-off bound of a change of the flow's potential energy [m5/s2] (per unit density).
+
+    ``E_p = g dA sum V (B + c^2 V / 2)`` (:func:`runout.flow.solver.energies`) is one sum of
+    ``n`` terms, a term per cell of the grid.  Recursive summation of ``n`` terms errs by at
+    most ``(n - 1) u sum |x_i|`` to first order (Higham 2002, section 4.2; NumPy's pairwise summation stays within
+    it), ``u = eps / 2`` the unit round-off of float64, and the three roundings of each term's
+    products and sum add ``3 u |x_i|``: one evaluation errs by at most ``(n + 2) u sum |x_i|``.
+    A change of ``E_p`` (the energy released, the budget's drift) is the difference of two
+    evaluations, so it is known to ``(n + 2) eps max sum |x_i|`` over the two states.  An energy
+    released below this bound is round-off, and a residual divided by it is no measurement
+    (it came out as exactly -1 after 1e-9 s of the Frank flow).
+
+    Parameters
+    ----------
+    states : sequence of numpy.ndarray
+        Volumes per unit horizontal area [m] of the states compared (the start and the end).
+    geo : runout.flow.solver.BedGeometry
+        The bed (``B`` [m], ``c2`` [-]).
+    cell_area : float
+        A cell's horizontal area [m2].
+    g : float
+        Gravitational acceleration [m/s2].
+
+    Returns
+    -------
+    float
+        The bound [m5/s2].
+
+    References
+    ----------
+    .. [1] N. J. Higham (2002), Accuracy and Stability of Numerical Algorithms, 2nd ed., SIAM,
+       section 4.2 (the error bound of recursive summation).
+    """
+    size = max(np.asarray(V).size for V in states)
+    magnitude = max(g * float(np.sum(np.abs(V * (geo.B + 0.5 * geo.c2 * V)))) * cell_area for V in states)
+    return (size + 2) * np.finfo(float).eps * magnitude
+
+
+def _summary(model, r, geo, dem, V0, filled, rho: float, g: float) -> dict:
+    """The summary (:data:`OUTPUTS`) of a run (``rho``: the bulk density [kg/m3], for the notes'
+    joules; ``g`` [m/s2]); the energy residual is None where the energy released is below its
+    round-off (:func:`energy_roundoff`), and a note says so."""
     S = r.series
     A = dem.dx * dem.dy
     vol0 = float(V0.sum()) * A
@@ -277,15 +333,19 @@ def _summary(model, r, geo, dem, V0, filled) -> dict:
     reach, rdrop = float(dist[jf, i_f]), float(geo.B[jc, ic] - geo.B[jf, i_f])
     E = S["E_k"] + S["E_p"] + S["E_d"] + S["Ejoin"] - S["Ein"] + S["Edep"]
     released = S["E_p"][0] - S["E_p"][-1] + S["Ein"][-1]
+    bound = energy_roundoff((V0, r.V), geo, A, g)
+    measurable = released > bound
     values = {
         "model": model, "volume_m3": vol0, "duration_s": float(r.t), "stopped": bool(r.stopped), "v_max_m_s": float(r.v_max.max()),
         "com_travel_m": travel, "com_drop_m": drop, "com_reach_angle_deg": math.degrees(math.atan2(drop, travel)),
         "com_azimuth_deg": math.degrees(math.atan2(dxc, dyc)) % 360.0, "h_reach_m": H_REACH, "reach_m": reach, "reach_drop_m": rdrop,
         "reach_angle_deg": math.degrees(math.atan2(rdrop, reach)), "area_reached_m2": float(reached.sum()) * A, "outflow_m3": float(r.outflow),
         "mass_residual": (float(r.V.sum()) * A + r.outflow + S["deposited"][-1] - S["entrained"][-1] - vol0) / vol0,
-        "energy_residual": float((E[-1] - E[0]) / released) if released > 0 else 0.0, "steps": int(r.steps), "cells": int(V0.size),
+        "energy_residual": float((E[-1] - E[0]) / released) if measurable else None, "steps": int(r.steps), "cells": int(V0.size),
         "nodata_filled": filled, "speed_capped": int(r.capped), "volume_final_m3": float(r.V.sum()) * A,
         "entrained_m3": float(S["entrained"][-1]), "deposited_m3": float(S["deposited"][-1]), "erodible_exhausted_cells": int(r.exhausted),
+        "notes": [] if measurable else [f"energy residual not measurable: the energy released ({rho * released:.3g} J) is below the round-off "
+                                        f"bound of the potential energy ({rho * bound:.3g} J; (cells + 2) eps sum |terms|, runout.flow.case.energy_roundoff)"],
     }
     return {k: values[k] for k in OUTPUTS}
 
@@ -364,7 +424,7 @@ def _picture(run: FlowRun, f) -> str:
     dem, r = run.dem, run.result
     z = np.where(np.isfinite(dem.values), dem.values, np.nanmean(dem.values))
     ny, nx = z.shape
-    ext = (dem.x0, dem.x0 + nx * dem.dx, dem.y0 - ny * dem.dy, dem.y0)
+    ext = dem.extent
     fig, ax = plt.subplots(figsize=(8, 7))
     ax.imshow(LightSource(315, 45).hillshade(z, vert_exag=1.0, dx=dem.dx, dy=dem.dy), cmap="gray", extent=ext)
     hm = np.where(r.h_max[::-1] >= 0.1, r.h_max[::-1], np.nan)
@@ -392,14 +452,17 @@ def table(summary: dict) -> str:
     Returns
     -------
     str
-        One line per output: its meaning, unit and value.
+        One line per output: its meaning, unit and value (``not measurable`` for None); then
+        ``note: ...``, a line per note.
     """
     rows = []
     for key, (unit, meaning) in OUTPUTS.items():
+        if key == "notes":
+            continue
         v = summary[key]
-        text = f"{v:.4g}" if isinstance(v, float) else str(v)
+        text = f"{v:.4g}" if isinstance(v, float) else "not measurable" if v is None else str(v)
         rows.append(f"{meaning + (f' [{unit}]' if unit else ''):<62} {text}")
-    return "\n".join(rows)
+    return "\n".join(rows + [f"note: {n}" for n in summary["notes"]])
 
 
 def command(args, overrides: dict, out, print_json) -> int:

@@ -360,6 +360,37 @@ class MapRun:
         """What the members are, for the figure's title and the provenance: on which paths."""
         return f"on {self.paths} paths"
 
+    def takes_rate(self) -> tuple[bool, str]:
+        """Whether the members' paths take the rate ``E_s``, and why not where they do not.
+
+        A routed walk's zones come from the case's erodible raster only; the case's own path
+        (``--paths steepest``) has the case's zones (:func:`runout.entrainment.takes_rate`).
+
+        Returns
+        -------
+        tuple
+            ``(taken, why)``: a bool, and what the map lacks (for :meth:`rate_note`).
+        """
+        from ..entrainment import takes_rate
+
+        if self.paths == "routed":
+            return self.erodible is not None, "the case has no erodible_depth or erodible_dod raster, from which a routed walk takes its zones"
+        return takes_rate(self.scenario.entrainment), "the case's path has no erodible zone that takes it"
+
+    def rate_note(self) -> list[str]:
+        """map.json's note where the members' ``E_s`` is given and no path takes it (:func:`runout.entrainment.unused_rate`).
+
+        Returns
+        -------
+        list of str
+            The note, or nothing.
+        """
+        from ..entrainment import RATE, unused_rate
+
+        taken, why = self.takes_rate()
+        note = None if taken else unused_rate(self.draw(0)[1].get(RATE), taken, why)
+        return [note] if note else []
+
     def outputs(self, out, rows: dict, why: dict, sample: list, failed: np.ndarray, crs) -> tuple:
         """The routed map's own files and map.json's entries (:func:`runout.maps.outputs.routed_outputs`).
 

@@ -19,13 +19,13 @@ import sys
 
 import numpy as np
 
-from ..flow.case import BYTES_PER_CELL, OUTPUTS
+from ..flow.case import BYTES_PER_CELL, OUTPUTS, TEXT_OUTPUTS
 from ..params import ParameterError
 from . import HIST_DTYPE, MapRun
 from .bins import ARRIVAL, PRESSURE, SPEED
 
 #: the member rows of a flow map: the flow's summary quantities (runout.flow.case.OUTPUTS) that are numbers
-ROWS = tuple(k for k in OUTPUTS if k != "model")
+ROWS = tuple(k for k in OUTPUTS if k not in TEXT_OUTPUTS)
 
 
 class FlowMapRun(MapRun):
@@ -116,6 +116,16 @@ class FlowMapRun(MapRun):
     def label(self) -> str:
         """What the members are, for the figure's title and the provenance: flows, and their settings."""
         return f"as flows (h_min {self.settings.h_min:g} m, t_end {self.settings.t_end:g} s)"
+
+    def takes_rate(self) -> tuple[bool, str]:
+        """Whether the members' flows take the rate ``E_s`` (an erodible raster), and why not.
+
+        Returns
+        -------
+        tuple
+            ``(taken, why)`` (:meth:`runout.maps.MapRun.rate_note`).
+        """
+        return self.erodible is not None, "the case has no erodible_depth or erodible_dod raster"
 
     #: a member that runs longer than this [s of wall time] shows its own progress (simulated time
     #: against ``[map] t_end``) on stderr, beside the map's bar of members
@@ -219,7 +229,8 @@ class FlowMapRun(MapRun):
             (:mod:`runout.flow.mass`), is at least ``h_min`` [-]; ``cells``: the flat indices
             of the cells reached, with their histograms ``hist_v`` (``v_max`` [m/s]),
             ``hist_p`` (``rho_b v_max^2`` [Pa]) and ``hist_t`` (arrival [s]); ``rows``: per
-            member ``member``, ``end_code`` (rest, t_max or failed) and :data:`ROWS`; ``why``:
+            member ``member``, ``end_code`` (held at the start where no cell moved, rest, t_max
+            or failed) and :data:`ROWS`; ``why``:
             why a member failed, by member; ``sample``: none (a flow has no path).
         """
         from .. import outcome
@@ -247,9 +258,9 @@ class FlowMapRun(MapRun):
             if run is None:
                 rows["end_code"][i] = outcome.FAILED
                 continue
-            rows["end_code"][i] = outcome.REST if run.summary["stopped"] else outcome.T_MAX
+            rows["end_code"][i] = outcome.START_HELD if not run.moved else outcome.REST if run.summary["stopped"] else outcome.T_MAX
             for k in ROWS:
-                rows[k][i] = float(run.summary[k])
+                rows[k][i] = np.nan if run.summary[k] is None else float(run.summary[k])  # None: not measurable (runout.flow.case)
             hit = np.flatnonzero(h_max.reshape(-1) >= h_min)
             reach.reshape(-1)[hit] += 1
             deposit += h_end >= h_min
@@ -287,12 +298,15 @@ class FlowMapRun(MapRun):
             ``([], entries, notes)``.
         """
         from .. import outcome
+        from .outputs import held_at_start
 
         ok = (rows["end_code"] >= 0) & ~failed
         codes = rows["end_code"][ok]
         moving = int(np.sum(codes == outcome.T_MAX))
         left = int(np.sum(rows["outflow_m3"][ok] > 0))
         notes = [n for n in (self.no_spread(),) if n]
+        held, note = held_at_start(codes, "the release raster")
+        notes += note
         if moving:
             notes.append(f"{moving} members were still moving at t_end = {self.settings.t_end:g} s: p_reach beyond their fronts "
                          "is a lower bound (raise [map] t_end)")
@@ -305,7 +319,7 @@ class FlowMapRun(MapRun):
                   for k in ("reach_m", "com_travel_m", "com_azimuth_deg", "area_reached_m2", "v_max_m_s", "duration_s")}
         changed = [k for k in ("entrained_m3", "deposited_m3") if ok.any() and np.any(rows[k][ok] > 0)]  # the mass law acted (runout.flow.mass)
         spread.update({k: [float(v) for v in np.percentile(rows[k][ok], [10, 50, 90])] for k in changed})
-        entries = {"stopped": int(np.sum(codes == outcome.REST)), "still_moving": moving, "lost_over_edge": left,
+        entries = {"stopped": int(np.sum(np.isin(codes, outcome.REST_CODES))), "not_started": held, "still_moving": moving, "lost_over_edge": left,
                    "failed_why": {str(k): v for k, v in sorted(why.items())[:50]},
                    "members_p10_p50_p90": spread,
                    "settings": {k: getattr(self.settings, k) for k in self.SETTINGS},

@@ -188,6 +188,7 @@ def write_outputs(request, out: FsPath, reach, deposit, hists, rows, why, sample
     written += files
     if request.dem.crs is None:
         notes.insert(0, "the DEM has no CRS: the rasters and GeoPackages carry none (coordinates are the DEM's own, in metres)")
+    notes += request.rate_note()
     result = {
         "case": request.case, "model": request.model, "solver": request.SOLVER, **entries.pop("head", {}), "n": request.n, "seed": request.seed,
         "members_run": n_run, "failed": int(failed.sum()), **entries,
@@ -296,11 +297,13 @@ def routed_outputs(request, out: FsPath, rows, why, sample, failed, crs):
     codes = rows["end_code"][ran]
     route_end = rows["route_end"][ran]
     notes = _notes(request, codes, route_end, int(failed.sum()), why)
+    held, note = held_at_start(codes[~failed[ran]], "the blocks at their start points on the release")
+    notes += note
     left_grid = (codes == outcome.OFF_PATH) & np.isin(route_end, [END_EDGE, END_NODATA])
     entries = {
         "head": {"paths": request.paths},
         "no_path": {str(k): v for k, v in sorted(why.items())[:50]}, "no_path_count": len(why),
-        "stopped": int(np.sum(rows["stopped"])),
+        "stopped": int(np.sum(rows["stopped"])), "not_started": held,
         "end_codes": {outcome.MESSAGES[int(k)].split(" (")[0] or str(int(k)): int(np.sum(codes == k)) for k in np.unique(codes)},
         "left_grid_unstopped": int(left_grid.sum()),
         "route_ends": {END_WORDS[int(k)]: int(np.sum(route_end == k)) for k in np.unique(route_end) if int(k) in END_WORDS},
@@ -314,6 +317,34 @@ def routed_outputs(request, out: FsPath, rows, why, sample, failed, crs):
                                   "members_that_entrained": int(np.sum(got > 0)),
                                   "entrained_m3_p10_p50_p90": [float(q) for q in np.percentile(got, [10, 50, 90])] if got.size else None}
     return [gp], entries, notes
+
+
+def held_at_start(codes: np.ndarray, covers: str) -> tuple[int, list[str]]:
+    """The members held at their start, and the note that says so when none moved.
+
+    A member did not start where its end code is one of :data:`runout.outcome.NOT_STARTED`
+    (the start rule held it, :func:`runout.outcome.rest_rule`); when every member that ran
+    is such a one, ``p_reach`` maps no motion, only where the members started.
+
+    Parameters
+    ----------
+    codes : numpy.ndarray of int
+        The end codes of the members that ran and did not fail (:data:`runout.outcome.MESSAGES`).
+    covers : str
+        What ``p_reach`` then covers (the routed blocks at their start, the flows' release).
+
+    Returns
+    -------
+    tuple
+        ``(count, notes)``: the members held at their start [-], and a one-item list of the
+        note when none moved (else empty).
+    """
+    held = np.isin(codes, outcome.NOT_STARTED)
+    if not held.any() or not held.all():
+        return int(held.sum()), []
+    why = "; ".join(dict.fromkeys(outcome.MESSAGES[int(c)] for c in codes))
+    return int(held.sum()), [f"no member moved: all {int(held.sum())} were held at their start ({why}), so p_reach and p_deposit cover "
+                             f"only {covers}, not a runout (runout run CASE --model M gives the forces at the start)"]
 
 
 def _notes(request, codes, route_end, n_failed: int, why: dict) -> list[str]:
