@@ -305,7 +305,7 @@ class FlowMapRun(MapRun):
         moving = int(np.sum(codes == outcome.T_MAX))
         left = int(np.sum(rows["outflow_m3"][ok] > 0))
         notes = [n for n in (self.no_spread(),) if n]
-        held, note = held_at_start(codes, "the release raster")
+        held, note = held_at_start(codes, "the release raster", f"runout flow {self.case} --model {self.model}")
         notes += note
         if moving:
             notes.append(f"{moving} members were still moving at t_end = {self.settings.t_end:g} s: p_reach beyond their fronts "

@@ -297,7 +297,8 @@ def routed_outputs(request, out: FsPath, rows, why, sample, failed, crs):
     codes = rows["end_code"][ran]
     route_end = rows["route_end"][ran]
     notes = _notes(request, codes, route_end, int(failed.sum()), why)
-    held, note = held_at_start(codes[~failed[ran]], "the blocks at their start points on the release")
+    held, note = held_at_start(codes[~failed[ran]], "the blocks at their start points on the release",
+                               f"runout run {request.case} --model {request.model}, which gives the forces at the start,")
     notes += note
     left_grid = (codes == outcome.OFF_PATH) & np.isin(route_end, [END_EDGE, END_NODATA])
     entries = {
@@ -319,7 +320,7 @@ def routed_outputs(request, out: FsPath, rows, why, sample, failed, crs):
     return [gp], entries, notes
 
 
-def held_at_start(codes: np.ndarray, covers: str) -> tuple[int, list[str]]:
+def held_at_start(codes: np.ndarray, covers: str, command: str) -> tuple[int, list[str]]:
     """The members held at their start, and the note that says so when none moved.
 
     A member did not start where its end code is one of :data:`runout.outcome.NOT_STARTED`
@@ -332,6 +333,8 @@ def held_at_start(codes: np.ndarray, covers: str) -> tuple[int, list[str]]:
         The end codes of the members that ran and did not fail (:data:`runout.outcome.MESSAGES`).
     covers : str
         What ``p_reach`` then covers (the routed blocks at their start, the flows' release).
+    command : str
+        The command that runs one member alone, for the note.
 
     Returns
     -------
@@ -344,7 +347,7 @@ def held_at_start(codes: np.ndarray, covers: str) -> tuple[int, list[str]]:
         return int(held.sum()), []
     why = "; ".join(dict.fromkeys(outcome.MESSAGES[int(c)] for c in codes))
     return int(held.sum()), [f"no member moved: all {int(held.sum())} were held at their start ({why}), so p_reach and p_deposit cover "
-                             f"only {covers}, not a runout (runout run CASE --model M gives the forces at the start)"]
+                             f"only {covers}, not a runout ({command} runs one alone)"]
 
 
 def _notes(request, codes, route_end, n_failed: int, why: dict) -> list[str]:
