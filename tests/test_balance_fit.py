@@ -185,10 +185,40 @@ def test_calibrate_likelihood_refuses_what_it_cannot_fit_in_one_line(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text('case = "s1000-2021"\n')
     for case, terms, kw, says in (("paper-fig8", "balance", {}, "case 'paper-fig8' does not observe along_path_edges_m"),
-                                  (str(f), "balance", {}, "is not one \\(for an event of your own"),
+                                  (str(f), "balance", {}, "c.toml' does not observe along_path_edges_m"),  # a case file's own observations only
+                                  (str(tmp_path / "nope.txt"), "balance", {}, "not a built-in case .* nor a case file"),
                                   ("s1000-2021", "runout,speed", {}, "give one or both of runout, balance"),
                                   ("s1000-2021", "balance", {"balance_sigma": 0.0}, "--balance-sigma 0.0 is outside"),
                                   ("s1000-2021", "runout", {"sigma": -1.0}, "--sigma -1.0 is outside")):
         with pytest.raises(ParameterError, match=says) as exc:
             calibrate_likelihood(case, terms, "D_s", "voellmy", **kw)
         assert "\n" not in str(exc.value)
+
+
+def test_calibrate_likelihood_reads_a_case_files_observed_table(event, tmp_path):
+    """A case file of one's own with an [observed] table (numbers, lists, or {value, origin}
+    tables) is fitted as a built-in case is (one code path, runout.casefile.observations):
+    its balance and runout, made by the engine at the truth D_s, give back D_s."""
+    from runout.calibrate import calibrate_likelihood
+    from runout.casefile import observations
+
+    f0, _sc, edges, _r = event
+    materials = 'phi_b = 14.0\nd_w = "dry"\ntheta_dep = 20.0\nE_s = 4e-4\n'
+    body = f0.read_text().replace('case = "paper-fig8"\n', 'case = "paper-fig8"\n' + materials)
+    f = tmp_path / "mine.toml"
+    f.write_text(body)
+    r = simulate(load_toml(f), "coulomb", D_s=TRUTH["D_s"])
+    ero, dep = (np.maximum(a, 0.0) for a in modelled_along(r, edges))  # differences of running volumes: -1e-12 m3 of round-off
+    lists = {k: json.dumps([float(x) for x in v]) for k, v in zip(BALANCE_KEYS, (edges, ero, dep))}
+    L = r.summary["crown_to_front_horizontal_m"]
+    f.write_text(body + "[observed]\n" + f'crown_to_front_horizontal_m = {{ value = {L!r}, origin = "the engine at D_s = 2e-3" }}\n'
+                 + "".join(f"{k} = {v}\n" for k, v in lists.items()))
+    obs = observations(str(f))
+    assert obs["crown_to_front_horizontal_m"] == (L, "the engine at D_s = 2e-3") and obs[BALANCE_KEYS[0]][1].startswith("the case file")
+    assert simulate(load_toml(f), "coulomb", D_s=TRUTH["D_s"]).summary == r.summary  # [observed] is not an input of a run
+    for terms in ("balance", "runout,balance"):
+        c = calibrate_likelihood(str(f), terms, "D_s", "coulomb", bounds=(5e-4, 1e-2))
+        assert c.value == pytest.approx(TRUTH["D_s"], rel=1e-4), terms
+    f.write_text(body + '[observed]\nentrained_m3 = "a lot"\n')
+    with pytest.raises(ParameterError, match=r"mine.toml' \[observed\]: entrained_m3 = 'a lot' must be a finite number or a list of them"):
+        observations(str(f))

@@ -175,20 +175,21 @@ RUNOUT_KEY = "crown_to_front_horizontal_m"  # the runout a case observes (its [o
 
 def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bounds=None, sigma: float = 0.05,
                          balance_sigma: float | None = None, n_grid: int = 13, announce=None) -> Calibration:
-    """The value of one parameter of greatest likelihood of a built-in case's observations.
+    """The value of one parameter of greatest likelihood of a case's observations.
 
     The likelihood is that of ``runout backanalyze`` (docs/backanalysis.md, docs/entrainment.md)
     for one event, one parameter and flat prior: the terms ``runout`` (``log10 L_obs`` normal
     about ``log10 L`` with sd ``sigma``) and ``balance`` (:func:`runout.balance.balance_loglik`
     on the along-path balance, scale ``balance_sigma``), each from the case's ``[observed]``
-    table.  Its log is evaluated on a grid over the bounds (geometric for a log-scale
+    table (a built-in case's or a case file's: :func:`runout.casefile.observations`).  Its log is evaluated on a grid over the bounds (geometric for a log-scale
     parameter) and its greatest value refined by Brent's bounded method between the grid's
     neighbours.  Runs that do not come to rest have no likelihood.
 
     Parameters
     ----------
     case : str
-        A built-in case with observations (``runout cases``).
+        A built-in case with observations (``runout cases``), or a case file (``.toml``) with
+        an ``[observed]`` table.
     terms : str or iterable of str
         The likelihood's terms (:data:`CALIBRATE_TERMS`), a comma-separated string or a list.
     fit : str
@@ -215,21 +216,18 @@ def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bou
     Raises
     ------
     runout.params.ParameterError
-        A case that is not built in or does not observe a term, an unknown term, a bad
+        A case that is neither built in nor a case file, or does not observe a term, an unknown term, a bad
         ``sigma`` or ``balance_sigma``, or a request :func:`calibrate` refuses.
     """
     from scipy.optimize import minimize_scalar
 
     from .balance import BALANCE_KEYS, BALANCE_SIGMA, balance_loglik, check_balance, modelled_along
-    from .builtin_cases import CASES, get_case
+    from .casefile import observations
 
     terms = [t.strip() for t in terms.split(",")] if isinstance(terms, str) else list(terms)
     if not terms or any(t not in CALIBRATE_TERMS for t in terms):
         raise ParameterError(f"--likelihood {','.join(terms)!r}: give one or both of {', '.join(CALIBRATE_TERMS)}, comma-separated")
-    if not isinstance(case, str) or case not in CASES:
-        raise ParameterError(f"--likelihood takes the observations of a built-in case's [observed] table; {case!r} is not one "
-                             "(for an event of your own, give them in a catalogue and run runout backanalyze)")
-    obs = get_case(case).observed
+    obs = observations(case)
     need = ([RUNOUT_KEY] if "runout" in terms else []) + (list(BALANCE_KEYS) if "balance" in terms else [])
     missing = [k for k in need if k not in obs]
     if missing:

@@ -17,6 +17,10 @@
     end = 800.0
     E_s = 3e-4          # 1/m; or final_volume (m^3); max_depth (m), saturated (bool)
 
+    [observed]          # optional: what was observed of the event (observations), as a built-in case's
+    crown_to_front_horizontal_m = 1620.0                          # a number, in the output's unit
+    entrained_m3 = { value = 5126.0, origin = "the DoD's erosion" }  # or a value with its origin
+
 An unknown key is an error.  ``extra`` (``--set``) overrides the file's values before they
 are validated, so that it can correct one.
 """
@@ -72,6 +76,7 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
     path_table = data.pop("path", None)
     zones = data.pop("entrainment", None)
     settings = data.pop("map", {})  # the settings of runout map, read there (runout.maps.MapSettings)
+    data.pop("observed", None)  # the observations, read by observations() (runout calibrate --likelihood), not inputs of a run
     if not isinstance(settings, dict):
         raise ParameterError(f"{where}: map = {settings!r} must be a [map] table of runout map's settings (docs/maps.md)")
     for k in data:
@@ -104,3 +109,57 @@ def load_toml(path: str | FsPath, extra: Mapping[str, Any] | None = None) -> Sce
     scenario = Scenario(path_obj, params, own_zones or base.entrainment)
     rest = {k: v for k, v in path_extra.items() if k not in own}
     return scenario.replace(**rest) if rest else scenario
+
+
+def observations(case: str | FsPath) -> dict[str, tuple[Any, str]]:
+    """What was observed of a case: a built-in case's ``[observed]`` table, or a case file's.
+
+    A case file's ``[observed]`` table gives each quantity as a number (or a list of numbers,
+    e.g. the along-path balance's bins), in the unit of its name's suffix, or as a table
+    ``{ value = ..., origin = "..." }`` as the built-in cases do.  A case file does not inherit
+    the observations of the case it names: they are of its own event.
+
+    Parameters
+    ----------
+    case : str or pathlib.Path
+        A built-in case name (``runout cases``), a case file (``.toml``) or a case folder
+        holding one (:data:`CASE_FILE`).
+
+    Returns
+    -------
+    dict of str to (value, str)
+        Quantity -> ``(value, origin)`` (empty: nothing observed).
+
+    Raises
+    ------
+    runout.params.ParameterError
+        Not a built-in case or a case file; an ``[observed]`` entry that is not a finite number,
+        a list of them, or a ``{value, origin}`` table (one line naming the file and the key).
+    """
+    import math
+
+    from .io import read_toml
+
+    if isinstance(case, str) and case in CASES:
+        return dict(get_case(case).observed)
+    path = FsPath(case)
+    if path.is_dir() and (path / CASE_FILE).is_file():
+        path = path / CASE_FILE
+    if path.suffix != ".toml" or not path.is_file():
+        raise ParameterError(f"case {str(case)!r}: not a built-in case ({', '.join(CASES)}) nor a case file (.toml)")
+    table = read_toml(path, "case file").get("observed", {})
+    where = f"{str(path)!r} [observed]"
+    if not isinstance(table, dict):
+        raise ParameterError(f"{where}: give the observations as a table of NAME = VALUE")
+    out = {}
+    for key, entry in table.items():
+        value, origin = entry, f"the case file {path}"
+        if isinstance(entry, dict):
+            if set(entry) - {"value", "origin"} or "value" not in entry or not isinstance(entry.get("origin", ""), str):
+                raise ParameterError(f"{where}: {key} = {entry!r}: a table takes value and origin (a string)")
+            value, origin = entry["value"], entry.get("origin", origin)
+        items = value if isinstance(value, list) else [value]
+        if not items or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in items):
+            raise ParameterError(f"{where}: {key} = {value!r} must be a finite number or a list of them")
+        out[key] = (value, origin)
+    return out

@@ -440,8 +440,8 @@ def cmd_calibrate(args):
 
     if args.likelihood is not None:
         if overrides:
-            raise ParameterError("--likelihood fits the built-in case as it is observed; --set would change the event (give the change in a "
-                                 "catalogue's case file and run runout backanalyze)")
+            raise ParameterError("--likelihood fits the case as it is observed; --set would change the event (give the change in a "
+                                 "case file beside its [observed] table)")
         c = calibrate_likelihood(args.case, args.likelihood, args.fit, args.model, bounds, 0.05 if args.sigma is None else args.sigma,
                                  args.balance_sigma, announce=announce)
     else:
@@ -553,7 +553,15 @@ def _inference_request(args):
             raise ParameterError(f"--set {name}: the event rule sets it for each event ({EventRule.SETS[name]}); a shared value would be ignored")
     base = Params.from_mapping(shared)
     args.rule_priors = _rule_priors(args.rule_prior)
+    args.given = tuple(shared)  # the --set names: shared by every event, an event's case file too
     return fit, priors, base
+
+
+def _say_case_materials(prob) -> None:
+    """Say on stderr which fixed materials each event takes from its case file (not the defaults or ``--set``)."""
+    for name, own in prob.case_materials().items():
+        print(f"runout: event {name!r} keeps its case file's " + ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in own.items())
+              + " (not the defaults; --set NAME=VALUE shares a value instead)", file=sys.stderr, flush=True)
 
 
 def _rule_priors(items) -> dict:
@@ -598,7 +606,8 @@ def cmd_backanalyze(args):
 
     check_rule_classes(cat, args.rule_priors)
     prob = make_problem(cat, args.model, fit, priors, args.sigma, base, args.observable, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
-                        rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma)
+                        rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma,
+                        given=args.given)
     args.walkers = default_walkers(prob.ndim) if args.walkers is None else args.walkers
     check_sampler(prob.ndim, args.walkers, args.steps, args.burn)
     print(f"runout: back-analysis of {MODELS[args.model].label} on {len(cat)} events ({cat.source}): fitting {', '.join(n for n in prob.names if not n.startswith('z_'))}{(' (by ' + args.group_by + ')') if args.group_by else ' (hierarchical)' if prob.hierarchical else ''}; "
@@ -606,6 +615,7 @@ def cmd_backanalyze(args):
     from .events import VOLUME_OBSERVATIONS
 
     print(f"runout: the likelihood's terms: {', '.join(prob.likelihood)}", file=sys.stderr, flush=True)
+    _say_case_materials(prob)
     for f, (column, _output) in VOLUME_OBSERVATIONS.items() if "volumes" in prob.likelihood else ():
         n_vol = sum(getattr(e, f) is not None for e in cat.events)
         if n_vol:
@@ -691,9 +701,10 @@ def cmd_crossvalidate(args):
 
     def problem(events):
         return make_problem(events, args.model, fit, priors, args.sigma, base, hierarchical=args.hierarchical, error=args.error, nu=args.nu,
-                            rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma)
+                            rule_priors=args.rule_priors, rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma,
+                            given=args.given)
 
-    problem(cat)  # every event checked before anything is announced or run (each fold leaves one out)
+    _say_case_materials(problem(cat))  # every event checked before anything is announced or run (each fold leaves one out)
     ndim = problem(cat.subset(range(len(cat) - 1))).ndim  # a fold's dimension: the catalogue's less one event's deviates (hierarchical)
     args.walkers = default_walkers(ndim) if args.walkers is None else args.walkers
     check_sampler(ndim, args.walkers, args.steps, args.burn)
@@ -707,7 +718,8 @@ def cmd_crossvalidate(args):
     def validate(**kw):
         return crossvalidate(cat, args.model, fit, priors, args.sigma, base, args.walkers, args.steps, args.burn, args.seed, progress=not args.quiet,
                              hierarchical=args.hierarchical, error=args.error, nu=args.nu, rule_priors=args.rule_priors,
-                             rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma, **kw)
+                             rule_draws=args.rule_draws, group_by=args.group_by, volume_sigma=args.volume_sigma, likelihood=args.likelihood, balance_sigma=args.balance_sigma,
+                             given=args.given, **kw)
 
     if args.groups:
         return _crossvalidate_groups(args, validate(), validate(groups=args.groups, between_site=_between_site(args)))
@@ -989,8 +1001,8 @@ def _inference_options(p, steps, burn, compare: bool = False):
 def _calibrate_observed(cb):
     """``runout calibrate``'s options of what it fits to: ``--observed`` or ``--likelihood``."""
     cb.add_argument("--observed", metavar="NAME=VALUE", help="e.g. front_beyond_toe_m=1620, reach_angle_deg=13.9: the value that reproduces it")
-    cb.add_argument("--likelihood", metavar="TERMS", help="instead of --observed: the value of greatest likelihood of a built-in case's "
-                    "observations, terms runout and/or balance (the along-path balance), comma-separated")
+    cb.add_argument("--likelihood", metavar="TERMS", help="instead of --observed: the value of greatest likelihood of the case's "
+                    "[observed] table (a built-in case's or a case file's), terms runout and/or balance (the along-path balance), comma-separated")
     cb.add_argument("--sigma", type=float, metavar="S", help="with --likelihood runout: the runout's error of log10 L (default 0.05)")
     cb.add_argument("--balance-sigma", type=float, metavar="S", help="with --likelihood balance: one bin's error scale [m3] (default 500)")
 

@@ -398,7 +398,7 @@ class Catalogue:
         """
         return replace(self, rule=replace(self.rule, **changes)) if changes else self
 
-    def variants(self, base: Params | None, priors: dict, draws: int) -> tuple[list[ShapedEvent], list[int]]:
+    def variants(self, base: Params | None, priors: dict, draws: int, given=None) -> tuple[list[ShapedEvent], list[int]]:
         """The rule's unknowns carried: each event built by the rule becomes ``draws`` events.
 
         One event per point of a Latin hypercube (McKay et al. 1979) in the priors, seeded by
@@ -410,11 +410,13 @@ class Catalogue:
         Parameters
         ----------
         base : runout.params.Params or None
-            The materials (None: the defaults).
+            The materials of the events built by the rule (None: the defaults).
         priors : dict
             ``{key: runout.distributions.Distribution}``, keys as :func:`rule_key` reads them.
         draws : int
             Points of the hypercube per event.
+        given : iterable of str, optional
+            The names of ``base`` shared by every event, a case file's too (:meth:`shaped`).
 
         Returns
         -------
@@ -430,7 +432,7 @@ class Catalogue:
         from scipy.stats import qmc
 
         base = base or Params()
-        nominal = self.shaped(base)
+        nominal = self.shaped(base, given)
         out, owner = [], []
         for i, (e, sh) in enumerate(zip(self.events, nominal)):
             mine = self.applicable(priors, e)
@@ -482,14 +484,23 @@ class Catalogue:
                 out.setdefault(name, prior)
         return out
 
-    def shaped(self, base: Params | None = None) -> list[ShapedEvent]:
+    def shaped(self, base: Params | None = None, given=None) -> list[ShapedEvent]:
         """Every event's scenario: from its case file, or by the rule with the given materials.
+
+        An event with a case file keeps the case's materials, its path, block and water table,
+        except the names in ``given`` (the values shared by all events, ``--set``), which
+        ``base`` overrides; the fitted parameters replace both when the model runs.  Events of
+        one catalogue may so run with different fixed materials (docs/backanalysis.md).  An
+        event built by the rule takes every material from ``base``.
 
         Parameters
         ----------
         base : runout.params.Params, optional
-            The materials (default: the defaults); a case file keeps the parameters the rule
-            would set.
+            The materials (default: the defaults).
+        given : iterable of str, optional
+            The names of ``base`` that override a case file's values (:func:`shared_names`;
+            None: those that differ from the defaults).  The parameters the rule sets per
+            event (:attr:`EventRule.SETS`) are never taken from ``base``.
 
         Returns
         -------
@@ -502,6 +513,7 @@ class Catalogue:
             A case file whose block (Omega H) differs from the event's volume by more than 1%.
         """
         base = base or Params()
+        shared = {k: base.values[k] for k in shared_names(base, given) if k not in self.rule.SETS}
         out = []
         for e in self.events:
             if e.case is not None:
@@ -509,11 +521,44 @@ class Catalogue:
                 v_case = sc.params.Omega * sc.params.H
                 if abs(v_case - e.V) > 0.01 * e.V:
                     raise ParameterError(f"event {e.name!r}: the volume {e.V:.4g} m3 differs from its case file's block (Omega H = {v_case:.4g} m3)")
-                out.append(ShapedEvent(e, sc.replace(**{k: v for k, v in base.values.items() if k not in self.rule.SETS})))
+                out.append(ShapedEvent(e, sc.replace(**shared) if shared else sc))
             else:
                 sc, short = self.rule.scenario(e.name, e.H, e.V, base)
                 out.append(ShapedEvent(e, sc, short))
         return out
+
+
+def shared_names(base: Params, given=None) -> tuple[str, ...]:
+    """The names of the shared materials that override an event's case file.
+
+    Parameters
+    ----------
+    base : runout.params.Params
+        The shared materials.
+    given : iterable of str, optional
+        The names set (``--set``); None: those of ``base`` whose value differs from the
+        default (a value set equal to its default cannot be told from one left at it: give
+        ``given`` to share it).
+
+    Returns
+    -------
+    tuple of str
+        The names, in the order of :data:`runout.params.PARAMETERS`.
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A name that is not a parameter.
+    """
+    from .params import PARAMETERS
+
+    if given is None:
+        return tuple(k for k, v in base.values.items() if v != PARAMETERS[k].default)
+    given = set(given)
+    unknown = sorted(given - set(PARAMETERS))
+    if unknown:
+        raise ParameterError(f"shared materials: {', '.join(map(repr, unknown))} is not a parameter (runout params lists them)")
+    return tuple(k for k in PARAMETERS if k in given)
 
 
 def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool = True) -> float | None:

@@ -34,7 +34,7 @@ import numpy as np
 from .. import outcome, rheology
 from ..batch import run_columns
 from ..balance import BALANCE_SIGMA, balance_loglik
-from ..events import VOLUME_OBSERVATIONS, Catalogue, EventRule, ShapedEvent, rule_key
+from ..events import VOLUME_OBSERVATIONS, Catalogue, EventRule, ShapedEvent, rule_key, shared_names
 from ..params import PARAMETERS, MemberParameterError, Params, ParameterError
 from ..progress import Progress
 from . import errors
@@ -72,7 +72,8 @@ class Problem:
     events : list of runout.events.ShapedEvent
         The events and their nominal scenarios.
     base : runout.params.Params
-        The shared materials.
+        The materials of the events built by the rule, and the shared ones (``given``) of
+        every event.
     observable : {"L", "reach"}, optional
         The observation: the horizontal runout ``L`` [m], or the reach-angle tangent ``H/L`` [-].
     rtol : float, optional
@@ -105,6 +106,10 @@ class Problem:
         What is run: the events, or each rule-built event's variants (default: the events).
     owner : ndarray of int, optional
         The event of each variant.
+    given : tuple of str, optional
+        The names of ``base`` shared by every event, an event's case file too (``--set``;
+        :func:`runout.events.shared_names`); the other materials of an event with a case file
+        are its case's.
     _cache : dict, optional
         Internal: the columns, paths and observations, computed once.
     """
@@ -131,6 +136,7 @@ class Problem:
     balance_sigma: float = BALANCE_SIGMA  # the error scale of one bin of an observed along-path balance [m3]
     variants: list = field(default_factory=list)  # what is run: the events, or each rule-built one's variants
     owner: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # the event of each variant
+    given: tuple = ()  # the names of base shared by every event, a case file's too (--set)
     _cache: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
@@ -260,10 +266,35 @@ class Problem:
             raise ParameterError("observable 'reach' needs the fall height H of every event")
         return np.log10(H / L)
 
+    def case_materials(self) -> dict[str, dict]:
+        """The fixed materials each event with a case file takes from it, not from ``base``.
+
+        Those the model reads that are neither fitted, nor unset by a fitted one, nor set per
+        event by the rule (the block and its water table, :attr:`runout.events.EventRule.SETS`),
+        and whose value differs from ``base``'s.
+
+        Returns
+        -------
+        dict of str to dict
+            ``{event name: {parameter: value in user units}}``, for the events with a case file
+            that has any.
+        """
+        rh = rheology.get(self.model)
+        skip = set(self.fit) | {PARAMETERS[f].alternative for f in self.fit} | set(EventRule.SETS)
+        out = {}
+        for s in self.events:
+            if s.event.case is None:
+                continue
+            own = {k: v for k, v in s.scenario.params.values.items() if k not in skip and rh.reads(k) and v != self.base.values[k]}
+            if own:
+                out[s.event.name] = own
+        return out
+
     def _columns(self):
         if "cols" not in self._cache:
             rows = [s.scenario.params.values for s in self.variants]
-            self._cache["cols"] = {k: np.array([np.nan if r[k] is None else r[k] for r in rows], dtype=float) for k in PARAMETERS}
+            unset = {PARAMETERS[f].alternative for f in self.fit} - {None}  # xi fitted unsets a case's Mbar (runout.params.merged)
+            self._cache["cols"] = {k: np.array([np.nan if r[k] is None or k in unset else r[k] for r in rows], dtype=float) for k in PARAMETERS}
             self._cache["profiles"] = [s.scenario.profile() for s in self.variants]
             zones = [tuple(s.scenario.entrainment) for s in self.variants]  # an event's case file may have erodible zones
             self._cache["zones"] = zones if any(zones) else None
@@ -553,7 +584,8 @@ def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> t
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
                  base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False,
                  error: str = "normal", nu: float | None = None, rule_priors: dict[str, str] | None = None, rule_draws: int = 4,
-                 group_by: str | None = None, volume_sigma: float | None = None, likelihood=None, balance_sigma: float | None = None) -> Problem:
+                 group_by: str | None = None, volume_sigma: float | None = None, likelihood=None, balance_sigma: float | None = None,
+                 given=None) -> Problem:
     """Check a back-analysis request and build its :class:`Problem`.
 
     Parameters
@@ -569,7 +601,8 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     sigma : float, optional
         The observation error [log10], given; None: fitted.
     base : runout.params.Params, optional
-        The shared materials (default: the defaults).
+        The materials (default: the defaults): all of them for the events built by the rule,
+        those named by ``given`` for an event with a case file, which keeps its case's others.
     observable : {"L", "reach"}, optional
         The horizontal runout [m], or the reach-angle tangent [-].
     rtol : float, optional
@@ -594,6 +627,9 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     balance_sigma : float, optional
         The error scale of one bin's volume of an observed along-path balance [m^3] (None:
         :data:`runout.balance.BALANCE_SIGMA`).
+    given : iterable of str, optional
+        The names of ``base`` shared by every event, a case file's too (``--set``); None: those
+        that differ from the defaults (:func:`runout.events.shared_names`).
 
     Returns
     -------
@@ -653,15 +689,16 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
                                  + ", ".join(repr(m) for m in missing[:5]) + (" ..." if len(missing) > 5 else "")
                                  + f" (the catalogue's other columns: {', '.join(have) or 'none'})")
         hierarchical = True
-    variants, owner = catalogue.variants(base, rp, rule_draws)
-    nominal = catalogue.shaped(base)
+    given = shared_names(base or Params(), given)
+    variants, owner = catalogue.variants(base, rp, rule_draws, given)
+    nominal = catalogue.shaped(base, given)
     _check_erodible(nominal, fit, offer)
     terms = check_likelihood(catalogue, likelihood, sigma)
     balance_sigma = check_given("balance_sigma", BALANCE_SIGMA if balance_sigma is None else balance_sigma, "balance-sigma", "m3")
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
                    rule_priors=rp, rule_draws=rule_draws if rp else 1, variants=variants, owner=np.asarray(owner, dtype=int), group_by=group_by,
-                   volume_sigma=volume_sigma, likelihood=terms, balance_sigma=balance_sigma)
+                   volume_sigma=volume_sigma, likelihood=terms, balance_sigma=balance_sigma, given=given)
     pri = priors_for(list(fit) + prob.error_names, dict(priors or {}))
     prob.priors = prob.base_priors = pri
     if hierarchical:
@@ -1107,7 +1144,8 @@ def backanalyze(problem: Problem, nwalkers: int | None = None, nsteps: int = DEF
         "sigma": problem.sigma, "error": problem.error, "nu": problem.nu, "volume_sigma": problem.volume_sigma,
         "likelihood": list(problem.likelihood), "balance_sigma": problem.balance_sigma,
         "rule_priors": {n: p.text for n, p in problem.rule_priors.items()}, "rule_draws": problem.rule_draws, "observable": problem.observable, "walkers": nwalkers, "steps": nsteps, "burn": burn, "seed": seed,
-        "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "rtol": problem.rtol,
+        "events": [s.event.name for s in problem.events], "base": dict(problem.base.values), "given": list(problem.given),
+        "case_materials": problem.case_materials(), "rtol": problem.rtol,
         "rule": problem.rule, "hierarchical": problem.hierarchical, "group_by": problem.group_by,
         "classes": problem.classes if problem.group_by else None,
         "population": {p: {"log": population_log(problem.base_priors[p]), "lo": problem.base_priors[p].lo, "hi": problem.base_priors[p].hi}

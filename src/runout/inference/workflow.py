@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import warnings
@@ -130,8 +131,10 @@ def _write_provenance(problem: Problem, out: FsPath, walkers: int, steps: int, b
     from .. import provenance
     from ..params import PARAMETERS
 
-    given = {k for k in problem.base.values if problem.base.values[k] != PARAMETERS[k].default}
-    origin = {k: ("--set" if k in given else "default (runout params)") for k in PARAMETERS}
+    cased = problem.case_materials()
+    origin = {k: ("--set" if k in problem.given else "default (runout params)"
+                  + (f"; the case file of {', '.join(repr(n) for n, own in cased.items() if k in own)} gives its own" if any(k in own for own in cased.values()) else ""))
+              for k in PARAMETERS}
     origin.update({k: "fitted (see [fit])" for k in problem.fit})
     cases = [s.event.case for s in problem.events if s.event.case]
     settings = {
@@ -145,6 +148,7 @@ def _write_provenance(problem: Problem, out: FsPath, walkers: int, steps: int, b
         **({"rule_priors": {k: p.text for k, p in problem.rule_priors.items()}, "rule_draws": {"draws": problem.rule_draws}} if problem.rule_priors else {}),
         "rule": dict(problem.rule),
         "events": {s.event.name: [s.event.V, s.event.H, s.event.L] for s in problem.events},
+        **{f"case_materials.{json.dumps(name)}": own for name, own in cased.items()},
     }
     text = provenance.inputs_settings(problem.base, origin, settings, ["runout backanalyze: events as [volume_m3, H_m, L_m]"])
     provenance.write(out, text, [problem.source, *cases] if problem.source else cases)
@@ -546,7 +550,8 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
                   folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None, likelihood=None,
-                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE, balance_sigma=None) -> dict:
+                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE, balance_sigma=None,
+                  given=None) -> dict:
     """``runout crossvalidate``: back-analyse each fold's complement, predict the fold; the same for the empirical relations.
 
     Besides the point metrics (:func:`skill`), the model's held-out predictive is scored by
@@ -567,7 +572,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     sigma : float, optional
         The observation error [log10], given; None: fitted.
     base : runout.params.Params, optional
-        The shared materials.
+        The materials (as :func:`~runout.inference.backanalysis.make_problem`).
     walkers : int, optional
         Walkers of each fold's sampler.
     steps : int, optional
@@ -609,6 +614,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         folds (the catalogue's own sample).
     likelihood, balance_sigma : optional
         A fold's likelihood terms, a bin's error scale [m^3] (:func:`make_problem`); held out: the runout.
+    given : iterable of str, optional
+        The names of ``base`` shared by every event, a case file's too (``--set``; :func:`make_problem`).
 
     Returns
     -------
@@ -639,7 +646,7 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
     for k in range(folds):
         test_i = np.flatnonzero(fold == k)
         train, test = catalogue.subset(np.flatnonzero(fold != k)), catalogue.subset(test_i)
-        kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws, volume_sigma=volume_sigma, balance_sigma=balance_sigma)
+        kw = dict(rtol=rtol, error=error, nu=nu, rule_priors=rule_priors, rule_draws=rule_draws, volume_sigma=volume_sigma, balance_sigma=balance_sigma, given=given)
         post = backanalyze(make_problem(train, model, fit, priors, sigma, base, hierarchical=hierarchical, group_by=group_by, likelihood=likelihood, **kw),
                            walkers, steps, burn, seed, progress=False)
         held = make_problem(test, model, fit, priors, sigma, base, likelihood=("runout",), **kw)  # scored on the held-out runout
@@ -1005,7 +1012,8 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
         terms = [t for t in terms if t != "balance"] or ["runout"]
     return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"),
                         error=s.get("error", "normal"), nu=s.get("nu"), rule_priors=s.get("rule_priors") or None, rule_draws=int(s.get("rule_draws", 1)),
-                        volume_sigma=s.get("volume_sigma"), likelihood=terms, balance_sigma=s.get("balance_sigma"))
+                        volume_sigma=s.get("volume_sigma"), likelihood=terms, balance_sigma=s.get("balance_sigma"),
+                        given=s.get("given", list(s["base"])))  # a posterior of before 2026-12-20 shared all of its base, case files' events too
 
 
 def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed: int = 0, between_site: BetweenSite | None = NEW_SITE) -> list[dict]:
@@ -1151,13 +1159,16 @@ def warn_materials(post: Posterior, scenario) -> None:
 
     ``runout predict`` and ``runout map --posterior`` say it before they run.  The fitted
     parameters, those the event rule sets per event and those a fitted one unsets are not
-    compared; nor is a parameter the posterior's model does not read.  A case whose
-    ``d_w / H`` differs from the event rule's ``d_w_ratio`` is said too.
+    compared; nor is a parameter the posterior's model does not read.  A calibration event
+    with a case file was fitted with its case's own materials (``case_materials``), the others
+    with ``base``: a value is said when it is none of those.  A case whose ``d_w / H`` differs
+    from the event rule's ``d_w_ratio`` is said too.
 
     Parameters
     ----------
     post : Posterior
-        The posterior (its settings: ``base``, the shared materials, and ``model``).
+        The posterior (its settings: ``base``, the shared materials, ``case_materials``, the
+        events' own, ``events`` and ``model``).
     scenario : runout.scenario.Scenario
         The case it predicts.
     """
@@ -1166,10 +1177,17 @@ def warn_materials(post: Posterior, scenario) -> None:
 
     skip = set(post.fit) | set(EventRule.SETS) | {PARAMETERS[f].alternative for f in post.fit if f in PARAMETERS and PARAMETERS[f].alternative}
     rh = MODELS[post.settings["model"]]
-    diff = [k for k, v in scenario.params.values.items() if k not in skip and rh.reads(k) and base.get(k) != v]
+    own = list((post.settings.get("case_materials") or {}).values())  # the events' case files' own materials
+    events = max(len(post.settings.get("events") or ()), 1)
+    fitted_with = {}
+    for k in scenario.params.values:  # each parameter's values over the calibration's events
+        vals = [o[k] for o in own if k in o] + ([base.get(k)] if sum(k in o for o in own) < events else [])
+        fitted_with[k] = [v for i, v in enumerate(vals) if v not in vals[:i]]
+    diff = [k for k, v in scenario.params.values.items() if k not in skip and rh.reads(k) and v not in fitted_with[k]]
     if diff:
         say("note: the case's " + ", ".join(f"{k} = {scenario.params.values[k]!r}" for k in diff)
-            + " differ from the calibration's (" + ", ".join(f"{base.get(k)!r}" for k in diff) + "); the posterior was fitted with the latter")
+            + " differ from the calibration's (" + ", ".join(" or ".join(map(repr, fitted_with[k])) + (" by event" if len(fitted_with[k]) > 1 else "") for k in diff)
+            + "); the posterior was fitted with the latter")
     ratio = (post.settings.get("rule") or {}).get("d_w_ratio")
     p = scenario.params
     if ratio is not None and abs(p.d_w / p.H - ratio) > 1e-9:
