@@ -107,3 +107,24 @@ def test_the_command_says_which_materials_came_from_the_case(catalogue, tmp_path
     assert settings["given"] == ["rho_b"] and settings["case_materials"] == {"wet": {"gamma_w": 4000.0}}
     inputs = (out / "inputs.toml").read_text()
     assert '[case_materials."wet"]' in inputs and "the case file of 'wet' gives its own" in inputs
+
+
+def test_predict_compares_a_case_with_each_calibration_events_own_materials(capsys):
+    """``runout predict`` / ``map --posterior`` say which of a case's materials no calibration
+    event had: an event with a case file was fitted with its own (``case_materials``)."""
+    from types import SimpleNamespace
+
+    from runout.cases import get_case
+    from runout.inference.workflow import warn_materials
+
+    base = dict(Params().values)
+    post = SimpleNamespace(fit=["phi_b"], settings={"base": base, "model": "coulomb", "events": ["wet", "rule"],
+                                                    "case_materials": {"wet": {"rho_b": 1800.0}}})
+    sc = get_case("paper-fig8").scenario()
+    for rho_b, says in ((1800.0, False), (2105.0, False), (1500.0, True)):
+        warn_materials(post, sc.replace(rho_b=rho_b))
+        err = capsys.readouterr().err
+        assert ("rho_b = 1500.0 differ from the calibration's (1800.0 or 2105.0 by event)" in err) == says, err
+    post.settings["events"] = ["wet"]  # every calibration event had its own: the base's value was fitted with none
+    warn_materials(post, sc.replace(rho_b=2105.0))
+    assert "rho_b = 2105.0 differ from the calibration's (1800.0)" in capsys.readouterr().err

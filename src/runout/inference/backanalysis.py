@@ -584,8 +584,7 @@ def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> t
 def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] | None = None, sigma: float | None = None,
                  base: Params | None = None, observable: str = "L", rtol: float | None = None, hierarchical: bool = False,
                  error: str = "normal", nu: float | None = None, rule_priors: dict[str, str] | None = None, rule_draws: int = 4,
-                 group_by: str | None = None, volume_sigma: float | None = None, likelihood=None, balance_sigma: float | None = None,
-                 given=None) -> Problem:
+                 group_by: str | None = None, volume_sigma: float | None = None, likelihood=None, balance_sigma: float | None = None, given=None) -> Problem:
     """Check a back-analysis request and build its :class:`Problem`.
 
     Parameters
@@ -628,8 +627,7 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
         The error scale of one bin's volume of an observed along-path balance [m^3] (None:
         :data:`runout.balance.BALANCE_SIGMA`).
     given : iterable of str, optional
-        The names of ``base`` shared by every event, a case file's too (``--set``); None: those
-        that differ from the defaults (:func:`runout.events.shared_names`).
+        The names of ``base`` shared by every event, a case file's too (``--set``; :func:`runout.events.shared_names`).
 
     Returns
     -------

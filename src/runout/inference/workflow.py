@@ -550,8 +550,7 @@ def calibration(pit: np.ndarray, inside: dict[float, np.ndarray]) -> dict:
 def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None, base=None, walkers=None, steps=800, burn=300, seed=0,
                   n_pred: int = 400, progress: bool = True, rtol=None, hierarchical: bool = False, error: str = "normal", nu: float | None = None,
                   folds: int | None = None, rule_priors: dict | None = None, rule_draws: int = 4, group_by: str | None = None, likelihood=None,
-                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE, balance_sigma=None,
-                  given=None) -> dict:
+                  volume_sigma: float | None = None, groups: str | None = None, between_site: BetweenSite | None = NEW_SITE, balance_sigma=None, given=None) -> dict:
     """``runout crossvalidate``: back-analyse each fold's complement, predict the fold; the same for the empirical relations.
 
     Besides the point metrics (:func:`skill`), the model's held-out predictive is scored by
@@ -612,10 +611,8 @@ def crossvalidate(catalogue: Catalogue, model: str, fit, priors=None, sigma=None
         Default :data:`~runout.inference.backanalysis.NEW_SITE` (``tau`` from its prior, as
         ``runout crossvalidate --groups``); None: sigma only.  Not used by leave-one-out or K
         folds (the catalogue's own sample).
-    likelihood, balance_sigma : optional
-        A fold's likelihood terms, a bin's error scale [m^3] (:func:`make_problem`); held out: the runout.
-    given : iterable of str, optional
-        The names of ``base`` shared by every event, a case file's too (``--set``; :func:`make_problem`).
+    likelihood, balance_sigma, given : optional
+        A fold's likelihood terms, a bin's error scale [m^3], the ``--set`` names (:func:`make_problem`); held out: the runout.
 
     Returns
     -------
