@@ -687,8 +687,7 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
                                  + ", ".join(repr(m) for m in missing[:5]) + (" ..." if len(missing) > 5 else "")
                                  + f" (the catalogue's other columns: {', '.join(have) or 'none'})")
         hierarchical = True
-    given = shared_names(base or Params(), given)
-    variants, owner = catalogue.variants(base, rp, rule_draws, given)
+    variants, owner = catalogue.variants(base, rp, rule_draws, given := shared_names(base or Params(), given))
     nominal = catalogue.shaped(base, given)
     _check_erodible(nominal, fit, offer)
     terms = check_likelihood(catalogue, likelihood, sigma)
