@@ -157,7 +157,7 @@ def plot_exceedance(x, p, L_q, label: str, path: FsPath, toe_note: str = "front 
     return save_figure(fig, path, dpi=100)
 
 
-BINOMIAL = "90% band, binomial (independent events)"  # the legend of the band of independent events
+BINOMIAL = "90% band, binomial (independent)"  # the legend of the band of independent events
 
 
 def calibration_bands_drawn(cal: dict) -> dict:
@@ -201,13 +201,13 @@ def calibration_bands_drawn(cal: dict) -> dict:
     else:
         b = cal[owner]["band"]
         lo, hi = np.array([b["coverage"][f"{lv:g}"] for lv in levels]).T
-        coverage = (lo, hi, _band_label(b["kind"]) + (f": {_short(owner, 30)}" if b["kind"] == "joint" else ""))
+        coverage = (lo, hi, _band_label(b["kind"]) + (f" of {_short(owner, 24)}" if b["kind"] == "joint" else ""))
     return {"levels": levels, "coverage": coverage, "binomial": (blo, bhi), "bins": bins, "pit": pit}
 
 
 def _band_label(kind: str) -> str:
     """The legend of a calibration's band of ``kind`` (:func:`runout.distributions.calibration_bands`)."""
-    return "90% band, calibrated joint predictive (a fold's events share its draws)" if kind == "joint" else BINOMIAL
+    return "90% band, joint predictive" if kind == "joint" else BINOMIAL
 
 
 def plot_calibration(cal: dict, path: FsPath) -> FsPath:
@@ -257,7 +257,8 @@ def plot_calibration(cal: dict, path: FsPath) -> FsPath:
         ax.plot([float(k) for k in c], list(c.values()), marker="o", label=_short(name, 40))
     ax.set_xlabel("nominal coverage"), ax.set_ylabel("observed coverage (held out)"), ax.set_xlim(0.45, 1), ax.set_ylim(0, 1.02)
     ax.legend(fontsize=6, loc="upper left"), ax.grid(alpha=0.3)
-    fig.suptitle(f"calibration of the held-out predictions ({n} events)")
+    joint = " (joint predictive: a fold's events share its posterior draws and a group's site offset)" if label != BINOMIAL else ""
+    fig.suptitle(f"calibration of the held-out predictions ({n} events){joint}")
     return save_figure(fig, path, dpi=100)
 
 
