@@ -688,6 +688,7 @@ def cmd_crossvalidate(args):
     if args.groups is None and (args.no_between_site or args.tau is not None):
         raise ParameterError("--no-between-site and --tau apply to --groups (a held-out group is a new kind of site); "
                              "leave-one-out and --folds hold out the catalogue's own events, without the term")
+    between_site = _between_site(args)  # a bad --tau refused before the leave-one-out's back-analyses run, not after them
     cat = _catalogue(args)
     if args.groups is None:
         folds = len(cat) if args.folds is None else args.folds
@@ -722,7 +723,7 @@ def cmd_crossvalidate(args):
                              given=args.given, **kw)
 
     if args.groups:
-        return _crossvalidate_groups(args, validate(), validate(groups=args.groups, between_site=_between_site(args)))
+        return _crossvalidate_groups(args, validate(), validate(groups=args.groups, between_site=between_site))
 
     res = validate(folds=folds)
     if args.out:
