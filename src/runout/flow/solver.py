@@ -394,6 +394,34 @@ def _friction_of(resist):
     return friction
 
 
+def check_threads(threads) -> int:
+    """``--threads``: a count of Numba threads in [1, the threads Numba was started with].
+
+    Parameters
+    ----------
+    threads : int
+        The threads asked for [-].
+
+    Returns
+    -------
+    int
+        The same count.
+
+    Raises
+    ------
+    runout.params.ParameterError
+        A count that is not an integer in that range (it was clipped to it silently).
+    """
+    import numba
+
+    from ..params import ParameterError
+
+    top = int(numba.config.NUMBA_NUM_THREADS)
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= top:
+        raise ParameterError(f"--threads must be an integer in [1, {top}] (Numba's threads on this machine, NUMBA_NUM_THREADS); got {threads!r}")
+    return int(threads)
+
+
 def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callable, rc, *, g: float = 9.81, order: int = 2,
         cfl: float = 0.25, k_act: float = 1.0, k_pass: float = 1.0, q0=None, h_arrival: float = 0.1, dt_series: float = 1.0,
         dt_max: float = 1.0, progress: Callable | None = None, stop_at_rest: bool = True, threads: int | None = None,
@@ -463,7 +491,7 @@ def run(geo: BedGeometry, V0, dx: float, dy: float, t_end: float, resist: Callab
     import numba
 
     before = numba.get_num_threads()
-    numba.set_num_threads(before if threads is None else max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+    numba.set_num_threads(before if threads is None else check_threads(threads))
     try:
         return _run(geo, V0, dx, dy, t_end, resist, rc, g, order, cfl, k_act, k_pass, q0, h_arrival, dt_series, dt_max, progress, stop_at_rest, speed_cap,
                     mass if mass is not None and mass.active else None)

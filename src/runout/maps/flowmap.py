@@ -76,6 +76,7 @@ class FlowMapRun(MapRun):
     def __init__(self, case: str, model: str = "general", n: int = 200, seed: int = 0, paths=None, posterior=None, spec=None,
                  overrides: dict | None = None, threads: int | None = None, between_site=None, tau=None):
         from ..flow import basal
+        from ..flow.solver import check_threads
 
         if paths is not None:
             raise ParameterError(f"--paths {paths} is for --solver routed: the members of a flow map all start from the case's release raster")
@@ -83,7 +84,7 @@ class FlowMapRun(MapRun):
             raise ParameterError("--tau and --no-between-site are for --solver routed: a flow map's members are depth-averaged flows, "
                                  "with no one front to move by an observation error (docs/maps.md)")
         self.paths = None
-        self.threads = threads
+        self.threads = threads if threads is None else check_threads(threads)  # refused here, not as every member failing
         self._setup(case, model, n, seed, posterior, spec, overrides)
         if self.release is None:
             raise ParameterError(f"runout map --solver flow needs the case's release raster ([path] release = a thickness raster); {self.case!r} has none")
