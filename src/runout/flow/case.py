@@ -251,11 +251,13 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     """
     from ..cases import resolve
     from ..entrainment import RATE, unused_rate
+    from ..rheology import refuse_unread
     from . import basal, solver
 
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
         raise ParameterError(f"--t-end must be a time in s greater than 0, got {t_end!r}")
     scenario = resolve(case, dict(overrides or {}))
+    refuse_unread([model], dict(overrides or {}), scenario.params.values)  # as runout run: a --set the model does not read changes nothing
     dem, b, V0, filled, erodible = _grids(scenario)
     law = mass_law(scenario.params.si(), erodible, V0.shape)
     dx, dy = dem.dx, dem.dy

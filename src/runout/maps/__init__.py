@@ -230,6 +230,7 @@ class MapRun:
         self.case, self.model, self.n, self.seed = str(case), model, n, seed
         self.overrides = dict(overrides or {})
         self.scenario = resolve(self.case, overrides or None)
+        rheology.refuse_unread([model], self.overrides, self.scenario.params.values)  # as runout run: a --set the model does not read changes nothing
         path = self.scenario.path
         self.cut = cut = dem_cut_of(path)  # the DEM the case's path was cut from, and how
         if cut is None:
