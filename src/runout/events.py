@@ -561,7 +561,15 @@ def shared_names(base: Params, given=None) -> tuple[str, ...]:
     return tuple(k for k in PARAMETERS if k in given)
 
 
-def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool = True) -> float | None:
+#: the largest volume a catalogue may give [m3]: ten times the largest known subaerial landslides (Saidmarreh,
+#: about 4e10 m3; Heart Mountain, order 1e11 m3).  Beyond it is a unit slip (m3 in the Mitchell et al.
+#: layout's column of 10^6 m3 reads a million times too large), not an event.
+VOLUME_MAX_M3 = 1e12
+
+
+def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool = True, top: float | None = None,
+            unit: str = "") -> float | None:
+    """A catalogue's positive finite number in SI (``text`` times ``scale``), at most ``top``; None when blank and not required."""
     if text is None or (isinstance(text, str) and not text.strip()):
         if required:
             raise ParameterError(f"{where}: {key} is missing")
@@ -574,6 +582,10 @@ def _number(where: str, key: str, text: Any, scale: float = 1.0, required: bool 
         raise ParameterError(f"{where}: {key} must be a number; got {text!r}") from None
     if not (math.isfinite(v) and v > 0.0):
         raise ParameterError(f"{where}: {key} must be a positive finite number; got {text!r}")
+    if top is not None and v * scale > top:
+        given = f" ({text} in a column of {scale:g} {unit})" if scale != 1.0 else ""
+        raise ParameterError(f"{where}: {key} {v * scale:g} {unit}{given} is outside the allowed range (0, {top:g}] {unit}, beyond the "
+                             "largest known landslides: is the column in other units?")
     return v * scale
 
 
@@ -599,13 +611,14 @@ def _event(where: str, row: dict, base_dir: FsPath, volume_scale: float, attrs: 
         if not case.endswith(".toml"):
             raise ParameterError(f"{where}: case = {case!r} must be a .toml case file")
         case = str((base_dir / case).resolve())
-    V = _number(where, "the volume", row.get("V"), volume_scale)
+    V = _number(where, "the volume", row.get("V"), volume_scale, top=VOLUME_MAX_M3, unit="m3")
     L = _number(where, "the runout L", row.get("L"), required=False)
     H = _number(where, "the fall height H", row.get("H"), required=False)
     if H is None and case is None:
         raise ParameterError(f"{where}: the fall height H is missing; the event rule needs it where an event has no case file")
-    V_final = _number(where, "the final volume", row.get("V_final"), volume_scale, required=False)
-    more = {f: _number(where, f"the {c}", row.get(f), volume_scale, required=False) for f, (c, _o) in VOLUME_OBSERVATIONS.items() if f != "V_final"}
+    V_final = _number(where, "the final volume", row.get("V_final"), volume_scale, required=False, top=VOLUME_MAX_M3, unit="m3")
+    more = {f: _number(where, f"the {c}", row.get(f), volume_scale, required=False, top=VOLUME_MAX_M3, unit="m3")
+            for f, (c, _o) in VOLUME_OBSERVATIONS.items() if f != "V_final"}
     given = [k for k in BALANCE_KEYS if row.get(k) is not None]
     if given and len(given) != len(BALANCE_KEYS):
         raise ParameterError(f"{where}: the along-path balance needs {', '.join(BALANCE_KEYS)} together; got only {', '.join(given)}")
