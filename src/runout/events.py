@@ -695,6 +695,10 @@ def read_catalogue(source: str | FsPath, require_L: bool = True) -> Catalogue:
         if not reader:
             raise ParameterError(f"{where0} is empty")
         header = [h.strip().lower() for h in reader[0]]
+        for sep in (";", "\t"):
+            if len(header) == 1 and sep in header[0]:
+                raise ParameterError(f"{where0}: its columns are separated by {sep!r}; a catalogue is comma-separated (save it as CSV "
+                                     "with commas, and a point as the decimal mark)")
         names = _MITCHELL if "event name" in header else _OURS
         scale = 1e6 if names is _MITCHELL else 1.0
         shown = {"h_m": "H_m", "l_m": "L_m", "h": "H", "l": "L", "event name": "Event Name", "volume": "Volume"}
