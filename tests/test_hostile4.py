@@ -1,6 +1,7 @@
 """Hostile use of predict, crossvalidate, calibrate, flow and map (round 4): bad input refused with one
 line naming the parameter or file and its range, exit 2, before anything long runs."""
 
+import re
 import sys
 from pathlib import Path
 
@@ -73,3 +74,60 @@ def test_an_absurd_catalogue_volume_is_refused(head, value, shown, tmp_path):
     assert "new.csv', line 2" in msg and shown in msg and f"(0, {VOLUME_MAX_M3:g}]" in msg and "\n" not in msg
     f.write_text(f"{head}\nA,9000,{float(value) / 1e3:g}\n")  # a thousand times smaller: read
     assert read_catalogue(f, require_L=False).events[0].V <= VOLUME_MAX_M3
+
+
+@pytest.mark.parametrize("sep", [";", "\t"])
+def test_a_catalogue_of_another_separator_is_refused_naming_it(sep, tmp_path):
+    """A semicolon- or tab-separated CSV (a spreadsheet's export in a comma-decimal locale): refused naming
+    the separator (it said the header lacked every column)."""
+    f = tmp_path / "new.csv"
+    f.write_text(sep.join(["Event Name", "H", "Volume"]) + "\n" + sep.join(["A", "500", "2"]) + "\n")
+    with pytest.raises(ParameterError, match=re.escape(f"separated by {sep!r}; a catalogue is comma-separated")):
+        read_catalogue(f, require_L=False)
+
+
+@pytest.mark.parametrize("text", ["\ufeffEvent Name,H,Volume\r\nA,500,2\r\n", "Event Name,H,Volume,Foo\nA,500,2,x\n"])
+def test_a_bom_windows_line_ends_and_extra_columns_are_read(text, tmp_path):
+    """A UTF-8 BOM and CRLF line ends read as plain; an extra column is kept as the event's attribute."""
+    f = tmp_path / "new.csv"
+    f.write_bytes(text.encode("utf-8"))
+    (e,) = read_catalogue(f, require_L=False).events
+    assert (e.name, e.H, e.V, e.L) == ("A", 500.0, 2e6, None)
+    assert e.attr("Foo") == ("x" if "Foo" in text else None)
+
+
+def test_predict_says_which_events_are_the_posteriors_own_and_which_classes_were_not_fitted(capsys):
+    """``runout predict CATALOGUE``: an event named as one of the posterior's own is predicted as that
+    event (sigma only), and one whose --group-by class the posterior did not fit gets the population;
+    both are said on stderr, naming the events (they were silent)."""
+    from runout.cli import _predicted_notes, _predicted_table
+
+    rows = [{"name": "Turnoff Creek", "own": True, "between_site": False, "class": "Frontal", "class_fitted": True, "L_observed_m": None},
+            {"name": "New1", "own": False, "between_site": True, "class": "Sideways", "class_fitted": False, "L_observed_m": 1500.0},
+            {"name": "New2", "own": False, "between_site": True, "class": None, "class_fitted": False, "L_observed_m": None}]
+    for r in rows:
+        r.update(L_p10_m=1.0, L_p50_m=2.0, L_p90_m=3.0)
+    _predicted_notes(rows, {"group_by": "Confinement", "classes": ["Frontal", "Lateral"]})
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "own events" in err[0] and "Turnoff Creek" in err[0]
+    assert "Confinement" in err[1] and "New1 ('Sideways')" in err[1] and "New2 (blank)" in err[1] and "Frontal, Lateral" in err[1]
+    _predicted_table(rows, None)
+    out = capsys.readouterr().out.splitlines()
+    assert "L obs [m]" in out[1] and out[2].split()[-1] == "own" and out[3].split()[-2:] == ["1500", "new"]
+
+
+def test_out_of_another_commands_run_is_refused(tmp_path, capsys):
+    """``--out`` a folder whose provenance.json names another subcommand (a map into a back-analysis's
+    folder overwrote its inputs.toml and provenance.json): refused in one line; the same command again,
+    and a provenance not of the CLI, are not."""
+    import json
+
+    d = tmp_path / "ba"
+    d.mkdir()
+    (d / "provenance.json").write_text(json.dumps({"command": ["runout", "backanalyze", "canada"]}))
+    assert main(["flow", dem_case(tmp_path), "--t-end", "1", "--quiet", "--out", str(d)]) == 2
+    line = _one_line(capsys)
+    assert "holds the outputs of runout backanalyze" in line and "runout flow would overwrite" in line
+    for command in (["runout", "flow", "case.toml"], ["pytest", "tests/x.py"]):
+        (d / "provenance.json").write_text(json.dumps({"command": command}))
+        assert main(["flow", dem_case(tmp_path), "--t-end", "1", "--quiet", "--out", str(d)]) == 0

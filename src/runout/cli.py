@@ -180,6 +180,42 @@ def prepare_out(out) -> FsPath | None:
     return p
 
 
+def refuse_other_run(out, command: str, commands=()) -> None:
+    """Refuse an ``--out`` folder that holds another command's outputs (its ``provenance.json``).
+
+    ``runout map`` into a back-analysis folder overwrote its ``inputs.toml`` and
+    ``provenance.json`` and put the map beside the posterior; the same command again (a map's
+    resume, a run redone) is allowed.
+
+    Parameters
+    ----------
+    out : str or path-like or None
+        The ``--out`` folder (None: nothing to check).
+    command : str
+        The subcommand about to write there (``map``, ``run``, ...).
+    commands : tuple of str
+        Every subcommand's name (the parser's ``commands``): a provenance written by
+        anything else (a script through the API) is not refused.
+
+    Raises
+    ------
+    ParameterError
+        When the folder's ``provenance.json`` names another subcommand.
+    """
+    import json
+
+    f = FsPath(out) / "provenance.json" if out is not None else None
+    if f is None or not f.is_file():
+        return
+    try:
+        cmd = json.loads(f.read_text()).get("command")
+    except (OSError, ValueError, AttributeError):
+        return  # not one of ours to read: the command writes as before
+    if isinstance(cmd, list) and len(cmd) >= 2 and cmd[1] in commands and cmd[1] != command:
+        raise ParameterError(f"--out {str(out)!r} holds the outputs of runout {cmd[1]} (its provenance.json): runout {command} would "
+                             "overwrite them; give another folder")
+
+
 def _table(results, case_label):
     from .outcome import NOT_STARTED
 
@@ -929,17 +965,11 @@ def cmd_predict(args):
             raise ParameterError("--set applies to a case; a catalogue's events take their materials from the back-analysis that made the posterior")
         bs = _between_site(args)
         rows = predict_catalogue(post, read_catalogue(args.case, require_L=False), args.n, args.seed, bs)
+        _predicted_notes(rows, post.settings)
         if args.json:
             print_json(rows)
         else:
-            n_new = sum(r["between_site"] for r in rows)
-            if bs is not None:
-                print(f"{bs.text()}; for {n_new} of the {len(rows)} events (the others are the posterior's own: sigma only)")
-            else:
-                print("between-site tau not included (--no-between-site): sigma only")
-            print(f"{'event':32s}{'L P10 [m]':>12s}{'L P50 [m]':>12s}{'L P90 [m]':>12s}")
-            for r in rows:
-                print(f"{r['name'][:32]:32s}" + "".join(f"{'-' if r[k] is None else format(r[k], '.0f'):>12s}" for k in ("L_p10_m", "L_p50_m", "L_p90_m")))
+            _predicted_table(rows, bs)
         return 0
     overrides = _parse_set(args.set)
     refuse_ignored(overrides, drawn_by(post.fit, "the posterior"))
@@ -952,6 +982,56 @@ def cmd_predict(args):
         print(f"{res['case']} ({res['model']}, {res['n']} posterior-predictive members): horizontal runout, crown to front, "
               f"P10 / P50 / P90 = {res['L_p10_m']:.0f} / {res['L_p50_m']:.0f} / {res['L_p90_m']:.0f} m; outputs in {res['ensemble']}")
     return 0
+
+
+def _predicted_notes(rows: list[dict], settings: dict) -> None:
+    """On stderr, what :func:`~runout.inference.workflow.predict_catalogue` did that a reader of its
+    table would not see: events taken as the posterior's own by their name, and events of a class the
+    ``--group-by`` posterior did not fit (they get the population).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The predicted rows (``own``, and ``class``, ``class_fitted`` for a grouped posterior).
+    settings : dict
+        The posterior's settings (``group_by``, ``classes``).
+    """
+    from .inference.workflow import say
+
+    own = [r["name"] for r in rows if r["own"]]
+    if own:
+        say(f"note: {len(own)} event(s) have the name of one of the posterior's own events and are predicted as that event, sigma only "
+            f"(no between-site term; rename one to predict it as a new site): {', '.join(own[:5])}{', ...' if len(own) > 5 else ''}")
+    other = [r for r in rows if "class_fitted" in r and not r["class_fitted"]]
+    if other:
+        shown = ", ".join(f"{r['name']} ({'blank' if r['class'] is None else repr(r['class'])})" for r in other[:5]) + (", ..." if len(other) > 5 else "")
+        say(f"note: {len(other)} event(s) have a {settings['group_by']} that the posterior did not fit (its classes: "
+            f"{', '.join(settings.get('classes') or [])}) and get the population of the classes: {shown}")
+
+
+def _predicted_table(rows: list[dict], bs) -> None:
+    """Print :func:`~runout.inference.workflow.predict_catalogue`'s rows: the between-site line, then per
+    event the P10 / P50 / P90 of L [m], the observed L where the catalogue gives it, and whether the
+    event is a new site (with tau) or one of the posterior's own.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The predicted rows.
+    bs : runout.inference.backanalysis.BetweenSite or None
+        The between-site term (None: ``--no-between-site``).
+    """
+    n_new = sum(r["between_site"] for r in rows)
+    if bs is not None:
+        print(f"{bs.text()}; for {n_new} of the {len(rows)} events (the others are the posterior's own: sigma only)")
+    else:
+        print("between-site tau not included (--no-between-site): sigma only")
+    keys = ("L_p10_m", "L_p50_m", "L_p90_m") + (("L_observed_m",) if any(r["L_observed_m"] is not None for r in rows) else ())
+    heads = {"L_p10_m": "L P10 [m]", "L_p50_m": "L P50 [m]", "L_p90_m": "L P90 [m]", "L_observed_m": "L obs [m]"}
+    print(f"{'event':32s}" + "".join(f"{heads[k]:>12s}" for k in keys) + f"{'site':>6s}")
+    for r in rows:
+        print(f"{r['name'][:32]:32s}" + "".join(f"{'-' if r[k] is None else format(r[k], '.0f'):>12s}" for k in keys)
+              + f"{'own' if r['own'] else 'new':>6s}")
 
 
 def _seed(text: str) -> int:
@@ -1112,6 +1192,7 @@ def build_parser():
     _between_site_options((cv, "score the leave-one-group-out's held-out groups"), (pr, "predict"), (mp, "with --posterior: map"))
     mp.set_defaults(func=cmd_map)
     _gis_parsers(sub)
+    ap.commands = tuple(sub.choices)  # the subcommands' names (refuse_other_run reads a folder's provenance by them)
     return ap
 
 
@@ -1206,6 +1287,7 @@ def main(argv=None):
     if isinstance(case, str) and not case.endswith(".toml") and (FsPath(case) / CASE_FILE).is_file():
         args.case = str(FsPath(case) / CASE_FILE)  # a case folder (runout site): its case file
     try:
+        refuse_other_run(getattr(args, "out", None), args.command, ap.commands)
         return args.func(args)
     except (ParameterError, ValueError, RuntimeError) as exc:
         print(f"runout: error: {exc}", file=sys.stderr)

@@ -1036,14 +1036,21 @@ def predict_catalogue(post: Posterior, catalogue: Catalogue, n: int = 400, seed:
     -------
     list of dict
         ``name``, ``L_p10_m``, ``L_p50_m``, ``L_p90_m``: the horizontal runout, crown to distal
-        end [m] (None where not finite); ``between_site``: whether the term was included.
+        end [m] (None where not finite); ``L_observed_m``: the catalogue's L [m], or None;
+        ``between_site``: whether the term was included; ``own``: whether the event is one of
+        the posterior's own (by name); with a ``--group-by`` posterior, ``class``: the event's
+        value of its column and ``class_fitted``: whether that class was fitted (else the
+        event gets the population, :meth:`runout.distributions.Samples.draws`).
     """
     prob = problem_from_posterior(post, catalogue)
     prob.observable = "L"
-    new = np.array([s.event.name not in post.settings.get("events", {}) for s in prob.events]) & (between_site is not None)
+    own = np.array([s.event.name in post.settings.get("events", {}) for s in prob.events], dtype=bool)
+    new = ~own & (between_site is not None)
     q = intervals(predictive(post, prob, n, seed=seed, between_site=between_site, new_sites=new)["L_pred"])
+    gb, fitted = post.settings.get("group_by"), post.settings.get("classes") or []
     return [{"name": s.event.name, "L_p10_m": _finite(q[0, i]), "L_p50_m": _finite(q[1, i]), "L_p90_m": _finite(q[2, i]),
-             "between_site": bool(new[i])} for i, s in enumerate(prob.events)]
+             "L_observed_m": s.event.L, "between_site": bool(new[i]), "own": bool(own[i]),
+             **({"class": s.event.attr(gb), "class_fitted": s.event.attr(gb) in fitted} if gb else {})} for i, s in enumerate(prob.events)]
 
 
 def say(msg: str) -> None:
