@@ -131,3 +131,13 @@ def test_out_of_another_commands_run_is_refused(tmp_path, capsys):
     for command in (["runout", "flow", "case.toml"], ["pytest", "tests/x.py"]):
         (d / "provenance.json").write_text(json.dumps({"command": command}))
         assert main(["flow", dem_case(tmp_path), "--t-end", "1", "--quiet", "--out", str(d)]) == 0
+
+
+@pytest.mark.parametrize("terms, option", [("balance", ["--sigma", "0.1"]), ("runout", ["--balance-sigma", "100"]),
+                                           ("balance,balance", ["--sigma", "0.1"])])
+def test_calibrate_refuses_the_scale_of_a_term_it_leaves_out(terms, option, capsys):
+    """``calibrate --likelihood balance --sigma S``: the runout's scale would be ignored (it was, and the scan
+    ran); refused in one line naming the option and the term, before anything runs."""
+    assert main(["calibrate", "s1000-2021", "--fit", "D_s", "--model", "voellmy", "--likelihood", terms, *option]) == 2
+    line = _one_line(capsys)
+    assert option[0] in line and "leaves out" in line and "it would be ignored" in line

@@ -173,7 +173,7 @@ CALIBRATE_TERMS = ("runout", "balance")  # the terms of calibrate's likelihood (
 RUNOUT_KEY = "crown_to_front_horizontal_m"  # the runout a case observes (its [observed] table)
 
 
-def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bounds=None, sigma: float = 0.05,
+def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bounds=None, sigma: float | None = None,
                          balance_sigma: float | None = None, n_grid: int = 13, announce=None) -> Calibration:
     """The value of one parameter of greatest likelihood of a case's observations.
 
@@ -199,9 +199,10 @@ def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bou
     bounds : tuple of (float, float), optional
         ``(LO, HI)`` in the parameter's user unit (default as :func:`calibrate`).
     sigma : float, optional
-        The runout's error [log10 units].
+        The runout's error [log10 units] (None: 0.05); only with the ``runout`` term.
     balance_sigma : float, optional
-        The error scale of one bin's volume [m^3] (None: :data:`runout.balance.BALANCE_SIGMA`).
+        The error scale of one bin's volume [m^3] (None: :data:`runout.balance.BALANCE_SIGMA`);
+        only with the ``balance`` term.
     n_grid : int, optional
         Points of the scan.
     announce : callable, optional
@@ -227,6 +228,12 @@ def calibrate_likelihood(case: str, terms, fit: str, model: str = "general", bou
     terms = [t.strip() for t in terms.split(",")] if isinstance(terms, str) else list(terms)
     if not terms or any(t not in CALIBRATE_TERMS for t in terms):
         raise ParameterError(f"--likelihood {','.join(terms)!r}: give one or both of {', '.join(CALIBRATE_TERMS)}, comma-separated")
+    terms = [t for t in CALIBRATE_TERMS if t in terms]  # each term once, as backanalyze reads them
+    for given, term, option in ((sigma, "runout", "--sigma"), (balance_sigma, "balance", "--balance-sigma")):
+        if given is not None and term not in terms:
+            raise ParameterError(f"{option} is the error scale of the {term} term, which --likelihood {','.join(terms)} leaves out: "
+                                 f"it would be ignored; leave out {option} or add {term}")
+    sigma = 0.05 if sigma is None else sigma
     obs = observations(case)
     need = ([RUNOUT_KEY] if "runout" in terms else []) + (list(BALANCE_KEYS) if "balance" in terms else [])
     missing = [k for k in need if k not in obs]

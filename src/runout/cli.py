@@ -478,7 +478,7 @@ def cmd_calibrate(args):
         if overrides:
             raise ParameterError("--likelihood fits the case as it is observed; --set would change the event (give the change in a "
                                  "case file beside its [observed] table)")
-        c = calibrate_likelihood(args.case, args.likelihood, args.fit, args.model, bounds, 0.05 if args.sigma is None else args.sigma,
+        c = calibrate_likelihood(args.case, args.likelihood, args.fit, args.model, bounds, args.sigma,
                                  args.balance_sigma, announce=announce)
     else:
         c = calibrate(case, name.strip(), value, args.fit, args.model, bounds, announce=announce)
