@@ -7,7 +7,8 @@ KIND: profile, dem, map, catalogue, map-dem (maps on DEMs of several cell sizes,
 2000 DEM, blocks that do not fit), map-chunks (damaged map chunks), map-signal (signals
 sent to a running map), growth (erodible zones
 without a bound of their own), run-folder (a run's inputs.toml cut short, stripped or edited by
-hand).
+hand); round 4 (:func:`recent_cases`, two quick back-analyses first): predict (catalogues of new
+sites), crossvalidate, calibrate, flow, map-flow.
 
 Classes:
 
@@ -433,6 +434,124 @@ def run_folder_cases(root: Path):
     return out
 
 
+# -- round 4: predict on new sites, crossvalidate/calibrate options, flow and flow-map options -------------
+RECENT_KINDS = ("predict", "crossvalidate", "calibrate", "flow", "map-flow")
+#: (kind, name) -> what stderr must say when the command exits 0 (else the answer is silent: ``wrong``)
+RECENT_SAYS = {("predict", "own-name"): "posterior's own events", ("predict", "own-name-other-H"): "posterior's own events",
+               ("predict", "class-unknown"): "did not fit", ("predict", "class-blank"): "did not fit",
+               ("predict", "class-lowercase"): "did not fit", ("predict", "class-column-missing"): "did not fit"}
+
+
+def _posterior(root: Path, name: str, extra: list[str]) -> Path:
+    """A quick back-analysis of the built-in catalogue (V-M, phi_b and xi, 200 steps) for predict's probes."""
+    out = root / name
+    if not (out / "posterior.json").is_file():
+        subprocess.run([sys.executable, "-m", "runout.cli", "backanalyze", "canada", "--model", "voellmy", "--fit", "phi_b,xi", "--steps", "200",
+                        "--burn", "100", "--quiet", "--out", str(out), *extra], capture_output=True, text=True, check=True)
+    return out
+
+
+def recent_cases(root: Path):
+    """(kind, name, argv, bound) of round 4: ``runout predict CATALOGUE --posterior DIR`` on CSVs of
+    new sites (blank, zero, negative H or V, no L, classes the grouped posterior did not fit, extra
+    columns, duplicate names, a name of the posterior's own, volumes in the wrong unit, separators,
+    a BOM, CRLF), ``crossvalidate --groups/--tau``, ``calibrate --likelihood/--sigma/--balance-sigma``,
+    ``flow --t-end/--threads/--set`` and damaged rasters, ``map --solver flow --n/--workers/--out``."""
+    d = root / "recent"
+    d.mkdir(exist_ok=True)
+    pooled, grouped = _posterior(root, "post-pooled", []), _posterior(root, "post-grouped", ["--group-by", "Confinement"])
+    head = "Event Name,H,Volume,Confinement"
+    csvs = {"good": f"{head}\nNew1,500,2.0,Frontal\nNew2,800,10,Lateral\n", "H-blank": f"{head}\nA,,2.0,Frontal\n",
+            "H-zero": f"{head}\nA,0,2.0,Frontal\n", "H-negative": f"{head}\nA,-5,2.0,Frontal\n", "V-blank": f"{head}\nA,500,,Frontal\n",
+            "V-zero": f"{head}\nA,500,0,Frontal\n", "V-negative": f"{head}\nA,500,-2,Frontal\n", "V-in-m3": f"{head}\nA,500,2000000,Frontal\n",
+            "V-absurd-high-H": f"{head}\nA,9000,4e8,Frontal\n", "L-blank": "Event Name,H,L,Volume\nA,500,,2.0\n",
+            "L-given": "Event Name,H,L,Volume\nA,500,1500,2.0\n", "class-unknown": f"{head}\nA,500,2.0,Sideways\n",
+            "class-blank": f"{head}\nA,500,2.0,\n", "class-lowercase": f"{head}\nA,500,2.0,frontal\n",
+            "class-column-missing": "Event Name,H,Volume\nA,500,2.0\n", "extra-columns": "Event Name,H,Volume,Foo,Bar\nA,500,2.0,x,1\n",
+            "duplicate-name": f"{head}\nA,500,2.0,Frontal\nA,600,3.0,Frontal\n", "own-name": f"{head}\nTurnoff Creek,370,4,Frontal\n",
+            "own-name-other-H": f"{head}\nTurnoff Creek,900,40,Frontal\n", "semicolon": "Event Name;H;Volume\nA;500;2.0\n",
+            "tab": "Event Name\tH\tVolume\nA\t500\t2.0\n", "bom": "\ufeffEvent Name,H,Volume\nA,500,2.0\n",
+            "crlf": "Event Name,H,Volume\r\nA,500,2.0\r\n", "ragged": f"{head}\nA,500,2.0,Frontal,extra\n", "header-only": f"{head}\n"}
+    out = []
+    for name, text in csvs.items():
+        f = d / f"{name}.csv"
+        f.write_bytes(text.encode("utf-8"))
+        post = grouped if name.startswith(("class", "good", "own")) else pooled
+        out.append(("predict", name, ["runout", "predict", str(f), "--posterior", str(post), "--n", "50", "--quiet"], 1e7))
+    cv = ["runout", "crossvalidate", "canada", "--model", "coulomb", "--fit", "phi_b", "--steps", "20", "--burn", "5", "--quiet"]
+    for tau in ("-1", "0", "nan", "inf", "5"):
+        out.append(("crossvalidate", f"tau-{tau}", cv + ["--groups", "Confinement", "--tau", tau], 1e7))
+    out += [("crossvalidate", "no-between-site-and-tau", cv + ["--groups", "Confinement", "--no-between-site", "--tau", "0.1"], 1e7),
+            ("crossvalidate", "tau-without-groups", cv + ["--tau", "0.1"], 1e7), ("crossvalidate", "groups-unknown", cv + ["--groups", "Nope"], 1e7),
+            ("crossvalidate", "groups-numbers", cv + ["--groups", "Area"], 1e7), ("crossvalidate", "groups-and-folds", cv + ["--groups", "Confinement", "--folds", "3"], 1e7)]
+    cal = ["runout", "calibrate", "s1000-2021", "--fit", "D_s", "--model", "voellmy"]
+    for name, extra in {"empty": ["--likelihood", ""], "comma": ["--likelihood", ","], "unknown": ["--likelihood", "volumes"],
+                        "case": ["--likelihood", "Balance"], "duplicate": ["--likelihood", "balance,balance"],
+                        "sigma-without-runout": ["--likelihood", "balance", "--sigma", "0.1"],
+                        "balance-sigma-without-balance": ["--likelihood", "runout", "--balance-sigma", "100"],
+                        **{f"balance-sigma-{v}": ["--likelihood", "balance", "--balance-sigma", v] for v in ("0", "-5", "nan", "inf")},
+                        "balance-sigma-with-observed": ["--observed", "front_beyond_toe_m=500", "--balance-sigma", "5"]}.items():
+        out.append(("calibrate", name, cal + extra, 1e7))
+    out += _flow_probes(root / "flows")
+    return out
+
+
+def _flow_probes(d: Path):
+    """``runout flow`` and ``runout map --solver flow`` probes on a 60 x 60 plane of 10 m cells."""
+    d.mkdir(exist_ok=True)
+    n = 60
+    E, N = (np.arange(n) + 0.5) * 10.0, (n - np.arange(n) - 0.5) * 10.0
+    EE, NN = np.meshgrid(E, N)
+    z = 0.6 * (n * 10.0 - EE) + 0.002 * (NN - 300.0) ** 2
+    rel = np.where(np.hypot(*np.meshgrid(np.arange(n) - 10, np.arange(n) - 30)) < 4, 5.0, 0.0)
+    asc(d / "dem.asc", z)
+    asc(d / "rel.asc", rel)
+    hole = z.copy()
+    hole[28:33, 8:13] = np.nan
+    rasters = {"ok": ("dem.asc", "rel.asc"), "dem-hole-in-release": ("hole.asc", "rel.asc"), "release-zero": ("dem.asc", "zero.asc"),
+               "release-shifted": ("dem.asc", "shift.asc"), "release-other-shape": ("dem.asc", "big.asc"), "release-geographic": ("dem.tif", "geo.tif"),
+               "release-no-crs": ("dem.tif", "rel.asc"), "release-negative": ("dem.asc", "neg.asc"), "release-nan": ("dem.asc", "nan.asc")}
+    asc(d / "hole.asc", hole)
+    asc(d / "zero.asc", np.zeros_like(rel))
+    asc(d / "shift.asc", rel, x0=5.0)
+    asc(d / "big.asc", np.pad(rel, ((0, 10), (0, 10))))
+    asc(d / "neg.asc", -rel)
+    asc(d / "nan.asc", np.where(rel > 0, np.nan, 0.0))
+    geotiff(d / "dem.tif", z, "EPSG:32611", x0=0.0, y0=600.0)
+    geotiff(d / "geo.tif", rel, "EPSG:4326", x0=0.0, y0=600.0)
+    out = []
+    for name, (dem, r) in rasters.items():
+        (d / f"{name}.toml").write_text(f'[path]\nkind = "dem"\ndem = "{dem}"\nrelease = "{r}"\n[map]\nt_end = 3.0\n')
+        out.append(("flow", name, ["runout", "flow", str(d / f"{name}.toml"), "--t-end", "2", "--threads", "1", "--quiet", "--json"], 1e5))
+    ok = str(d / "ok.toml")
+    for name, extra in {"t-end-0": ["--t-end", "0"], "t-end-negative": ["--t-end", "-3"], "t-end-nan": ["--t-end", "nan"], "t-end-inf": ["--t-end", "inf"],
+                        "t-end-huge": ["--t-end", "1e9"], "threads-0": ["--threads", "0"], "threads-negative": ["--threads", "-2"],
+                        "threads-64": ["--threads", "64"], "set-unread": ["--model", "coulomb", "--set", "xi=100"], "set-no-value": ["--set", "phi_b"],
+                        "set-unknown": ["--set", "foo=1"], "set-nan": ["--set", "phi_b=nan"], "set-two": ["--set", "phi_b=20,xi=3"]}.items():
+        out.append(("flow", name, ["runout", "flow", ok, "--t-end", "2", "--quiet", "--json", *extra], 1e5))
+    subprocess.run([sys.executable, "-m", "runout.cli", "flow", ok, "--t-end", "1", "--quiet", "--out", str(d / "a-flow-run")], capture_output=True)
+    mp = ["runout", "map", ok, "--solver", "flow", "--quiet", "--json"]
+    for name, extra in {"n-0": ["--n", "0"], "n-negative": ["--n", "-1"], "workers-0": ["--n", "2", "--workers", "0"],
+                        "set-unread": ["--n", "2", "--workers", "1", "--model", "coulomb", "--set", "xi=100"], "tau": ["--n", "2", "--tau", "0.1"],
+                        "into-a-flow-run": ["--n", "2", "--workers", "1", "--out", str(d / "a-flow-run")],
+                        "into-a-posterior": ["--n", "2", "--workers", "1", "--out", str(d.parent / "post-pooled")],
+                        "resume": ["--n", "2", "--workers", "1", "--out", str(d / "map-twice")], "resume-more": ["--n", "3", "--workers", "1", "--out", str(d / "map-twice")]}.items():
+        out.append(("map-flow", name, mp + extra + ([] if "--out" in extra else ["--out", str(d / f"map-{name}")]), 5e4))
+    return out
+
+
+def recent_wrong(kind: str, name: str, err: str) -> str | None:
+    """Why exit 0 is wrong for a round-4 probe (:data:`RECENT_SAYS`: what it should have said), or None."""
+    want = RECENT_SAYS.get((kind, name))
+    if want and want not in err:
+        return f"exit 0 without saying {want!r}"
+    if kind == "map-flow" and name.startswith("into-"):
+        return "wrote into another command's run folder"
+    if kind == "calibrate" and ("without" in name or name == "duplicate"):
+        return "an option of a term not asked for (or a term twice) was taken silently"
+    return None
+
+
 def damaged_ran(kind: str, name: str) -> str | None:
     """Why exit 0 is wrong for a run-folder case whose inputs.toml was damaged (not edited), or None."""
     if kind == "run-folder" and not name.startswith(("edited", "intact")):
@@ -451,6 +570,7 @@ def main():
     root.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(args.seed)
     every = cases(root, rng) + map_dem_cases(root) + growth_cases(root, rng) + run_folder_cases(root)
+    every += recent_cases(root) if args.only in (None, *RECENT_KINDS) else []
     todo = [c for c in every if args.only in (None, c[0])]
     results = []
     t0 = time.perf_counter()
@@ -478,7 +598,7 @@ def main():
                     why = plausible(data, bound) or (map_plausible(data) if kind.startswith("map") else None)
                 except ValueError as exc:
                     why = f"not strict JSON: {exc}"
-            why = why or damaged_ran(kind, name)
+            why = why or damaged_ran(kind, name) or recent_wrong(kind, name, err)
             cls = "wrong" if why else "ok"
             why = why or ""
         results.append({"kind": kind, "name": name, "argv": argv, "class": cls, "why": why, "seconds": round(time.perf_counter() - t, 2)})
