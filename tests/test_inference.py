@@ -320,8 +320,9 @@ def test_predict_a_catalogue_prints_one_object_per_event(posterior_dir):
     proc = cli("predict", "canada", "--posterior", str(out), "--n", "100", "--json")
     assert proc.returncode == 0, proc.stderr
     rows = json.loads(proc.stdout)
-    assert len(rows) == 24 and set(rows[0]) == {"name", "L_p10_m", "L_p50_m", "L_p90_m", "between_site"}
-    assert not any(r["between_site"] for r in rows)  # the posterior's own events: no between-site term
+    assert len(rows) == 24 and set(rows[0]) == {"name", "L_p10_m", "L_p50_m", "L_p90_m", "L_observed_m", "between_site", "own"}
+    assert not any(r["between_site"] for r in rows) and all(r["own"] for r in rows)  # the posterior's own events: no between-site term
+    assert all(r["L_observed_m"] > 0 for r in rows)  # the catalogue's L, beside the prediction
     assert all(r["L_p10_m"] <= r["L_p50_m"] <= r["L_p90_m"] for r in rows)
 
 
