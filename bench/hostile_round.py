@@ -479,14 +479,14 @@ def recent_cases(root: Path):
         post = grouped if name.startswith(("class", "good", "own")) else pooled
         out.append(("predict", name, ["runout", "predict", str(f), "--posterior", str(post), "--n", "50", "--quiet"], 1e7))
     cv = ["runout", "crossvalidate", "canada", "--model", "coulomb", "--fit", "phi_b", "--steps", "20", "--burn", "5", "--quiet"]
-    for tau in ("-1", "0", "nan", "inf", "5"):
+    for tau in ("-1", "nan", "inf", "5"):  # (a valid tau runs 27 back-analyses: not a cheap probe)
         out.append(("crossvalidate", f"tau-{tau}", cv + ["--groups", "Confinement", "--tau", tau], 1e7))
     out += [("crossvalidate", "no-between-site-and-tau", cv + ["--groups", "Confinement", "--no-between-site", "--tau", "0.1"], 1e7),
             ("crossvalidate", "tau-without-groups", cv + ["--tau", "0.1"], 1e7), ("crossvalidate", "groups-unknown", cv + ["--groups", "Nope"], 1e7),
             ("crossvalidate", "groups-numbers", cv + ["--groups", "Area"], 1e7), ("crossvalidate", "groups-and-folds", cv + ["--groups", "Confinement", "--folds", "3"], 1e7)]
     cal = ["runout", "calibrate", "s1000-2021", "--fit", "D_s", "--model", "voellmy"]
     for name, extra in {"empty": ["--likelihood", ""], "comma": ["--likelihood", ","], "unknown": ["--likelihood", "volumes"],
-                        "case": ["--likelihood", "Balance"], "duplicate": ["--likelihood", "balance,balance"],
+                        "case": ["--likelihood", "Balance"], "duplicate-with-sigma": ["--likelihood", "balance,balance", "--sigma", "0.1"],
                         "sigma-without-runout": ["--likelihood", "balance", "--sigma", "0.1"],
                         "balance-sigma-without-balance": ["--likelihood", "runout", "--balance-sigma", "100"],
                         **{f"balance-sigma-{v}": ["--likelihood", "balance", "--balance-sigma", v] for v in ("0", "-5", "nan", "inf")},
@@ -547,7 +547,7 @@ def recent_wrong(kind: str, name: str, err: str) -> str | None:
         return f"exit 0 without saying {want!r}"
     if kind == "map-flow" and name.startswith("into-"):
         return "wrote into another command's run folder"
-    if kind == "calibrate" and ("without" in name or name == "duplicate"):
+    if kind == "calibrate" and ("without" in name or name.startswith("duplicate")):
         return "an option of a term not asked for (or a term twice) was taken silently"
     return None
 

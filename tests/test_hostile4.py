@@ -141,3 +141,12 @@ def test_calibrate_refuses_the_scale_of_a_term_it_leaves_out(terms, option, caps
     assert main(["calibrate", "s1000-2021", "--fit", "D_s", "--model", "voellmy", "--likelihood", terms, *option]) == 2
     line = _one_line(capsys)
     assert option[0] in line and "leaves out" in line and "it would be ignored" in line
+
+
+def test_backanalyze_refuses_a_balance_sigma_without_the_balance_term(capsys):
+    """``backanalyze canada --balance-sigma 100``: no balance in the likelihood (runout, volumes), so the
+    scale would be ignored (it was, and the chains ran); refused in one line before any run."""
+    assert main(["backanalyze", "canada", "--model", "coulomb", "--fit", "phi_b", "--balance-sigma", "100", "--steps", "20", "--burn", "5",
+                 "--quiet"]) == 2
+    line = _one_line(capsys)
+    assert "--balance-sigma" in line and "runout, volumes" in line and "it would be ignored" in line

@@ -691,6 +691,9 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     nominal = catalogue.shaped(base, given)
     _check_erodible(nominal, fit, offer)
     terms = check_likelihood(catalogue, likelihood, sigma)
+    if balance_sigma is not None and "balance" not in terms:
+        raise ParameterError(f"--balance-sigma is the error scale of the balance term, which the likelihood ({', '.join(terms)}) leaves out: "
+                             "it would be ignored; leave out --balance-sigma or give --likelihood with balance")
     balance_sigma = check_given("balance_sigma", BALANCE_SIGMA if balance_sigma is None else balance_sigma, "balance-sigma", "m3")
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),

@@ -1009,7 +1009,8 @@ def problem_from_posterior(post: Posterior, catalogue: Catalogue) -> Problem:
         terms = [t for t in terms if t != "balance"] or ["runout"]
     return make_problem(cat, s["model"], s["fit"], s["priors"], s["sigma"], Params.from_mapping(s["base"]), s.get("observable", "L"), s.get("rtol"),
                         error=s.get("error", "normal"), nu=s.get("nu"), rule_priors=s.get("rule_priors") or None, rule_draws=int(s.get("rule_draws", 1)),
-                        volume_sigma=s.get("volume_sigma"), likelihood=terms, balance_sigma=s.get("balance_sigma"),
+                        volume_sigma=s.get("volume_sigma"), likelihood=terms,
+                        balance_sigma=s.get("balance_sigma") if terms and "balance" in terms else None,  # stored always; read with its term only
                         given=s.get("given", list(s["base"])))  # a posterior of before 2026-12-20 shared all of its base, case files' events too
 
 
