@@ -99,7 +99,7 @@ def plausible(data, limit_path=1e7):
             return f"volume_final_m3 = {r['volume_final_m3']}"
         if (r.get("energy_residual") or 0.0) > 1e-3:
             return f"energy_residual = {r['energy_residual']}"
-        if r.get("stopped") is False and not r.get("message"):
+        if r.get("stopped") is False and not (r.get("message") or r.get("notes")):  # a run's message, a flow's notes
             return "unstopped without a message"
     return None
 

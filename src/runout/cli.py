@@ -1000,8 +1000,8 @@ def _predicted_notes(rows: list[dict], settings: dict) -> None:
 
     own = [r["name"] for r in rows if r["own"]]
     if own:
-        say(f"note: {len(own)} event(s) have the name of one of the posterior's own events and are predicted as that event, sigma only "
-            f"(no between-site term; rename one to predict it as a new site): {', '.join(own[:5])}{', ...' if len(own) > 5 else ''}")
+        say(f"note: {len(own)} event(s) have the name of one of the posterior's own events and are taken as those sites: sigma only, "
+            f"no between-site term, whatever their H and volume (rename one to predict it as a new site): {', '.join(own[:5])}{', ...' if len(own) > 5 else ''}")
     other = [r for r in rows if "class_fitted" in r and not r["class_fitted"]]
     if other:
         shown = ", ".join(f"{r['name']} ({'blank' if r['class'] is None else repr(r['class'])})" for r in other[:5]) + (", ..." if len(other) > 5 else "")
