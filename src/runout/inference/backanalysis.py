@@ -536,7 +536,7 @@ def _check_erodible(nominal: list, fit: tuple, offer: str) -> None:
                              f"so it changes none of their runouts; {offer}")
 
 
-def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> tuple:
+def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None, balance_sigma: float | None = None) -> tuple:
     """The terms of a back-analysis's likelihood, checked.
 
     Parameters
@@ -548,6 +548,8 @@ def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> t
         catalogue's, else :data:`DEFAULT_LIKELIHOOD`.
     sigma : float or None
         The runout's observation error [log10], given; None: fitted.
+    balance_sigma : float or None
+        The balance's error scale [m3], given (``--balance-sigma``); None: its default.
 
     Returns
     -------
@@ -559,7 +561,8 @@ def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> t
     runout.params.ParameterError
         An unknown or empty term list; the balance without any event observing it; the
         balance with the volumes (the bins hold the volumes: counted twice); no runout term
-        with ``sigma`` fitted (nothing to fit it to).
+        with ``sigma`` fitted (nothing to fit it to); a ``balance_sigma`` without the balance
+        (it would be ignored).
     """
     if likelihood is None:
         likelihood = catalogue.likelihood or DEFAULT_LIKELIHOOD
@@ -578,6 +581,9 @@ def check_likelihood(catalogue: Catalogue, likelihood, sigma: float | None) -> t
     if "runout" not in terms and sigma is None:
         raise ParameterError("--likelihood without runout leaves the runout's sigma nothing to be fitted to: give --sigma "
                              "(the runout's error of the posterior predictive) [log10 units]")
+    if balance_sigma is not None and "balance" not in terms:
+        raise ParameterError(f"--balance-sigma is the error scale of the balance term, which the likelihood ({', '.join(terms)}) leaves out: "
+                             "it would be ignored; leave out --balance-sigma or give --likelihood with balance")
     return tuple(t for t in LIKELIHOOD_TERMS if t in terms)
 
 
@@ -690,10 +696,7 @@ def make_problem(catalogue: Catalogue, model: str, fit, priors: dict[str, str] |
     variants, owner = catalogue.variants(base, rp, rule_draws, given := shared_names(base or Params(), given))
     nominal = catalogue.shaped(base, given)
     _check_erodible(nominal, fit, offer)
-    terms = check_likelihood(catalogue, likelihood, sigma)
-    if balance_sigma is not None and "balance" not in terms:
-        raise ParameterError(f"--balance-sigma is the error scale of the balance term, which the likelihood ({', '.join(terms)}) leaves out: "
-                             "it would be ignored; leave out --balance-sigma or give --likelihood with balance")
+    terms = check_likelihood(catalogue, likelihood, sigma, balance_sigma)
     balance_sigma = check_given("balance_sigma", BALANCE_SIGMA if balance_sigma is None else balance_sigma, "balance-sigma", "m3")
     prob = Problem(model, fit, {}, sigma, nominal, base or Params(), observable, rtol, dict(catalogue.rule.__dict__), hierarchical, {},
                    source=str(BUILTIN.get(catalogue.source, catalogue.source)), error=error, nu=None if nu is None else float(nu),
