@@ -151,3 +151,15 @@ def test_backanalyze_refuses_a_balance_sigma_without_the_balance_term(capsys):
     line = _one_line(capsys)
     assert "--balance-sigma" in line and "runout, volumes" in line and "it would be ignored" in line
 
+
+def test_a_flow_cut_short_by_t_end_says_so(tmp_path, capsys):
+    """``runout flow --t-end 1``: the flow is still moving; its summary's notes say so (it gave stopped =
+    false and nothing else, where runout run gives a message); a flow at rest has no such note."""
+    import json
+
+    assert main(["flow", dem_case(tmp_path), "--t-end", "1", "--threads", "1", "--quiet", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["stopped"] is False and any(n.startswith("still moving at --t-end = 1 s") for n in s["notes"])
+    assert main(["flow", dem_case(tmp_path), "--t-end", "300", "--threads", "1", "--quiet", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["stopped"] is True and not any("still moving" in n for n in s["notes"])

@@ -273,6 +273,9 @@ def flow_case(case, model: str = "coulomb", overrides=None, t_end: float = T_END
     summary = _summary(model, r, geo, dem, V0, filled, float(scenario.params.rho_b), g)
     note = unused_rate(scenario.params.values.get(RATE), erodible is not None, "the case has no erodible_depth or erodible_dod raster")
     summary["notes"] += [note] if note else []
+    if not summary["stopped"]:  # as runout run's message for a block that did not stop: the outputs are those of a flow cut short
+        summary["notes"].append(f"still moving at --t-end = {float(t_end):g} s: the maxima, the footprint and the deposit are those "
+                                "up to then; a longer --t-end lets it come to rest")
     return FlowRun(case, scenario, dem, model, r, summary, float(scenario.params.rho_b), np.sqrt(geo.c2))
 
 
