@@ -89,7 +89,7 @@ def test_a_flow_that_released_no_measurable_energy_says_so(tmp_path, capsys):
     """A cone that friction holds exactly at rest (phi_b = 60 deg on the 25 deg plane) releases
     no energy: its residual, 0 / 0, is None in the summary, a note says why, and the table
     prints "not measurable" (it printed 0.0, a budget closed to the last digit); a flow that
-    moves (phi_b = 18 deg) has a number and no note."""
+    moves (phi_b = 18 deg) has a number and no such note."""
     case = dem_case(tmp_path)
     assert main(["flow", case, "--model", "coulomb", "--set", "d_w=dry", "--set", "phi_b=60", "--t-end", "5", "--threads", "1", "--quiet"]) == 0
     lines = capsys.readouterr().out.splitlines()
@@ -98,7 +98,8 @@ def test_a_flow_that_released_no_measurable_energy_says_so(tmp_path, capsys):
     s = flowcase.flow_case(case, "coulomb", {"d_w": "dry", "phi_b": 60.0}, t_end=5.0, threads=1).summary
     assert s["v_max_m_s"] == 0.0 and s["energy_residual"] is None and len(s["notes"]) == 1
     s = flowcase.flow_case(case, "coulomb", {"d_w": "dry"}, t_end=5.0, threads=1).summary
-    assert isinstance(s["energy_residual"], float) and abs(s["energy_residual"]) < 0.5 and s["notes"] == []
+    assert isinstance(s["energy_residual"], float) and abs(s["energy_residual"]) < 0.5
+    assert not any(n.startswith("energy residual") for n in s["notes"])  # (it is still moving at 5 s: that note is test_hostile4's)
 
 
 # -- 3. E_s with nothing to erode -------------------------------------------------------------
