@@ -42,10 +42,10 @@ def test_crossvalidate_refuses_a_bad_event_before_it_announces_anything(tmp_path
     but the last), so a last event that the rule cannot build was refused after the run was
     announced, mid-way. Now every event is checked first, as backanalyze does."""
     cat = tmp_path / "cat.csv"
-    cat.write_text("Event Name,H,L,Volume\nA,500,1500,2.0\nB,800,3000,10\nC,300,900,0.5\nX,5000,1e6,1e9\n")
+    cat.write_text("Event Name,H,L,Volume\nA,500,1500,2.0\nB,800,3000,10\nC,300,900,0.5\nX,40,1000,100\n")
     proc = cli("crossvalidate", str(cat), "--model", "coulomb", "--fit", "phi_b", "--steps", "60", "--burn", "20", "--quiet")
     assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
-        "runout: error: event 'X': the block (1.25e+04 m high from V = 1e+15 m3) is higher than the fall height H = 5000 m"]
+        "runout: error: event 'X': the block (58.02 m high from V = 1e+08 m3) is higher than the fall height H = 40 m"]
 
 
 def test_json_files_are_strict_even_with_non_finite_values(tmp_path):
