@@ -25,6 +25,7 @@ Python. Nature Methods 17, 261-272. https://doi.org/10.1038/s41592-019-0686-2
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -135,6 +136,29 @@ def forms(kinds=SPELLED) -> str:
 # --------------------------------------------------------------------------------------
 # one distribution
 # --------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=512)
+def _frozen(kind: str, args: tuple) -> Any:
+    """The :mod:`scipy.stats` distribution of a family and its arguments, made once.
+
+    Freezing a scipy distribution checks and stores its arguments (about 1 ms); a sampler's
+    prior asks for the same few thousands of times.  A frozen distribution's densities and
+    quantiles do not change it, so one object serves every call.
+
+    Parameters
+    ----------
+    kind : str
+        The family (:data:`KINDS`).
+    args : tuple of float
+        Its arguments, in the input's units.
+
+    Returns
+    -------
+    scipy.stats.rv_frozen
+        The family with these arguments.
+    """
+    return KINDS[kind].scipy(*args)
+
+
 @dataclass(frozen=True)
 class Distribution:
     """A distribution of one uncertain input, truncated to ``[lo, hi]``.
@@ -194,7 +218,7 @@ class Distribution:
         """
         if self.family.scipy is None:
             raise ValueError(f"{self.name!r}: a {self.kind} distribution has no density")
-        return self.family.scipy(*self.args)
+        return _frozen(self.kind, tuple(self.args))
 
     @property
     def mass(self) -> float:
