@@ -230,38 +230,25 @@ class Event:
     V_deposited: float | None = None  # observed volume deposited along the path [m3] (the deposition law, D_s > 0)
     balance: tuple | None = field(default=None, compare=False)  # observed (edges [m], eroded [m3], deposited [m3]) per bin
 
-    def attr(self, column: str) -> str | None:
+    def attr(self, column: str, raw: bool = False) -> str | None:
         """The text of one of the catalogue's other columns.
 
         Parameters
         ----------
         column : str
             The column's name, case-insensitive.
+        raw : bool, optional
+            The text as read, surrounding whitespace kept (:meth:`Catalogue.classes` compares
+            spellings); default: stripped, and None where blank.
 
         Returns
         -------
         str or None
-            The text, or None if blank or absent.
-        """
-        raw = self.raw_attr(column)
-        return None if raw is None else raw.strip() or None
-
-    def raw_attr(self, column: str) -> str | None:
-        """The text of one of the catalogue's other columns as read, surrounding whitespace kept.
-
-        Parameters
-        ----------
-        column : str
-            The column's name, case-insensitive.
-
-        Returns
-        -------
-        str or None
-            The text, or None if absent.
+            The text, or None if absent (or blank, unless ``raw``).
         """
         for k, v in self.attrs:
             if k.lower() == column.lower():
-                return v
+                return v if raw else v.strip() or None
         return None
 
 
@@ -353,7 +340,7 @@ class Catalogue:
         """
         seen: dict[str, str] = {}
         for e in self.events:
-            raw = e.raw_attr(column)
+            raw = e.attr(column, raw=True)
             if raw is None or not raw.strip():
                 continue
             first = seen.setdefault(raw.strip().casefold(), raw)

@@ -699,5 +699,24 @@ def motion_function(rh, c, T):
 
 
 def terms(rh, x, u, c, T):
-    """The compiled kernel of ``rh`` at scalars ``(x, u)`` for constants ``c`` and path table ``T`` (tests)."""
+    """The compiled kernel of ``rh`` at scalars ``(x, u)`` for constants ``c`` and path table ``T`` (tests).
+
+    Parameters
+    ----------
+    rh : runout.rheology.Rheology
+        The rheology (its dispatch id chooses the kernel).
+    x : float
+        The block's centroid on the path [m].
+    u : float
+        Its speed [m/s].
+    c : array_like
+        The run's constants (:mod:`runout.rheology`'s layout).
+    T : array_like
+        The path table.
+
+    Returns
+    -------
+    tuple of float
+        :data:`runout.rheology.TERMS` at ``(x, u)``, in their units.
+    """
     return _terms(rh.dispatch_id, float(x), float(u), np.ascontiguousarray(c, dtype=float), np.ascontiguousarray(T))
